@@ -1,0 +1,1 @@
+"""Experiment sweeps, tables and plots."""

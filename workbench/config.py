@@ -1,0 +1,322 @@
+"""The parameter tree: one frozen dataclass per section, the paper's values as defaults.
+
+Every tunable number of the project lives here, declared once with its default and its
+allowed range (``bounded(default, lo, hi)``). The same tree is read from and written to
+TOML, so a file exported from the browser works with every CLI command::
+
+    cfg = load_config("tuned.toml")            # defaults for everything not in the file
+    cfg = with_value(cfg, "risk.lambda1", 2.0)  # a validated copy with one value changed
+    text = to_toml(cfg)
+
+Section names follow the paper (Tables 3, 4, 5; eq. 3-12). Units are part of field names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_type_hints
+
+import tomli_w
+
+from workbench.errors import InputError
+
+
+def bounded(default, lo=None, hi=None, doc: str = ""):
+    """A dataclass field with an inclusive allowed range, checked on every load."""
+    if isinstance(default, (list, tuple)):
+        return field(default_factory=lambda: tuple(default), metadata={"lo": lo, "hi": hi, "doc": doc})
+    return field(default=default, metadata={"lo": lo, "hi": hi, "doc": doc})
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Table 5 platform. A different robot is one section away."""
+
+    length_m: float = bounded(0.82, 0.05, 10.0, "footprint along the heading")
+    width_m: float = bounded(0.58, 0.05, 10.0, "footprint across the heading")
+    mass_kg: float = bounded(38.0, 0.1, 5000.0)
+    v_max_mps: float = bounded(1.2, 0.01, 20.0, "maximum linear velocity (Table 4)")
+    w_max_radps: float = bounded(1.5, 0.01, 20.0, "maximum angular velocity (Table 4)")
+    a_max_mps2: float = bounded(1.0, 0.01, 50.0, "linear acceleration limit")
+    alpha_max_radps2: float = bounded(3.0, 0.01, 100.0, "angular acceleration limit")
+    actuator_tau_s: float = bounded(0.1, 0.0, 2.0, "first-order actuator lag time constant")
+    friction_mu: float = bounded(0.8, 0.01, 5.0, "tyre-ground friction; traction force ~ mu*m*g")
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    inflation_radius_m: float = bounded(0.35, 0.0, 5.0, "obstacle safety inflation (Table 3)")
+
+
+@dataclass(frozen=True)
+class RiskConfig:
+    """Eq. 8: Phi = lambda1*O + lambda2*D + lambda3*S."""
+
+    lambda1: float = bounded(1.0, 0.0, 100.0, "weight of static occupancy risk O")
+    lambda2: float = bounded(1.0, 0.0, 100.0, "weight of dynamic (mover) risk D")
+    lambda3: float = bounded(0.5, 0.0, 100.0, "weight of passage difficulty S")
+    occupancy_decay_m: float = bounded(0.6, 0.01, 10.0, "O falls off as exp(-clearance/decay)")
+    prediction_horizon_s: float = bounded(2.0, 0.0, 20.0, "how far ahead movers are predicted")
+    prediction_step_s: float = bounded(0.25, 0.01, 5.0, "time step of mover prediction")
+    mover_sigma_m: float = bounded(0.3, 0.01, 5.0, "spread of a mover's risk at look-ahead 0")
+    mover_sigma_growth_mps: float = bounded(0.25, 0.0, 5.0, "spread growth per second of look-ahead")
+    narrow_passage_width_m: float = bounded(1.4, 0.0, 20.0, "passages narrower than this cost more")
+    boundary_band_m: float = bounded(1.0, 0.01, 20.0, "S rises inside this band next to obstacles")
+
+
+@dataclass(frozen=True)
+class GlobalPlannerConfig:
+    """Eq. 9-10 and Table 3."""
+
+    eta: float = bounded(0.5, 0.0, 1.0, "guided-sampling weight of eq. 9")
+    guide_sigma_m: float = bounded(1.5, 0.01, 50.0, "std-dev of the Gaussian around the guide path")
+    goal_bias: float = bounded(0.18, 0.0, 1.0, "Table 3")
+    max_nodes: int = bounded(2500, 2, 1_000_000, "Table 3")
+    rewire_radius_m: float = bounded(1.2, 0.01, 100.0, "Table 3")
+    step_m: float = bounded(1.5, 0.01, 100.0, "steering distance per extension")
+    goal_tolerance_m: float = bounded(0.5, 0.0, 10.0, "a node this close to the goal connects to it")
+    alpha: float = bounded(1.0, 0.0, 100.0, "eq. 10 length weight")
+    beta: float = bounded(1.0, 0.0, 100.0, "eq. 10 risk weight")
+    gamma: float = bounded(0.3, 0.0, 100.0, "eq. 10 curvature weight")
+    zeta: float = bounded(0.05, 0.0, 100.0, "eq. 10 clearance weight")
+    epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
+    guide_cell_m: float = bounded(0.5, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
+    time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
+
+
+@dataclass(frozen=True)
+class SmoothingConfig:
+    """Cubic B-spline and velocity profile."""
+
+    sample_spacing_m: float = bounded(0.05, 0.005, 5.0, "arc-length spacing of reference samples")
+    a_lat_max_mps2: float = bounded(0.8, 0.01, 50.0, "lateral acceleration limit of the profile")
+    max_repair_rounds: int = bounded(8, 0, 100, "rounds of corner-cut repair")
+
+
+@dataclass(frozen=True)
+class LocalPlannerConfig:
+    """Eq. 11 and Table 3."""
+
+    a: float = bounded(0.2, 0.0, 100.0, "heading term H")
+    b: float = bounded(0.1, 0.0, 100.0, "velocity term V")
+    c: float = bounded(0.3, 0.0, 100.0, "clearance term D")
+    d: float = bounded(0.4, 0.0, 100.0, "tracking consistency term T")
+    horizon_s: float = bounded(2.0, 0.1, 20.0, "Table 3")
+    rollout_dt_s: float = bounded(0.1, 0.01, 1.0)
+    v_samples: int = bounded(7, 1, 101, "Table 3")
+    w_samples: int = bounded(9, 1, 101, "Table 3")
+    min_safety_m: float = bounded(0.45, 0.0, 10.0, "Table 3")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Eq. 3 gains, their bounds Omega (the PSO ranges), the observer and eq. 4 weights."""
+
+    k_y: float = bounded(1.2, 0.0, 100.0)
+    k_psi: float = bounded(2.0, 0.0, 100.0)
+    k_v: float = bounded(1.0, 0.0, 100.0)
+    du_weight: float = bounded(0.1, 0.0, 100.0, "control-increment weight tuned by PSO")
+    k_y_range: tuple[float, float] = bounded((0.2, 3.5), 0.0, 100.0)
+    k_psi_range: tuple[float, float] = bounded((0.5, 4.5), 0.0, 100.0)
+    k_v_range: tuple[float, float] = bounded((0.1, 2.5), 0.0, 100.0)
+    du_weight_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 100.0)
+    observer_gain: float = bounded(0.2, 0.0, 1.0, "disturbance observer update gain per period")
+    q1: float = bounded(10.0, 0.0, 1e6, "eq. 4 weight of e_y^2")
+    q2: float = bounded(2.0, 0.0, 1e6, "eq. 4 weight of e_psi^2")
+    q3: float = bounded(1.0, 0.0, 1e6, "eq. 4 weight of e_v^2")
+    r1: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(delta)^2")
+    r2: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(a)^2")
+
+
+@dataclass(frozen=True)
+class FuzzyConfig:
+    """Table 2 scheduler: input normalisation and the per-channel scale Lambda of eq. 6."""
+
+    e_scale: float = bounded(0.3, 1e-6, 100.0, "error magnitude mapped to e_n = 1")
+    ec_scale: float = bounded(1.0, 1e-6, 100.0, "error rate mapped to ec_n = 1")
+    lambda_y: float = bounded(0.05, 0.0, 10.0)
+    lambda_psi: float = bounded(0.05, 0.0, 10.0)
+    lambda_v: float = bounded(0.02, 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class PsoConfig:
+    """Eq. 5 settings of the paper."""
+
+    particles: int = bounded(30, 1, 10_000)
+    iterations: int = bounded(120, 1, 100_000)
+    inertia: float = bounded(0.72, 0.0, 2.0)
+    c1: float = bounded(1.6, 0.0, 10.0)
+    c2: float = bounded(1.6, 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Time steps (Table 3, 5) and seed."""
+
+    physics_dt_s: float = bounded(0.005, 1e-4, 0.1)
+    control_hz: float = bounded(50.0, 1.0, 1000.0)
+    planning_hz: float = bounded(20.0, 0.1, 1000.0)
+    time_limit_s: float = bounded(120.0, 0.1, 1e5)
+    seed: int = bounded(0, 0, 2**63 - 1)
+
+
+@dataclass(frozen=True)
+class Config:
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    map: MapConfig = field(default_factory=MapConfig)
+    risk: RiskConfig = field(default_factory=RiskConfig)
+    global_planner: GlobalPlannerConfig = field(default_factory=GlobalPlannerConfig)
+    smoothing: SmoothingConfig = field(default_factory=SmoothingConfig)
+    local_planner: LocalPlannerConfig = field(default_factory=LocalPlannerConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    fuzzy: FuzzyConfig = field(default_factory=FuzzyConfig)
+    pso: PsoConfig = field(default_factory=PsoConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+
+
+# --- conversion -------------------------------------------------------------------
+
+
+def _is_section(tp) -> bool:
+    return dataclasses.is_dataclass(tp)
+
+
+def config_to_dict(obj) -> dict[str, Any]:
+    """The tree as plain dicts, lists and numbers (tuples become lists)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = config_to_dict(value)
+        elif isinstance(value, tuple):
+            out[f.name] = list(value)
+        else:
+            out[f.name] = value
+    return out
+
+
+def _coerce(path: str, tp, value, meta) -> Any:
+    """Check one leaf value against its declared type and range; return it typed."""
+    origin = getattr(tp, "__origin__", None)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)) or len(value) != len(tp.__args__):
+            raise InputError(f"config: {path} must be a list of {len(tp.__args__)} numbers, got {value!r}")
+        items = tuple(_coerce(f"{path}[{i}]", t, v, meta) for i, (t, v) in enumerate(zip(tp.__args__, value)))
+        if len(items) == 2 and items[0] > items[1]:
+            raise InputError(f"config: {path} must be [low, high] with low <= high, got {list(items)}")
+        return items
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise InputError(f"config: {path} must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or float(value) != int(value):
+            raise InputError(f"config: {path} must be an integer, got {value!r}")
+        value = int(value)
+    elif tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"config: {path} must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise InputError(f"config: {path} must be finite, got {value}")
+    elif tp is str:
+        if not isinstance(value, str):
+            raise InputError(f"config: {path} must be a string, got {value!r}")
+        return value
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is not None and value < lo or hi is not None and value > hi:
+        raise InputError(f"config: {path} = {value} is out of range [{lo}, {hi}]")
+    return value
+
+
+def _build(cls, data: dict, prefix: str):
+    if not isinstance(data, dict):
+        raise InputError(f"config: [{prefix}] must be a table, got {data!r}")
+    hints = get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            where = f"{prefix}.{key}" if prefix else key
+            raise InputError(f"config: unknown key '{where}'{hint}")
+    kwargs = {}
+    for name, f in known.items():
+        if name not in data:
+            continue
+        path = f"{prefix}.{name}" if prefix else name
+        tp = hints[name]
+        if _is_section(tp):
+            kwargs[name] = _build(tp, data[name], path)
+        else:
+            kwargs[name] = _coerce(path, tp, data[name], f.metadata)
+    return cls(**kwargs)
+
+
+def config_from_dict(data: dict) -> Config:
+    """A validated Config from nested dicts; missing keys take their defaults."""
+    return _build(Config, data, "")
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Read a TOML config file; ``None`` gives the defaults."""
+    if path is None:
+        return Config()
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"config file not found: {path}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read config file {path}: {exc.strerror}") from None
+    return parse_toml(text, source=str(path))
+
+
+def parse_toml(text: str, source: str = "config") -> Config:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML: {exc}") from None
+    return config_from_dict(data)
+
+
+def to_toml(cfg: Config) -> str:
+    return tomli_w.dumps(config_to_dict(cfg))
+
+
+def with_value(cfg: Config, dotted: str, value) -> Config:
+    """A validated copy of ``cfg`` with one leaf (``"section.key"``) replaced."""
+    data = config_to_dict(cfg)
+    node = data
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            raise InputError(f"config: unknown section '{part}' in '{dotted}'")
+        node = node[part]
+    if parts[-1] not in node:
+        raise InputError(f"config: unknown key '{dotted}'")
+    node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+    return config_from_dict(data)
+
+
+def get_value(cfg: Config, dotted: str):
+    node = cfg
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def field_bounds(dotted: str) -> tuple[float | None, float | None, str]:
+    """The declared (lo, hi, doc) of a leaf, for building sliders."""
+    cls = Config
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        cls = get_type_hints(cls)[part]
+    f = {f.name: f for f in dataclasses.fields(cls)}[parts[-1]]
+    return f.metadata.get("lo"), f.metadata.get("hi"), f.metadata.get("doc", "")

@@ -1,0 +1,1 @@
+"""Pure algorithms on numpy arrays. Imports nothing of sim or ui."""

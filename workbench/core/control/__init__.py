@@ -1,0 +1,1 @@
+"""Trajectory-tracking controllers behind one protocol."""

@@ -1,0 +1,1 @@
+"""Global planners behind one protocol: plan(problem, config, rng) -> PlanResult."""

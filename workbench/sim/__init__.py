@@ -1,0 +1,1 @@
+"""pymunk world, robot, movers, episodes in sim time."""
