@@ -1,0 +1,187 @@
+"""`workbench bench planning`: the experiment of section 4.1 (Table 4, Fig. 5).
+
+Each trial is one random map (density d, seed s) on which every requested planner and
+the any-angle reference run, so all planners see exactly the same maps, limits and
+validity check. Metrics come from the one planning pipeline (`core.planning.solve`).
+Outputs in ``--out``: ``planning_trials.csv`` (every planner on every map),
+``planning_summary.md`` (a table per density) and ``planning_success.png`` (Fig. 5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from workbench.bench.report import line_plot, markdown_table, nanmedian, nanmean, percent, write_csv
+from workbench.bench.runner import run_trials
+from workbench.config import Config, load_config
+from workbench.errors import InputError
+
+DEFAULT_PLANNERS = "ipc,rrtstar,hybrid-astar,dwa"
+REFERENCE_PLANNER = "theta-star"  # any-angle shortest-length reference
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--densities", default="15,20,25,30,35", help="obstacle densities in percent (default 15,20,25,30,35)")
+    p.add_argument("--trials", type=int, default=30, help="maps per density (default 30)")
+    p.add_argument("--planners", default=DEFAULT_PLANNERS, help=f"comma-separated (default {DEFAULT_PLANNERS})")
+    p.add_argument("--seed", type=int, default=0, help="base seed of maps and planners (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--out", default="out/bench-planning", help="output directory")
+    p.add_argument("--config", help="config file")
+
+
+def parse_densities(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--densities must be comma-separated percentages, got '{text}'") from None
+    if not values or any(not (0 < v <= 60) for v in values):
+        raise InputError(f"--densities must be percentages in (0, 60], got '{text}'")
+    return values
+
+
+def available_planners() -> list[str]:
+    from workbench.core.planners import planner_names
+
+    return list(planner_names())
+
+
+def plan_trial(spec: dict) -> list[dict]:
+    """Run every planner of ``spec`` on one random map; one row per planner."""
+    from workbench.config import config_from_dict
+    from workbench.core.fields import static_fields
+    from workbench.core.mapgen import random_density_map
+    from workbench.core.planners.base import PlanProblem
+    from workbench.core.planning import solve
+    from workbench.core.reachability import reachable
+
+    config = config_from_dict(spec["config"])
+    density, map_seed = spec["density"], spec["map_seed"]
+    grid = random_density_map(density / 100.0, seed=map_seed)
+    fields = static_fields(grid, config)
+    start, goal = tuple(spec["start"]), tuple(spec["goal"])
+    solvable = bool(reachable(fields, start, goal))
+    problem = PlanProblem(fields=fields, start_xy=start, goal_xy=goal)
+    ref = solve(problem, REFERENCE_PLANNER, config, np.random.default_rng(map_seed)) if solvable else None
+    ref_length = ref.stats.get("path_length_m", float("nan")) if ref is not None and ref.success else float("nan")
+    rows = []
+    for k, name in enumerate(spec["planners"]):
+        rng = np.random.default_rng([spec["seed"], map_seed, k])
+        result = solve(problem, name, config, rng)
+        length = result.stats.get("path_length_m", float("nan")) if result.success else float("nan")
+        rows.append(
+            {
+                "planner": name,
+                "density_pct": density,
+                "map_seed": map_seed,
+                "solvable": solvable,
+                "success": bool(result.success),
+                "planning_time_s": result.planning_time_s,
+                "path_length_m": length,
+                "reference_length_m": ref_length,
+                "length_ratio": length / ref_length if np.isfinite(ref_length) else float("nan"),
+                "min_clearance_m": result.stats.get("min_clearance_m", float("nan")) if result.success else float("nan"),
+                "curvature_change_rate": result.stats.get("curvature_change_rate", float("nan")) if result.success else float("nan"),
+                "reason": result.reason,
+            }
+        )
+    return rows
+
+
+def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> str:
+    """Markdown: one table per density, one line per planner (the paper's 4.1 metrics)."""
+    headers = ["planner", "success % (all)", "success % (solvable)", "median time s", "mean time s",
+               "mean length m", "length / any-angle", "mean min clearance m", "mean curvature change rate"]
+    out = []
+    for d in densities:
+        table = []
+        for name in planners:
+            mine = [r for r in rows if r["planner"] == name and r["density_pct"] == d]
+            solvable = [r for r in mine if r["solvable"]]
+            ok = [r for r in mine if r["success"]]
+            table.append([
+                name,
+                percent(r["success"] for r in mine),
+                percent(r["success"] for r in solvable),
+                nanmedian(r["planning_time_s"] for r in mine),
+                nanmean(r["planning_time_s"] for r in mine),
+                nanmean(r["path_length_m"] for r in ok),
+                nanmedian(r["length_ratio"] for r in ok),
+                nanmean(r["min_clearance_m"] for r in ok),
+                nanmean(r["curvature_change_rate"] for r in ok),
+            ])
+        n_maps = len({r["map_seed"] for r in rows if r["density_pct"] == d})
+        n_solvable = len({r["map_seed"] for r in rows if r["density_pct"] == d and r["solvable"]})
+        out.append(f"### density {d:g}% ({n_maps} maps, {n_solvable} solvable)\n\n" + markdown_table(headers, table))
+    out.append(ratio_table(rows, planners, densities))
+    return "\n".join(out)
+
+
+def ratio_table(rows: list[dict], planners: list[str], densities: list[float]) -> str:
+    """ipc against each other planner, on the maps both solved: time and length ratios."""
+    if "ipc" not in planners:
+        return ""
+    headers = ["density %", "vs", "maps both solved", "median time ratio (ipc / other)", "median length ratio (ipc / other)"]
+    table = []
+    for d in densities:
+        ipc = {r["map_seed"]: r for r in rows if r["planner"] == "ipc" and r["density_pct"] == d and r["success"]}
+        for name in planners:
+            if name == "ipc":
+                continue
+            other = {r["map_seed"]: r for r in rows if r["planner"] == name and r["density_pct"] == d and r["success"]}
+            both = sorted(set(ipc) & set(other))
+            table.append([
+                d, name, len(both),
+                nanmedian(ipc[s]["planning_time_s"] / other[s]["planning_time_s"] for s in both),
+                nanmedian(ipc[s]["path_length_m"] / other[s]["path_length_m"] for s in both),
+            ])
+    return "### ipc against the others (same maps)\n\n" + markdown_table(headers, table)
+
+
+def main(args) -> int:
+    config: Config = load_config(args.config)
+    densities = parse_densities(args.densities)
+    planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    known = available_planners()
+    unknown = [p for p in planners if p not in known]
+    if unknown:
+        raise InputError(f"unknown planner(s) {', '.join(unknown)}; valid: {', '.join(known)}")
+    if args.trials < 1:
+        raise InputError("--trials must be at least 1")
+    from workbench.config import config_to_dict
+
+    specs = [
+        {
+            "density": d,
+            "map_seed": args.seed * 100_003 + int(round(d * 1000)) + t,
+            "seed": args.seed,
+            "planners": planners,
+            "config": config_to_dict(config),
+            "start": (2.0, 2.0),
+            "goal": (55.0, 54.0),
+        }
+        for d in densities
+        for t in range(args.trials)
+    ]
+    nested = run_trials(plan_trial, specs, workers=args.workers, desc="bench planning")
+    rows = [row for group in nested for row in group]
+    out = Path(args.out)
+    write_csv(out / "planning_trials.csv", rows)
+    summary = summarize(rows, planners, densities)
+    (out / "planning_summary.md").parent.mkdir(parents=True, exist_ok=True)
+    from workbench.fileio import write_text_atomic
+
+    write_text_atomic(out / "planning_summary.md", "# Planning benchmark (section 4.1)\n\n" + summary)
+    series = {
+        name: (densities, [percent(r["success"] for r in rows if r["planner"] == name and r["density_pct"] == d and r["solvable"]) for d in densities])
+        for name in planners
+    }
+    line_plot(out / "planning_success.png", series, "obstacle density (%)", "success rate on solvable maps (%)",
+              "Planning success against density (Fig. 5)")
+    sys.stdout.write(summary)
+    print(f"wrote {out}/planning_trials.csv, planning_summary.md, planning_success.png", file=sys.stderr)
+    return 0
