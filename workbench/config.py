@@ -167,6 +167,32 @@ class SimConfig:
 
 
 @dataclass(frozen=True)
+class DisturbanceConfig:
+    """Simulated disturbances (workbench.sim only); ``enabled = false`` turns all off at once.
+
+    Off means: sensed state == true state, no pulses, adhesion 1 everywhere. The defaults
+    are moderate: on a straight line the robot still tracks within a few centimetres.
+    """
+
+    enabled: bool = bounded(True, doc="master switch; false = exact sensing, no pulses, full grip")
+    adhesion_default: float = bounded(1.0, 0.01, 1.0, "traction scale outside the regions (1 = grip mu*m*g)")
+    adhesion_regions: str = bounded(
+        "", doc="rectangles of other grip, 'xmin ymin xmax ymax factor; ...' in world metres"
+    )
+    pulse_rate_hz: float = bounded(0.1, 0.0, 100.0, "mean rate of lateral force pulses (Poisson process)")
+    pulse_force_n: tuple[float, float] = bounded(
+        (250.0, 400.0), 0.0, 1e5, "pulse magnitude range; slides the robot only above its grip mu*m*g"
+    )
+    pulse_duration_s: tuple[float, float] = bounded((0.05, 0.15), 0.0, 10.0, "pulse duration range")
+    pose_noise_xy_m: float = bounded(0.005, 0.0, 1.0, "std-dev of Gaussian noise on sensed x and y")
+    pose_noise_psi_rad: float = bounded(0.005, 0.0, 1.0, "std-dev of Gaussian noise on sensed heading")
+    velocity_noise_mps: float = bounded(0.01, 0.0, 1.0, "std-dev of noise on sensed linear velocity")
+    yaw_rate_noise_radps: float = bounded(0.01, 0.0, 1.0, "std-dev of noise on sensed angular velocity")
+    sensor_latency_s: float = bounded(0.02, 0.0, 1.0, "age of the sensed state when the controller gets it")
+    sampling_jitter_s: float = bounded(0.005, 0.0, 0.5, "extra random sample age, uniform in [0, jitter]")
+
+
+@dataclass(frozen=True)
 class Config:
     robot: RobotConfig = field(default_factory=RobotConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -178,6 +204,7 @@ class Config:
     fuzzy: FuzzyConfig = field(default_factory=FuzzyConfig)
     pso: PsoConfig = field(default_factory=PsoConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
 
 
 # --- conversion -------------------------------------------------------------------
