@@ -193,6 +193,34 @@ class DisturbanceConfig:
 
 
 @dataclass(frozen=True)
+class SupervisorConfig:
+    """Fig. 4 rolling loop and eq. 12: replanning triggers, local reconstruction, global replans.
+
+    Distances are from the robot's centre (the reference) to the obstacle surface, as
+    the clearance field measures them. eq. 12's Q and R are the tracker's q1..q3, r1, r2.
+    """
+
+    lookahead_m: float = bounded(4.0, 0.5, 100.0, "triggers inspect the reference this far ahead of the robot")
+    gap_narrowing_m: float = bounded(0.1, 0.0, 10.0, "clearance ahead falling this much below the planned one triggers")
+    mover_safety_m: float = bounded(0.45, 0.0, 10.0, "predicted mover surface closer than this to the robot's path triggers (Table 3)")
+    tracking_error_trigger_m: float = bounded(0.35, 0.01, 10.0, "predicted tracking error above this triggers a rejoin")
+    rejoin_ahead_m: float = bounded(1.5, 0.1, 50.0, "a local reconstruction rejoins the main path this far past the blockage")
+    local_window_margin_m: float = bounded(2.0, 0.2, 50.0, "margin of the local planning window around the blocked section")
+    local_candidates: int = bounded(3, 1, 20, "candidate reconnections compared by eq. 12")
+    failures_before_global: int = bounded(3, 1, 100, "failed local corrections before a global replan")
+    replan_cooldown_s: float = bounded(0.5, 0.0, 60.0, "least sim time between two replans of the same trigger")
+    xi: float = bounded(1.0, 0.0, 1e6, "eq. 12 weight of the predicted tracking error")
+    nu: float = bounded(0.1, 0.0, 1e6, "eq. 12 weight of the control increments")
+    prediction_steps: int = bounded(20, 1, 1000, "eq. 12 prediction steps N_p")
+    prediction_dt_s: float = bounded(0.1, 0.01, 1.0, "eq. 12 prediction step length")
+    sensor_range_m: float = bounded(20.0, 0.5, 1000.0, "range at which movers and new obstacles are perceived (LiDAR, Table 5)")
+    goal_tolerance_m: float = bounded(0.3, 0.01, 10.0, "the goal counts as reached within this distance")
+    stop_margin_m: float = bounded(0.15, 0.0, 5.0, "collision monitor: stop when the next 1 s of motion comes this close to an obstacle")
+    recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")
+    recovery_hold_s: float = bounded(1.0, 0.0, 60.0, "... for this long")
+
+
+@dataclass(frozen=True)
 class Config:
     robot: RobotConfig = field(default_factory=RobotConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -205,6 +233,7 @@ class Config:
     pso: PsoConfig = field(default_factory=PsoConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
 
 
 # --- conversion -------------------------------------------------------------------
