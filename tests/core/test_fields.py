@@ -1,0 +1,68 @@
+import numpy as np
+
+from workbench.config import Config
+from workbench.core.fields import Mover, dynamic_risk, risk_field, static_fields
+from workbench.core.grid import OccupancyGrid
+
+
+def random_grid(seed=0, n=200, boxes=120):
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n, n), bool)
+    for _ in range(boxes):
+        x, y = rng.integers(0, n, 2)
+        w, h = rng.integers(5, 30, 2)
+        occ[y : y + h, x : x + w] = True
+    return OccupancyGrid(occ, 0.1)
+
+
+def test_clearance_and_inflation():
+    occ = np.zeros((50, 50), bool)
+    occ[25, 25] = True
+    f = static_fields(OccupancyGrid(occ, 0.1), Config())
+    assert f.clearance_m[25, 25] == 0
+    assert np.isclose(f.clearance_m[25, 30], 0.5)
+    assert f.inflated[25, 28] and not f.inflated[25, 29]  # 0.3 m inside, 0.4 m outside 0.35 m
+    assert f.occupancy_risk[25, 25] == 1.0 and f.occupancy_risk[0, 0] < 0.01
+
+
+def test_narrow_passage_costs_more_than_open_space():
+    occ = np.zeros((100, 100), bool)
+    occ[40:60, :45] = True
+    occ[40:60, 56:] = True  # a 1.1 m gap between x = 4.5 m and 5.6 m
+    f = static_fields(OccupancyGrid(occ, 0.1), Config())
+    assert f.passage_risk[50, 50] > 0.1
+    assert f.passage_risk[10, 50] == 0.0
+
+
+def test_local_update_equals_full_recompute():
+    grid, cfg = random_grid(), Config()
+    before = static_fields(grid, cfg)
+    rows, cols = np.mgrid[90:96, 120:124]
+    rows, cols = rows.ravel(), cols.ravel()
+    for value in (True, False):
+        painted = grid.with_cells(rows, cols, value)
+        local = before.updated(painted, rows, cols, cfg)
+        full = static_fields(painted, cfg)
+        for name in ("inflated", "clearance_m", "occupancy_risk", "passage_risk"):
+            np.testing.assert_array_equal(getattr(local, name), getattr(full, name), err_msg=name)
+
+
+def test_dynamic_risk_follows_predicted_motion():
+    grid = OccupancyGrid(np.zeros((100, 200), bool), 0.1)
+    cfg = Config().risk
+    d = dynamic_risk(grid, [Mover((5.0, 5.0), (1.0, 0.0))], cfg)
+    ahead, behind = d[50, 65], d[50, 35]  # 1.5 m ahead and behind
+    assert d.max() <= 1.0 and ahead > 0.3 and ahead > 5 * behind
+
+
+def test_risk_field_weights():
+    grid = random_grid(1, n=80, boxes=20)
+    f = static_fields(grid, Config())
+    movers = [Mover((4.0, 4.0), (0.5, 0.5))]
+    base = Config().risk
+    from dataclasses import replace
+
+    phi = risk_field(f, movers, base)
+    no_dyn = risk_field(f, movers, replace(base, lambda2=0.0))
+    expected = base.lambda2 * dynamic_risk(grid, movers, base)
+    np.testing.assert_allclose(phi - no_dyn, expected)

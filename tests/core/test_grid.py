@@ -1,0 +1,35 @@
+import numpy as np
+import pytest
+
+from workbench.core.grid import OccupancyGrid
+from workbench.errors import InputError
+
+
+def test_world_cell_round_trip():
+    g = OccupancyGrid(np.zeros((30, 40), bool), 0.1, (-1.0, 2.0))
+    cells = np.array([[0, 0], [39, 29], [10, 5]])
+    np.testing.assert_array_equal(g.world_to_cell(g.cell_to_world(cells)), cells)
+    assert g.bounds_m == pytest.approx((-1.0, 2.0, 3.0, 5.0))
+
+
+def test_lookup_and_off_map_is_occupied():
+    occ = np.zeros((10, 10), bool)
+    occ[2, 7] = True  # row = y index, col = x index
+    g = OccupancyGrid(occ, 1.0)
+    assert g.is_occupied([7.5, 2.5]) and not g.is_occupied([2.5, 7.5])
+    assert g.is_occupied([-0.5, 3.0]) and g.is_occupied([3.0, 10.5])
+
+
+def test_bad_grids_are_input_errors():
+    with pytest.raises(InputError, match="resolution"):
+        OccupancyGrid(np.zeros((3, 3), bool), 0.0)
+    with pytest.raises(InputError, match="2-D"):
+        OccupancyGrid(np.zeros(3, bool), 0.1)
+
+
+def test_inflated_and_painting_copy():
+    g = OccupancyGrid(np.zeros((20, 20), bool), 0.1)
+    p = g.with_cells(np.array([10]), np.array([10]), True)
+    assert not g.occupied.any() and p.occupied[10, 10]
+    inf = p.inflated(0.2)
+    assert inf.occupied[10, 12] and not inf.occupied[10, 13]
