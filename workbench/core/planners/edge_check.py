@@ -1,0 +1,69 @@
+"""Validity checks of points, segments and polylines against the inflated grid, for the baselines.
+
+Every baseline uses the rule the ipc planner and the final validation use
+(:mod:`workbench.core.plan_metrics`): a point is valid when it lies on the map outside the
+inflated obstacles; a segment is valid when samples at most half a cell apart along it
+are all valid. ``FreeSpace`` builds the padded look-up table once per plan so the hot
+loops pay only the index arithmetic::
+
+    free = FreeSpace(problem.fields)
+    ok = free.segments(a_xy, b_xy)        # (N,) bool for N segments in one look-up
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.core.fields import StaticFields
+from workbench.core.plan_metrics import RasterSampler, edge_samples
+
+
+class FreeSpace:
+    """Point and segment validity against ``fields.inflated`` (off-map counts as blocked)."""
+
+    def __init__(self, fields: StaticFields):
+        self.fields = fields
+        self.spacing_m = 0.5 * fields.grid.resolution_m
+        self._blocked = RasterSampler(fields.grid, fields.inflated, outside=True)
+
+    def points(self, xy) -> np.ndarray:
+        """(...) bool: points (..., 2) on the map and off the inflated obstacles."""
+        return ~self._blocked(xy).astype(bool)
+
+    def segments(self, a_xy, b_xy) -> np.ndarray:
+        """(N,) bool: segment a[i] -> b[i] free at half-cell sampling; all in one look-up."""
+        a = np.asarray(a_xy, dtype=float).reshape(-1, 2)
+        b = np.broadcast_to(np.asarray(b_xy, dtype=float).reshape(-1, 2), a.shape)
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        pts, _, offsets, _ = edge_samples(a, b, self.spacing_m)
+        blocked = self._blocked(pts).astype(np.int64)
+        return np.add.reduceat(blocked, offsets) == 0
+
+    def polyline(self, xy) -> bool:
+        """True when every segment of the polyline (N, 2) is free."""
+        p = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if len(p) == 1:
+            return bool(self.points(p).all())
+        return bool(self.segments(p[:-1], p[1:]).all())
+
+
+def path_length_m(xy) -> float:
+    """Sum of segment lengths of an (N, 2) polyline."""
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(p) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+
+def endpoint_problem(free: FreeSpace, start_xy, goal_xy) -> str:
+    """A one-line reason when start or goal is unusable, else ''."""
+    ends = np.array([start_xy, goal_xy], dtype=float)
+    if not np.all(np.isfinite(ends)):
+        return "start or goal is not finite"
+    ok = free.points(ends)
+    if not ok[0]:
+        return "start is off the map or inside an inflated obstacle"
+    if not ok[1]:
+        return "goal is off the map or inside an inflated obstacle"
+    return ""
