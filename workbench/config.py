@@ -96,6 +96,8 @@ class SmoothingConfig:
     sample_spacing_m: float = bounded(0.05, 0.005, 5.0, "arc-length spacing of reference samples")
     a_lat_max_mps2: float = bounded(0.8, 0.01, 50.0, "lateral acceleration limit of the profile")
     max_repair_rounds: int = bounded(8, 0, 100, "rounds of corner-cut repair")
+    max_corner_radius_m: float = bounded(1.5, 0.01, 50.0, "largest control-point offset used to round a corner")
+    repair_shrink: float = bounded(0.4, 0.01, 0.99, "factor applied to a colliding corner's offset per repair round")
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,10 @@ class TrackerConfig:
     q3: float = bounded(1.0, 0.0, 1e6, "eq. 4 weight of e_v^2")
     r1: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(delta)^2")
     r2: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(a)^2")
+    observer_limit: float = bounded(0.05, 0.0, 10.0, "cap on |d_hat| per channel, in error units per control period")
+    jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
+    jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
+    lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
 
 
 @dataclass(frozen=True)
@@ -142,6 +148,8 @@ class FuzzyConfig:
     lambda_y: float = bounded(0.05, 0.0, 10.0)
     lambda_psi: float = bounded(0.05, 0.0, 10.0)
     lambda_v: float = bounded(0.02, 0.0, 10.0)
+    gain_leak: float = bounded(0.02, 0.0, 1.0, "fraction of K - K_nominal removed per period (keeps K_tilde of eq. 7 bounded)")
+    rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
 
 
 @dataclass(frozen=True)
@@ -221,6 +229,46 @@ class SupervisorConfig:
 
 
 @dataclass(frozen=True)
+class PidConfig:
+    """PID baseline on lateral and heading error (plus a PI speed loop), tuned by the same PSO."""
+
+    kp_y: float = bounded(1.5, 0.0, 100.0, "lateral proportional gain, rad/s per m")
+    ki_y: float = bounded(0.2, 0.0, 100.0, "lateral integral gain, rad/s per m s")
+    kd_y: float = bounded(0.3, 0.0, 100.0, "lateral derivative gain, rad/s per m/s")
+    kp_psi: float = bounded(2.0, 0.0, 100.0, "heading proportional gain, rad/s per rad")
+    kd_psi: float = bounded(0.05, 0.0, 100.0, "heading derivative gain, rad/s per rad/s")
+    kp_v: float = bounded(1.0, 0.0, 100.0, "speed proportional gain")
+    ki_v: float = bounded(0.2, 0.0, 100.0, "speed integral gain, 1/s")
+    kp_y_range: tuple[float, float] = bounded((0.2, 3.5), 0.0, 100.0)
+    ki_y_range: tuple[float, float] = bounded((0.0, 1.5), 0.0, 100.0)
+    kd_y_range: tuple[float, float] = bounded((0.0, 1.5), 0.0, 100.0)
+    kp_psi_range: tuple[float, float] = bounded((0.5, 4.5), 0.0, 100.0)
+    kd_psi_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 100.0)
+    kp_v_range: tuple[float, float] = bounded((0.1, 2.5), 0.0, 100.0)
+    ki_v_range: tuple[float, float] = bounded((0.0, 1.5), 0.0, 100.0)
+    integral_limit: float = bounded(0.5, 0.0, 100.0, "anti-windup clamp of each integrator (error x s)")
+    derivative_filter_s: float = bounded(0.05, 0.0, 10.0, "low-pass time constant of the derivative terms")
+    curvature_feedforward: bool = bounded(False, doc="add w_ff = v_ref*kappa_ref (off: the classical PID baseline)")
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Linear MPC on the linearised unicycle error model, one OSQP QP per control period."""
+
+    horizon: int = bounded(20, 2, 200, "prediction steps at the control period")
+    q_y: float = bounded(10.0, 0.0, 1e6, "stage weight of e_y^2")
+    q_psi: float = bounded(2.0, 0.0, 1e6, "stage weight of e_psi^2")
+    q_v: float = bounded(1.0, 0.0, 1e6, "stage weight of e_v^2")
+    r_w: float = bounded(0.05, 0.0, 1e6, "weight of the angular-rate correction^2")
+    r_v: float = bounded(0.05, 0.0, 1e6, "weight of the speed correction^2")
+    rd_w: float = bounded(0.5, 0.0, 1e6, "weight of the angular-rate increment^2 per step")
+    rd_v: float = bounded(0.5, 0.0, 1e6, "weight of the speed increment^2 per step")
+    terminal_factor: float = bounded(5.0, 0.0, 1e6, "terminal state weight = factor x stage weight")
+    max_iter: int = bounded(200, 10, 100000, "OSQP iteration cap (keeps the 50 Hz budget)")
+    eps: float = bounded(1e-3, 1e-8, 1.0, "OSQP absolute and relative tolerance")
+
+
+@dataclass(frozen=True)
 class Config:
     robot: RobotConfig = field(default_factory=RobotConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -234,6 +282,8 @@ class Config:
     sim: SimConfig = field(default_factory=SimConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    pid: PidConfig = field(default_factory=PidConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
 
 
 # --- conversion -------------------------------------------------------------------
