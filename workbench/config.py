@@ -113,6 +113,8 @@ class LocalPlannerConfig:
     v_samples: int = bounded(7, 1, 101, "Table 3")
     w_samples: int = bounded(9, 1, 101, "Table 3")
     min_safety_m: float = bounded(0.45, 0.0, 10.0, "Table 3")
+    clearance_cap_m: float = bounded(1.5, 0.01, 100.0, "clearance beyond this scores the same in D (no weaving away from far obstacles)")
+    lookahead_m: float = bounded(2.0, 0.0, 100.0, "distance ahead on the reference of the heading target H")
 
 
 @dataclass(frozen=True)
@@ -269,6 +271,39 @@ class MpcConfig:
 
 
 @dataclass(frozen=True)
+class RrtStarConfig:
+    """Baseline RRT* (uniform sampling, length cost); tree limits come from [global_planner]."""
+
+    continue_after_solution: bool = bounded(True, doc="keep refining until the node cap or budget (anytime RRT*)")
+    kdtree_batch: int = bounded(64, 1, 100000, "nodes added between KD-tree rebuilds (newer ones are scanned)")
+
+
+@dataclass(frozen=True)
+class HybridAStarConfig:
+    """Baseline Hybrid A* (Dolgov et al.): forward arcs at the minimum turning radius v_max/w_max."""
+
+    heading_bins: int = bounded(72, 4, 720, "discrete headings of the search lattice")
+    cell_m: float = bounded(0.3, 0.01, 10.0, "xy cell of the search lattice (closed set)")
+    step_m: float = bounded(0.6, 0.01, 10.0, "arc length of one motion primitive")
+    curvature_levels: int = bounded(3, 3, 21, "odd number of curvatures from -1/r to 1/r (3: left, straight, right)")
+    turn_penalty: float = bounded(0.05, 0.0, 10.0, "extra cost per metre driven at full curvature")
+    heuristic_weight: float = bounded(1.0, 1.0, 10.0, "weight of the heuristic (1: plain A*)")
+    analytic_every_m: float = bounded(5.0, 0.1, 1000.0, "try the Dubins shot every 1 + h/this expansions")
+    goal_headings: int = bounded(16, 1, 360, "candidate final headings (the goal heading is free)")
+    start_headings: int = bounded(16, 1, 360, "start headings seeded when the problem leaves it free")
+
+
+@dataclass(frozen=True)
+class DwaConfig:
+    """DWA-only navigation as a global baseline: the local planner driven in a kinematic sim."""
+
+    period_s: float = bounded(0.05, 0.001, 1.0, "planning period (Table 4)")
+    stuck_window_s: float = bounded(10.0, 0.1, 1000.0, "fail when the goal distance did not shrink ...")
+    stuck_progress_m: float = bounded(0.5, 0.0, 100.0, "... by this much within the window")
+    max_sim_time_s: float = bounded(600.0, 1.0, 1e5, "sim-time cap of one run")
+
+
+@dataclass(frozen=True)
 class Config:
     robot: RobotConfig = field(default_factory=RobotConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -284,6 +319,9 @@ class Config:
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
     pid: PidConfig = field(default_factory=PidConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
+    rrtstar: RrtStarConfig = field(default_factory=RrtStarConfig)
+    hybrid_astar: HybridAStarConfig = field(default_factory=HybridAStarConfig)
+    dwa: DwaConfig = field(default_factory=DwaConfig)
 
 
 # --- conversion -------------------------------------------------------------------
