@@ -1,0 +1,208 @@
+"""The browser workbench: a viser server, one session, and the frame pump between them.
+
+    app = WorkbenchApp(session, host="127.0.0.1", port=8080).start()
+    print(app.url)          # the port actually bound (viser moves on if it is busy)
+    ...
+    app.stop()
+
+The frame pump is one thread: it takes the session's newest frame (dropping any it
+missed), draws it through :class:`~workbench.ui.layers.SceneLayers`, and refreshes the
+plots and readouts at lower rates. Its own CPU time is measured (``pump.stats()``) so
+the UI's share of a core can be reported.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from workbench.ui.editing import attach_editing
+from workbench.ui.layers import SceneLayers
+from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
+from workbench.ui.replay import attach_replay
+from workbench.ui.session import Session
+
+PUMP_HZ = 30.0
+PLOTS_HZ = 5.0
+READOUT_HZ = 2.0
+
+
+def episode_grid(episode):
+    """The episode's current occupancy grid (an immutable object it replaces on edits)."""
+    for name in ("grid", "occupancy_grid"):
+        grid = getattr(episode, name, None)
+        if grid is not None:
+            return grid() if callable(grid) else grid
+    fields = episode_fields(episode)
+    return None if fields is None else fields.grid
+
+
+def episode_fields(episode):
+    """The episode's current StaticFields, if it exposes them."""
+    for name in ("fields", "static_fields"):
+        fields = getattr(episode, name, None)
+        if fields is not None:
+            return fields() if callable(fields) else fields
+    return None
+
+
+def top_down_camera(bounds_m, fov_rad: float = np.deg2rad(75.0)):
+    """(position, look_at) of a camera straight above the map centre that sees all of it."""
+    xmin, ymin, xmax, ymax = bounds_m
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    half = max(xmax - xmin, ymax - ymin) / 2
+    height = 1.2 * half / np.tan(fov_rad / 2)
+    # Aim a little right of the centre: the control panel covers the right of the page.
+    cx += 0.18 * (xmax - xmin)
+    # A hair south of the centre: exactly overhead the orbit controls have no "up".
+    return (cx, cy - 1e-3 * height, height), (cx, cy, 0.0)
+
+
+class FramePump:
+    """Draws the newest frame at up to ``PUMP_HZ``; never blocks the sim thread."""
+
+    def __init__(self, app: "WorkbenchApp"):
+        self.app = app
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.drawn = 0
+        self.draw_errors = 0
+        self._last_seq = -1
+        self._cpu_s = 0.0
+        self._started_wall = time.monotonic()
+        self._window = []  # (wall, drawn, cpu) samples for rates
+
+    def start(self) -> None:
+        self._started_wall = time.monotonic()
+        self._thread = threading.Thread(target=self._run, name="workbench-pump", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    def stats(self) -> dict:
+        """Frames drawn per second and the pump thread's share of one core, since start."""
+        wall = max(time.monotonic() - self._started_wall, 1e-9)
+        return {"updates_per_s": self.drawn / wall, "ui_cpu_fraction": self._cpu_s / wall, "drawn": self.drawn}
+
+    def reset_stats(self) -> None:
+        self.drawn = 0
+        self._cpu_s = 0.0
+        self._started_wall = time.monotonic()
+
+    def _run(self) -> None:
+        period = 1.0 / PUMP_HZ
+        next_plots = next_readout = 0.0
+        while not self._stop.is_set():
+            t0 = time.monotonic()
+            c0 = time.thread_time()
+            try:
+                now = time.monotonic()
+                seq, frame = self.app.session.latest()
+                if seq != self._last_seq:
+                    self._last_seq = seq
+                    self.app.draw(frame, now)
+                    self.drawn += 1
+                    self.app.panels.update_plots(frame)
+                if now >= next_plots:
+                    self.app.panels.redraw_plots()
+                    next_plots = now + 1.0 / PLOTS_HZ
+                if now >= next_readout:
+                    self.app.panels.update_readouts(frame)
+                    next_readout = now + 1.0 / READOUT_HZ
+                for notice in self.app.session.pop_notices():
+                    self.app.broadcast_notice(notice.title, notice.body, notice.error)
+            except Exception as exc:  # a drawing bug must not stop the pump
+                self.draw_errors += 1
+                if self.draw_errors <= 5:
+                    notify_error(self.app.server, None, exc)
+            self._cpu_s += time.thread_time() - c0
+            delay = period - (time.monotonic() - t0)
+            if delay > 0:
+                self._stop.wait(delay)
+
+
+class WorkbenchApp:
+    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None):
+        self.session = session
+        self.host = host
+        self.requested_port = port
+        self.maps_dir = maps_dir if maps_dir is not None else Path("maps")
+        self.tuner = tuner if tuner is not None else PsoTuner()
+        self.server = None
+        self.pump = FramePump(self)
+        self._camera_bounds = None
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        return f"http://{host}:{self.port}"
+
+    def start(self) -> "WorkbenchApp":
+        import viser
+
+        self.server = viser.ViserServer(host=self.host, port=self.requested_port, verbose=False)
+        self.server.gui.configure_theme(control_width="large", show_share_button=False)
+        cfg = self.session.config
+        self.layers = SceneLayers(self.server.scene, v_max_mps=cfg.robot.v_max_mps)
+        self.panels = Panels(
+            self.server, self.session, self.layers, self.maps_dir, self.current_grid, tuner=self.tuner
+        )
+        self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
+        self.replay = attach_replay(self.server, self.session, self.layers, self.guard)
+        self._place_camera()
+        self.server.on_client_connect(self._on_connect)
+        self.session.start()
+        self.pump.start()
+        return self
+
+    def stop(self) -> None:
+        self.pump.stop()
+        self.session.close()
+        if self.server is not None:
+            self.server.stop()
+
+    def guard(self, fn):
+        return guarded(self.server, fn)
+
+    def current_grid(self):
+        return episode_grid(self.session.episode)
+
+    def draw(self, frame, now_s: float) -> None:
+        if self.replay.active:
+            return  # the replay owns the scene while it is open
+        grid = self.current_grid()
+        with self.server.atomic():
+            self.layers.draw(frame, grid, episode_fields(self.session.episode), self.session.config.risk, now_s)
+        if grid is not None and grid.bounds_m != self._camera_bounds:
+            self._place_camera()
+
+    def broadcast_notice(self, title: str, body: str, error: bool = True) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification(title, body, color="red" if error else "blue", auto_close_seconds=8.0)
+
+    def _place_camera(self) -> None:
+        grid = self.current_grid()
+        if grid is None:
+            return
+        self._camera_bounds = grid.bounds_m
+        position, look_at = top_down_camera(grid.bounds_m)
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        self.server.initial_camera.far = 10.0 * position[2] + 100.0
+
+    def _on_connect(self, client) -> None:
+        grid = self.current_grid()
+        if grid is not None:
+            position, look_at = top_down_camera(grid.bounds_m)
+            client.camera.position = position
+            client.camera.look_at = look_at

@@ -1,0 +1,429 @@
+"""The side panels: sim transport, layers, live plots, parameter sliders, metrics, files.
+
+Every control only calls the :class:`~workbench.ui.session.Session` API (which turns it
+into a command for the episode thread); every callback is wrapped by :func:`guarded`,
+so an exception becomes a notification in the page and the server goes on.
+
+Sliders are bound to config paths; their ranges come from ``field_bounds``::
+
+    lo, hi = slider_range("risk.lambda1")     # (0.0, 10.0): declared [0, 100], shown up to 10x default
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import traceback
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from workbench.config import Config, field_bounds, get_value, parse_toml, to_toml
+from workbench.errors import WorkbenchError
+from workbench.ui.session import BUILTIN_SCENARIOS, METHODS, SPEED_MAX, SPEED_MIN
+
+# Sliders, grouped as the panel shows them: folder -> config paths.
+SLIDER_GROUPS: dict[str, tuple[str, ...]] = {
+    "Risk field (eq. 8)": ("risk.lambda1", "risk.lambda2", "risk.lambda3"),
+    "Global planner (eq. 9-10)": (
+        "global_planner.eta",
+        "global_planner.goal_bias",
+        "global_planner.alpha",
+        "global_planner.beta",
+        "global_planner.gamma",
+        "global_planner.zeta",
+    ),
+    "Local planner (eq. 11)": ("local_planner.a", "local_planner.b", "local_planner.c", "local_planner.d"),
+    "Fuzzy scheduler (Table 2)": (
+        "fuzzy.e_scale",
+        "fuzzy.ec_scale",
+        "fuzzy.lambda_y",
+        "fuzzy.lambda_psi",
+        "fuzzy.lambda_v",
+    ),
+    "PSO (eq. 5)": ("pso.particles", "pso.iterations", "pso.inertia", "pso.c1", "pso.c2"),
+}
+SLIDER_PATHS = tuple(p for group in SLIDER_GROUPS.values() for p in group)
+
+PLOT_WINDOW_S = 30.0
+PLOT_SERIES = {
+    "Tracking errors": ("e_y", "e_psi", "e_v"),
+    "Gains K": ("k_y", "k_psi", "k_v"),
+    "Lyapunov V (eq. 7)": ("V",),
+}
+_SERIES_COLORS = ("#d62728", "#1f77b4", "#2ca02c")
+
+METRIC_ROWS = (
+    ("Tracking error (m)", "mean_tracking_error_m"),
+    ("Max lateral error (m)", "max_lateral_error_m"),
+    ("Recovery time (s)", "recovery_time_s"),
+    ("Min clearance (m)", "min_clearance_m"),
+)
+
+
+# --- pure helpers (tested headless) ---------------------------------------------------
+
+
+def slider_range(path: str, defaults: Config | None = None) -> tuple[float, float]:
+    """The slider's (min, max): the declared bounds, the max capped at 10x the default so
+    the useful part is not squeezed into a sliver; typed values outside stay refused by
+    the config's own range check."""
+    lo, hi, _ = field_bounds(path)
+    default = get_value(defaults or Config(), path)
+    lo = 0.0 if lo is None else lo
+    cap = max(10.0 * abs(default), lo + 1.0)
+    hi = cap if hi is None else min(hi, cap)
+    if isinstance(default, int):
+        return int(lo), int(hi)
+    return float(lo), float(hi)
+
+
+def slider_step(path: str) -> float:
+    default = get_value(Config(), path)
+    if isinstance(default, int):
+        return 1
+    return 0.01 if abs(default) >= 0.05 or default == 0 else 0.001
+
+
+class PlotHistory:
+    """The last ``window_s`` of telemetry, one sample per distinct sim time."""
+
+    def __init__(self, keys: tuple[str, ...], window_s: float = PLOT_WINDOW_S, max_samples: int = 4000):
+        self.keys = keys
+        self.window_s = window_s
+        self._t: deque[float] = deque(maxlen=max_samples)
+        self._v: deque[tuple[float, ...]] = deque(maxlen=max_samples)
+
+    def add(self, t_s: float, telemetry: dict) -> None:
+        if self._t and t_s < self._t[-1]:  # time went back: a reset or a new scenario
+            self._t.clear()
+            self._v.clear()
+        if self._t and t_s == self._t[-1]:
+            return
+        self._t.append(float(t_s))
+        self._v.append(tuple(_num(telemetry.get(k)) for k in self.keys))
+        while self._t and self._t[0] < t_s - self.window_s:
+            self._t.popleft()
+            self._v.popleft()
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        t = np.fromiter(self._t, dtype=float, count=len(self._t))
+        v = np.array(self._v, dtype=float).reshape(len(self._t), len(self.keys))
+        return (t,) + tuple(v[:, i] for i in range(len(self.keys)))
+
+
+def metrics_markdown(frame) -> str:
+    m = frame.metrics or {}
+    rows = [(label, _fmt(m.get(key))) for label, key in METRIC_ROWS]
+    rows.append(("Planning time (ms)", _fmt(frame.planning_time_s * 1e3 if frame.planning_time_s else None, 1)))
+    rows.append(("Plans", str(frame.plan_count)))
+    rows.append(("Status", f"{frame.status} at t = {frame.t_s:.1f} s"))
+    body = "\n".join(f"| {a} | {b} |" for a, b in rows)
+    return "| Metric | Value |\n|---|---|\n" + body
+
+
+def scenario_choices(maps_dir: Path | None) -> tuple[str, ...]:
+    """The built-in scenarios, then scenario and map files under ``maps/``."""
+    out = list(BUILTIN_SCENARIOS)
+    if maps_dir is not None and maps_dir.is_dir():
+        for f in sorted(maps_dir.rglob("*")):
+            if f.suffix in (".yaml", ".yml", ".toml", ".json") and f.is_file():
+                out.append(str(f))
+    return tuple(dict.fromkeys(out))
+
+
+def _num(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def _fmt(v, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return "-" if not np.isfinite(f) else f"{f:.{digits}f}"
+
+
+# --- error handling in callbacks --------------------------------------------------------
+
+
+def guarded(server, fn):
+    """Wrap a viser callback: any exception becomes a notification in the page."""
+
+    def wrapper(event=None, *args):
+        try:
+            return fn(event, *args)
+        except Exception as exc:
+            notify_error(server, getattr(event, "client", None), exc)
+            return None
+
+    return wrapper
+
+
+def notify_error(server, client, exc: BaseException) -> None:
+    title = "Invalid input" if isinstance(exc, WorkbenchError) else "Error"
+    text = str(exc).strip().splitlines()
+    body = text[0] if text else type(exc).__name__
+    if not isinstance(exc, WorkbenchError):
+        body = f"{type(exc).__name__}: {body}"
+        traceback.print_exception(exc, file=sys.stderr)
+    targets = [client] if client is not None else list(server.get_clients().values())
+    for c in targets:
+        c.add_notification(title, body, color="red", auto_close_seconds=8.0)
+
+
+# --- the panels ---------------------------------------------------------------------------
+
+
+class Panels:
+    """Builds every folder of the side panel and keeps the handles the pump updates."""
+
+    def __init__(self, server, session, layers, maps_dir: Path | None, current_grid, tuner=None):
+        self.server = server
+        self.session = session
+        self.layers = layers
+        self.current_grid = current_grid
+        self.tuner = tuner
+        self._syncing = False
+        gui = server.gui
+        g = lambda fn: guarded(server, fn)  # noqa: E731
+
+        with gui.add_folder("Sim"):
+            self.play = gui.add_button("Play", icon=None)
+            self.pause = gui.add_button("Pause")
+            self.step = gui.add_button("Step")
+            self.reset = gui.add_button("Reset")
+            self.speed = gui.add_slider("Speed (x)", SPEED_MIN, SPEED_MAX, 0.25, session.speed)
+            choices = scenario_choices(maps_dir)
+            if session.source not in choices:
+                choices = (session.source,) + choices
+            self.scenario = gui.add_dropdown("Scenario / map", choices, initial_value=session.source)
+            self.method = gui.add_dropdown("Method", METHODS, initial_value=session.method)
+            self.replan = gui.add_button("Replan now")
+            self.status = gui.add_markdown("")
+        self.play.on_click(g(lambda e: session.play()))
+        self.pause.on_click(g(lambda e: session.pause()))
+        self.step.on_click(g(lambda e: session.step(1)))
+        self.reset.on_click(g(lambda e: session.reset()))
+        self.speed.on_update(g(lambda e: session.set_speed(self.speed.value)))
+        self.scenario.on_update(g(self._on_scenario))
+        self.method.on_update(g(self._on_method))
+        self.replan.on_click(g(self._on_replan))
+
+        with gui.add_folder("Layers"):
+            self.layer_boxes = {}
+            for name in layers.visible:
+                box = gui.add_checkbox(name, initial_value=layers.visible[name])
+                box.on_update(g(lambda e, n=name, b=box: layers.set_visible(n, b.value)))
+                self.layer_boxes[name] = box
+            self.field_choice = gui.add_dropdown("Risk field", ("Phi", "O", "D", "S"), initial_value=layers.field_choice)
+            self.field_choice.on_update(g(lambda e: layers.set_field_choice(self.field_choice.value)))
+            self.view_3d = gui.add_checkbox("3D view", initial_value=False)
+            self.view_3d.on_update(g(lambda e: layers.set_3d(self.view_3d.value)))
+
+        with gui.add_folder("Plots", expand_by_default=False):
+            self.histories = {}
+            self.plots = {}
+            import viser
+
+            for title, keys in PLOT_SERIES.items():
+                hist = PlotHistory(keys)
+                series = (viser.uplot.Series(label="t (s)"),) + tuple(
+                    viser.uplot.Series(label=k, stroke=_SERIES_COLORS[i % 3], width=1.5) for i, k in enumerate(keys)
+                )
+                self.histories[title] = hist
+                self.plots[title] = gui.add_uplot(
+                    data=tuple(np.zeros(1) for _ in range(len(keys) + 1)), series=series, title=title, aspect=2.0
+                )
+
+        with gui.add_folder("Metrics"):
+            self.metrics = gui.add_markdown("")
+
+        self.sliders = {}
+        with gui.add_folder("Parameters", expand_by_default=False):
+            for group, paths in SLIDER_GROUPS.items():
+                with gui.add_folder(group, expand_by_default=False):
+                    for path in paths:
+                        self.sliders[path] = self._add_param_slider(gui, path, session.config)
+
+        with gui.add_folder("PSO tuning", expand_by_default=False):
+            self.pso_button = gui.add_button("Run PSO")
+            self.pso_progress = gui.add_progress_bar(0.0)
+            self.pso_text = gui.add_markdown("Idle.")
+        self.pso_button.on_click(g(self._on_pso))
+
+        with gui.add_folder("Files", expand_by_default=False):
+            self.export_config = gui.add_button("Download config (TOML)")
+            self.export_map = gui.add_button("Download map (ROS zip)")
+            self.upload_config = gui.add_upload_button("Upload config (TOML)", mime_type="*/*")
+        self.export_config.on_click(g(self._on_export_config))
+        self.export_map.on_click(g(self._on_export_map))
+        self.upload_config.on_upload(g(self._on_upload_config))
+
+    # --- sliders ------------------------------------------------------------------------
+    def _add_param_slider(self, gui, path: str, cfg: Config):
+        lo, hi = slider_range(path)
+        value = get_value(cfg, path)
+        value = min(max(value, lo), hi) if not (lo <= value <= hi) else value
+        _, _, doc = field_bounds(path)
+        slider = gui.add_slider(path.split(".")[-1], lo, hi, slider_step(path), value, hint=f"{path}: {doc}" if doc else path)
+        slider.on_update(guarded(self.server, lambda e, p=path, s=slider: self._on_slider(p, s)))
+        return slider
+
+    def _on_slider(self, path: str, slider) -> None:
+        if self._syncing:
+            return
+        value = slider.value
+        if isinstance(get_value(Config(), path), int):
+            value = int(round(value))
+        self.session.set_param(path, value)
+
+    def sync_sliders(self, cfg: Config) -> None:
+        """Show ``cfg`` in the sliders without sending the values back as edits."""
+        self._syncing = True
+        try:
+            for path, slider in self.sliders.items():
+                lo, hi = slider.min, slider.max
+                v = get_value(cfg, path)
+                slider.value = min(max(v, lo), hi)
+        finally:
+            self._syncing = False
+
+    # --- sim ------------------------------------------------------------------------------
+    def _on_scenario(self, event) -> None:
+        if event is not None and event.client is None:
+            return
+        self.session.load_scenario(self.scenario.value)
+
+    def _on_method(self, event) -> None:
+        if event is not None and event.client is None:
+            return
+        self.session.set_method(self.method.value)
+
+    def _on_replan(self, event) -> None:
+        from workbench.sim.commands import Replan
+
+        self.session.submit(Replan())
+
+    # --- files ------------------------------------------------------------------------------
+    def _on_export_config(self, event) -> None:
+        text = to_toml(self.session.config)
+        _client(self.server, event).send_file_download("workbench-config.toml", text.encode(), save_immediately=True)
+
+    def _on_export_map(self, event) -> None:
+        from workbench.core.mapio import ros_map_zip_bytes
+
+        grid = self.current_grid()
+        data = ros_map_zip_bytes(grid, "workbench-map")
+        _client(self.server, event).send_file_download("workbench-map.zip", data, save_immediately=True)
+
+    def _on_upload_config(self, event) -> None:
+        upload = self.upload_config.value
+        try:
+            text = upload.content.decode("utf-8")
+        except UnicodeDecodeError:
+            raise WorkbenchError(f"{upload.name}: not a text (TOML) file") from None
+        cfg = parse_toml(text, source=upload.name or "uploaded config")  # raises: nothing changes
+        self.session.set_config(cfg)
+        self.sync_sliders(cfg)
+        _client(self.server, event).add_notification(
+            "Config loaded", f"{upload.name}: applied", color="green", auto_close_seconds=4.0
+        )
+
+    # --- PSO --------------------------------------------------------------------------------
+    def _on_pso(self, event) -> None:
+        if self.tuner is None:
+            raise WorkbenchError("PSO tuning is not available in this build")
+        self.tuner.start(self.session.config, on_progress=self._pso_progress, on_done=self._pso_done)
+        self.pso_button.disabled = True
+        self.pso_text.content = "Tuning in the background..."
+
+    def _pso_progress(self, fraction: float, best_j: float) -> None:
+        self.pso_progress.value = float(np.clip(fraction * 100.0, 0.0, 100.0))
+        self.pso_text.content = f"Best J so far: **{best_j:.4g}**"
+
+    def _pso_done(self, cfg: Config | None, best_j: float, error: BaseException | None) -> None:
+        self.pso_button.disabled = False
+        if error is not None:
+            self.pso_text.content = f"Failed: {error}"
+            notify_error(self.server, None, error)
+            return
+        self.session.set_config(cfg)
+        self.sync_sliders(cfg)
+        self.pso_progress.value = 100.0
+        self.pso_text.content = f"Done. Best J = **{best_j:.4g}**; applied."
+
+    # --- per-frame ------------------------------------------------------------------------------
+    def update_plots(self, frame) -> None:
+        for title, hist in self.histories.items():
+            hist.add(frame.t_s, frame.telemetry or {})
+
+    def redraw_plots(self) -> None:
+        for title, hist in self.histories.items():
+            data = hist.arrays()
+            if len(data[0]) >= 2:
+                self.plots[title].data = data
+
+    def update_readouts(self, frame) -> None:
+        self.metrics.content = metrics_markdown(frame)
+        state = "playing" if self.session.playing else "paused"
+        self.status.content = f"**{state}** x{self.session.speed:g} · {frame.status} · t = {frame.t_s:.1f} s"
+
+
+def _client(server, event):
+    client = getattr(event, "client", None)
+    if client is not None:
+        return client
+    clients = list(server.get_clients().values())
+    if not clients:
+        raise WorkbenchError("no browser connected")
+    return clients[0]
+
+
+class PsoTuner:
+    """Runs the control engineer's PSO tuning in a background thread (the sim keeps running).
+
+    ``tune(config, progress)`` must return ``(tuned_config, best_j)`` and call
+    ``progress(fraction, best_j)`` as it goes.
+    """
+
+    def __init__(self, tune=None):
+        self._tune = tune
+        self._thread: threading.Thread | None = None
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self, cfg: Config, on_progress, on_done) -> None:
+        if self.running:
+            raise WorkbenchError("PSO tuning is already running")
+        tune = self._tune or _default_tune
+
+        def run():
+            try:
+                tuned, best = tune(cfg, on_progress)
+            except Exception as exc:  # shown in the page; the thread ends cleanly
+                on_done(None, float("nan"), exc)
+                return
+            on_done(tuned, best, None)
+
+        self._thread = threading.Thread(target=run, name="workbench-pso", daemon=True)
+        self._thread.start()
+
+    def join(self, timeout_s: float = 60.0) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+
+def _default_tune(cfg: Config, progress):
+    """Adapter to workbench.bench.tuning (imported late: it is the control engineer's)."""
+    from workbench.bench import tuning
+
+    return tuning.tune_for_ui(cfg, progress)

@@ -1,0 +1,263 @@
+"""The UI-side session: one episode, the thread that runs it in sim time, the latest frame.
+
+The sim thread owns the episode. UI callbacks only call :meth:`Session.submit` (which
+forwards a command to the episode's thread-safe queue) or the transport controls
+(play, pause, step, speed); they never touch episode state. The frame pump reads
+:meth:`Session.latest` whenever it likes and draws only frames it has not drawn yet::
+
+    session = Session(make_episode, source="random-nav", method="ipc", config=Config())
+    session.start()                     # sim thread; paused until play()
+    session.play(); session.set_speed(2.0)
+    session.submit(SetParam("risk.lambda1", 2.0))
+    seq, frame = session.latest()
+    session.close()
+
+``make_episode(source, method, config, seed)`` builds the episode; tests pass a fake
+one, :func:`default_episode_factory` builds the real ``workbench.sim.episode.Episode``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable
+
+from workbench.config import Config, get_value, with_value
+from workbench.errors import InputError
+from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMethod, SetParam
+
+# One planning period of sim time per tick (the episode's 20 Hz planning rate).
+TICK_S = 0.05
+SPEED_MIN, SPEED_MAX = 0.25, 10.0
+
+METHODS = ("ipc", "rrtstar-pid", "hybrid-astar-mpc", "dwa-fixed", "ipc-no-adapt", "ipc-no-risk")
+BUILTIN_SCENARIOS = ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
+DEFAULT_SCENARIO = "known-static"
+
+
+def default_episode_factory(source: str, method: str, config: Config, seed: int):
+    """The real closed-loop episode for a scenario name or file (imported late on purpose:
+    the UI tests run with a fake episode and must not need the sim stack)."""
+    from workbench.sim.episode import Episode
+    from workbench.sim.scenario import load_scenario
+
+    return Episode(load_scenario(source), method, config, seed)
+
+
+@dataclass(frozen=True)
+class Notice:
+    """Something the page should show once as a notification."""
+
+    title: str
+    body: str
+    error: bool = True
+
+
+class Session:
+    """Owns the episode and its sim thread; the UI talks to it only through this API."""
+
+    def __init__(
+        self,
+        make_episode: Callable,
+        source: str = DEFAULT_SCENARIO,
+        method: str = "ipc",
+        config: Config | None = None,
+        seed: int = 0,
+        speed: float = 1.0,
+    ):
+        self._make_episode = make_episode
+        self.source = source
+        self.method = method
+        self.seed = seed
+        self._config = config or Config()
+        self.episode = make_episode(source, method, self._config, seed)
+        self._speed = _clamp_speed(speed)
+        self._playing = False
+        self._pending_steps = 0
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._seq = 0
+        self._frame: Frame = self.episode.frame()
+        self._notices: deque[Notice] = deque(maxlen=50)
+        self.tick_count = 0
+        self.tick_errors = 0
+
+    # --- lifecycle -------------------------------------------------------------------
+    def start(self) -> "Session":
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="workbench-sim", daemon=True)
+            self._thread.start()
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+
+    @property
+    def alive(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    # --- transport -------------------------------------------------------------------
+    @property
+    def playing(self) -> bool:
+        return self._playing
+
+    @property
+    def speed(self) -> float:
+        return self._speed
+
+    def play(self) -> None:
+        self._playing = True
+        self._wake.set()
+
+    def pause(self) -> None:
+        self._playing = False
+
+    def step(self, ticks: int = 1) -> None:
+        """Advance ``ticks`` planning periods, then stay paused."""
+        with self._lock:
+            self._playing = False
+            self._pending_steps += max(int(ticks), 0)
+        self._wake.set()
+
+    def set_speed(self, speed: float) -> None:
+        self._speed = _clamp_speed(speed)
+        self._wake.set()
+
+    def reset(self) -> None:
+        self.submit(Reset())
+        self._refresh_when_paused()
+
+    # --- config and commands -----------------------------------------------------------
+    @property
+    def config(self) -> Config:
+        """The config the UI last sent (validated); the episode applies it between ticks."""
+        return self._config
+
+    def set_param(self, path: str, value) -> Config:
+        """Validate one leaf change here (so a bad value changes nothing) and send it."""
+        cfg = with_value(self._config, path, value)
+        self._config = cfg
+        self.submit(SetParam(path, get_value(cfg, path)))
+        return cfg
+
+    def set_config(self, cfg: Config) -> None:
+        if not isinstance(cfg, Config):
+            raise InputError("set_config needs a workbench.config.Config")
+        self._config = cfg
+        self.submit(SetConfig(cfg))
+
+    def set_method(self, name: str) -> None:
+        if name not in METHODS:
+            raise InputError(f"unknown method '{name}' (valid: {', '.join(METHODS)})")
+        self.method = name
+        self.submit(SetMethod(name))
+
+    def load_scenario(self, source: str) -> None:
+        self.source = source
+        self.submit(LoadScenario(source))
+
+    def submit(self, command) -> None:
+        """Queue a command for the episode (thread-safe; applied between ticks)."""
+        self.episode.submit(command)
+        self._refresh_when_paused()
+
+    def _refresh_when_paused(self) -> None:
+        # While paused the sim thread still applies commands, so edits show at once.
+        self._wake.set()
+
+    # --- frames and notices ----------------------------------------------------------
+    def latest(self) -> tuple[int, Frame]:
+        """(sequence number, newest frame). The number grows by one per published frame."""
+        with self._lock:
+            return self._seq, self._frame
+
+    def notify(self, title: str, body: str, error: bool = True) -> None:
+        self._notices.append(Notice(title, body, error))
+
+    def pop_notices(self) -> list[Notice]:
+        out = []
+        while self._notices:
+            out.append(self._notices.popleft())
+        return out
+
+    def wait_for(self, predicate: Callable[[Frame], bool], timeout_s: float = 5.0) -> Frame | None:
+        """Block until the newest frame satisfies ``predicate`` (for tests and scripts)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            _, frame = self.latest()
+            if predicate(frame):
+                return frame
+            time.sleep(0.01)
+        return None
+
+    # --- the sim thread ------------------------------------------------------------------
+    def _publish(self) -> None:
+        frame = self.episode.frame()
+        with self._lock:
+            self._frame = frame
+            self._seq += 1
+
+    def _apply_while_paused(self) -> None:
+        """Apply queued commands without advancing sim time, if the episode can."""
+        apply = getattr(self.episode, "apply_commands", None)
+        if apply is not None:
+            apply()
+            self._publish()
+
+    def _run(self) -> None:
+        next_tick = time.monotonic()
+        while not self._stop.is_set():
+            with self._lock:
+                stepping = self._pending_steps > 0
+                if stepping:
+                    self._pending_steps -= 1
+            if not (self._playing or stepping):
+                self._wake.wait(timeout=0.1)
+                self._wake.clear()
+                self._guarded(self._apply_while_paused)
+                next_tick = time.monotonic()
+                continue
+            ok = self._guarded(self.episode.tick)
+            if ok:
+                self.tick_count += 1
+                self._guarded(self._publish)
+            else:
+                # A failing tick would fail again at once: pause and let the user act.
+                self._playing = False
+                continue
+            if stepping:
+                continue
+            # Hold sim time at `speed` times wall time; if a tick is slower, run flat out.
+            next_tick = max(next_tick + TICK_S / self._speed, time.monotonic() - TICK_S)
+            delay = next_tick - time.monotonic()
+            if delay > 0:
+                self._wake.wait(timeout=delay)
+                self._wake.clear()
+
+    def _guarded(self, fn) -> bool:
+        try:
+            fn()
+            return True
+        except Exception as exc:  # the sim thread must survive anything a tick raises
+            self.tick_errors += 1
+            self.notify("Simulation error", _one_line(exc))
+            traceback.print_exc()
+            return False
+
+
+def _clamp_speed(speed: float) -> float:
+    return float(min(max(float(speed), SPEED_MIN), SPEED_MAX))
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"
