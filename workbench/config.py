@@ -87,6 +87,9 @@ class GlobalPlannerConfig:
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
     guide_cell_m: float = bounded(0.5, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
     time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
+    converge_iterations: int = bounded(300, 1, 1_000_000, "stop after this many iterations without improving the best cost")
+    converge_tolerance: float = bounded(0.002, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
+    shortcut_window: int = bounded(16, 2, 10_000, "waypoints ahead tried by each shortcut step of the final pass")
 
 
 @dataclass(frozen=True)
@@ -135,7 +138,8 @@ class TrackerConfig:
     q3: float = bounded(1.0, 0.0, 1e6, "eq. 4 weight of e_v^2")
     r1: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(delta)^2")
     r2: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(a)^2")
-    observer_limit: float = bounded(0.05, 0.0, 10.0, "cap on |d_hat| per channel, in error units per control period")
+    observer_gain_y: float = bounded(0.02, 0.0, 1.0, "observer gain of the lateral channel (its estimate steers via heading, so it sees noise amplified)")
+    observer_limit: float = bounded(0.5, 0.0, 10.0, "cap on |d_hat| per channel as a fraction of what the robot's limits change in one period")
     jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
     jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")

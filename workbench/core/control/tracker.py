@@ -1,0 +1,292 @@
+"""The adaptive trajectory tracker of section 3.1 (eq. 1-3, 6, 7) and its fixed-gain twin.
+
+    ctrl = AdaptiveTracker(cfg)                 # or make_controller("adaptive", cfg)
+    state = ctrl.initial_state(reference)
+    command, state = ctrl.step(state, robot_state, reference)
+    state.telemetry()["V"]                      # Lyapunov candidate of eq. 7
+
+Control law (eq. 3), u = u_ff - K_k e + d_hat, written for a unicycle:
+
+    w = v_ref*kappa_ref            (feedforward, read ``lookahead_s`` ahead)
+        - k_y * e_y - k_psi * (e_psi + d_y / v_ref)   - d_psi / T
+    v = v_ref - k_v * e_v                                            - d_v / b_v
+
+with e = [e_y, e_psi, e_v] (eq. 1). The error model of eq. 2, linearised around the
+reference at period T with a first-order speed lag tau (``error_model``):
+
+    e_y'   = e_y + T v_r e_psi + T^2/2 v_r u_w
+    e_psi' = e_psi - T kappa_r e_v + T u_w            u_w = w - v_r kappa_r
+    e_v'   = a e_v + (1 - a) u_v                      u_v = v - v_r,  a = exp(-T/tau)
+
+Disturbance observer: each period it predicts e_k from e_{k-1}, u_{k-1} and the current
+estimate w_hat (the w_k of eq. 2); the residual e_k - prediction updates w_hat. The
+estimate is compensated in control space: through u_w for the heading channel, through
+a heading offset -d_y/v_ref for the lateral channel (a unicycle cannot push sideways),
+through u_v for speed.
+
+Reference jumps (a replacement Trajectory, or a residual no physical motion explains)
+are *absorbed*: the jump becomes an offset that the feedback does not see at once and
+that decays with ``jump_blend_s``; while it decays, its lateral motion is fed forward as
+a heading. The steering does not spike, and the robot moves onto the new reference.
+
+Gain scheduling (eq. 6): K_{k+1} = Proj_Omega(K_k + Lambda*Delta lambda_k - leak*(K_k -
+K_nom)), Delta lambda from the Table 2 scheduler per channel (see fuzzy.py for the sign
+convention), Omega the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
+is a sigma-modification: without it the gains would ratchet up on sensor noise, and it
+keeps K_tilde = K - K_nom (eq. 7) bounded.
+
+``AdaptiveTracker(cfg, adaptive=False)`` is the fixed-gain law: same feedforward,
+feedback and command shaping, scheduler and observer off.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from workbench.core.control import fuzzy
+from workbench.core.control.base import clip, tracking_error
+from workbench.core.trajectory import Trajectory
+from workbench.core.types import Command, RobotState
+
+_NAN = float("nan")
+_MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
+_MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offsets the observer and the jump blend ask for
+
+
+def speed_lag_factor(period_s: float, tau_s: float) -> float:
+    """a = exp(-T/tau): the part of a speed error left after one period of first-order lag."""
+    return math.exp(-period_s / tau_s) if tau_s > 1e-9 else 0.0
+
+
+def error_model(v_ref: float, kappa_ref: float, period_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """A_k (3x3), B_k (3x2) of eq. 2 for u = [w - v_ref*kappa_ref, v - v_ref].
+
+    >>> A, B = error_model(1.0, 0.0, 0.02, 0.1)
+    """
+    T = period_s
+    a = speed_lag_factor(T, tau_s)
+    A = np.array([[1.0, T * v_ref, 0.0], [0.0, 1.0, -T * kappa_ref], [0.0, 0.0, a]])
+    B = np.array([[0.5 * T * T * v_ref, 0.0], [T, 0.0], [0.0, 1.0 - a]])
+    return A, B
+
+
+def gain_matrix(k_y: float, k_psi: float, k_v: float) -> np.ndarray:
+    """K of eq. 3 for the error order [e_y, e_psi, e_v] and inputs [u_w, u_v]."""
+    return np.array([[k_y, k_psi, 0.0], [0.0, 0.0, k_v]])
+
+
+def lyapunov_p(k_nom, v_nom: float, period_s: float, tau_s: float) -> np.ndarray:
+    """P of eq. 7: the solution of A_cl' P A_cl - P = -I for the nominal closed loop at v_nom.
+
+    With it, e'Pe strictly decreases along the linearised nominal loop, so V_k of eq. 7 is
+    a genuine Lyapunov function there and a useful convergence monitor elsewhere.
+    """
+    A, B = error_model(v_nom, 0.0, period_s, tau_s)
+    a_cl = A - B @ gain_matrix(*k_nom)
+    if np.max(np.abs(np.linalg.eigvals(a_cl))) >= 1.0:
+        return np.eye(3)  # gains that do not stabilise the model: fall back to the plain norm
+    return scipy.linalg.solve_discrete_lyapunov(a_cl.T, np.eye(3))
+
+
+@dataclass(frozen=True)
+class TrackerState:
+    """Everything the tracker carries from one period to the next (immutable)."""
+
+    reference: Trajectory | None
+    started: bool = False
+    index: int | None = None
+    gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    w_hat: tuple[float, float, float] = (0.0, 0.0, 0.0)  # disturbance w_k of eq. 2 per period
+    offset: tuple[float, float] = (0.0, 0.0)  # absorbed jump (e_y, e_psi) still to hand back
+    e_raw: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last error against the reference
+    abs_e_fb: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last |error| the feedback saw
+    rate: tuple[float, float, float] = (0.0, 0.0, 0.0)  # filtered d|e|/dt
+    u_model: tuple[float, float] = (0.0, 0.0)  # applied [u_w, u_v] of eq. 2
+    fb: tuple[float, float] = (0.0, 0.0)  # last (smoothed) feedback + compensation
+    command: tuple[float, float] = (0.0, 0.0)  # last (v, w) sent
+    v_ref: float = 0.0
+    kappa_ref: float = 0.0
+    e_fb: tuple[float, float, float] = (_NAN, _NAN, _NAN)
+    delta_lambda: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    V: float = _NAN
+    jumps: int = 0
+
+    def telemetry(self) -> dict[str, float]:
+        return {
+            "e_y": self.e_raw[0] if self.started else _NAN,
+            "e_psi": self.e_raw[1] if self.started else _NAN,
+            "e_v": self.e_raw[2] if self.started else _NAN,
+            "e_fb_y": self.e_fb[0],
+            "e_fb_psi": self.e_fb[1],
+            "k_y": self.gains[0],
+            "k_psi": self.gains[1],
+            "k_v": self.gains[2],
+            "dl_y": self.delta_lambda[0],
+            "dl_psi": self.delta_lambda[1],
+            "dl_v": self.delta_lambda[2],
+            "d_hat_y": self.w_hat[0],
+            "d_hat_psi": self.w_hat[1],
+            "d_hat_v": self.w_hat[2],
+            "jump_offset_y": self.offset[0],
+            "V": self.V,
+            "jumps": float(self.jumps),
+        }
+
+
+def limit_command(v: float, w: float, prev: tuple[float, float], robot, period_s: float) -> tuple[float, float]:
+    """Clip (v, w) to the robot's velocity limits and to what its accelerations allow per period."""
+    dv = robot.a_max_mps2 * period_s
+    dw = robot.alpha_max_radps2 * period_s
+    v = clip(clip(v, prev[0] - dv, prev[0] + dv), 0.0, robot.v_max_mps)
+    w = clip(clip(w, prev[1] - dw, prev[1] + dw), -robot.w_max_radps, robot.w_max_radps)
+    return v, w
+
+
+class AdaptiveTracker:
+    """Eq. 3 with fuzzy gain scheduling (eq. 6), a disturbance observer and V_k (eq. 7)."""
+
+    def __init__(self, config, adaptive: bool = True):
+        self.name = "adaptive" if adaptive else "fixed"
+        self.adaptive = adaptive
+        self.cfg = config
+        tr, fz, rb = config.tracker, config.fuzzy, config.robot
+        self.T = 1.0 / config.sim.control_hz
+        self.tau = rb.actuator_tau_s
+        self.a_v = speed_lag_factor(self.T, self.tau)
+        self.k_nom = (tr.k_y, tr.k_psi, tr.k_v)
+        self.k_lo = (tr.k_y_range[0], tr.k_psi_range[0], tr.k_v_range[0])
+        self.k_hi = (tr.k_y_range[1], tr.k_psi_range[1], tr.k_v_range[1])
+        self.lam = np.array([fz.lambda_y, fz.lambda_psi, fz.lambda_v])
+        self.leak = fz.gain_leak
+        self.rate_alpha = 1.0 - math.exp(-self.T / fz.rate_filter_s) if fz.rate_filter_s > 0 else 1.0
+        self.e_scale, self.ec_scale = fz.e_scale, fz.ec_scale
+        # du_weight rho: the feedback increment is cut to 1/(1+rho) of what the raw law asks
+        self.rho = tr.du_weight
+        self.obs_gain = (tr.observer_gain_y, tr.observer_gain, tr.observer_gain)
+        f = tr.observer_limit
+        self.obs_cap = (f * rb.v_max_mps * self.T, f * rb.w_max_radps * self.T, f * rb.a_max_mps2 * self.T)
+        self.jump_threshold_m = tr.jump_threshold_m
+        self.blend = math.exp(-self.T / tr.jump_blend_s) if tr.jump_blend_s > 0 else 0.0
+        self.blend_tau = tr.jump_blend_s
+        self.lookahead_s = tr.lookahead_s
+        self.P = lyapunov_p(self.k_nom, 0.5 * rb.v_max_mps, self.T, self.tau)
+        lam_safe = np.maximum(self.lam, 1e-3)
+        self.gamma_inv = 1.0 / lam_safe  # Gamma = diag(Lambda): the adaptation rates
+
+    def initial_state(self, reference: Trajectory) -> TrackerState:
+        return TrackerState(reference=reference, gains=self.k_nom)
+
+    def _lyapunov(self, e, gains) -> float:
+        P = self.P
+        ey, ep, ev = e
+        quad = (
+            P[0, 0] * ey * ey + P[1, 1] * ep * ep + P[2, 2] * ev * ev
+            + 2.0 * (P[0, 1] * ey * ep + P[0, 2] * ey * ev + P[1, 2] * ep * ev)
+        )
+        kt = (gains[0] - self.k_nom[0], gains[1] - self.k_nom[1], gains[2] - self.k_nom[2])
+        g = self.gamma_inv
+        return 0.5 * quad + 0.5 * (g[0] * kt[0] ** 2 + g[1] * kt[1] ** 2 + g[2] * kt[2] ** 2)
+
+    def step(self, state: TrackerState, robot_state: RobotState, reference: Trajectory):
+        T = self.T
+        replaced = reference is not state.reference
+        err = tracking_error(
+            reference, robot_state, None if replaced else state.index, lookahead_s=self.lookahead_s
+        )
+        e = (err.e_y, err.e_psi, err.e_v)
+        v_r, k_r = err.v_ref, err.kappa_ref
+        w_hat, offset, jumps = state.w_hat, state.offset, state.jumps
+
+        if self.adaptive and state.started:
+            # --- eq. 2 one-period prediction and its residual
+            ey0, ep0, ev0 = state.e_raw
+            uw0, uv0 = state.u_model
+            vr0, kr0 = state.v_ref, state.kappa_ref
+            pred = (
+                ey0 + T * vr0 * ep0 + 0.5 * T * T * vr0 * uw0 + w_hat[0],
+                ep0 - T * kr0 * ev0 + T * uw0 + w_hat[1],
+                self.a_v * ev0 + (1.0 - self.a_v) * uv0 + w_hat[2],
+            )
+            r = (e[0] - pred[0], e[1] - pred[1], e[2] - pred[2])
+            if replaced or abs(r[0]) > self.jump_threshold_m:
+                # a reference jump: absorb it instead of treating it as a disturbance
+                offset = (offset[0] + r[0], offset[1] + r[1])
+                jumps += 1
+            else:
+                w_hat = tuple(
+                    clip(w_hat[i] + self.obs_gain[i] * r[i], -self.obs_cap[i], self.obs_cap[i]) for i in range(3)
+                )
+            offset = (offset[0] * self.blend, offset[1] * self.blend)
+
+        # --- the error the feedback acts on: relative to the blended reference
+        head_ff = 0.0
+        if offset[0] != 0.0 and v_r > _MIN_V_FOR_LATERAL_MPS and self.blend_tau > 0:
+            head_ff = clip(-offset[0] / (self.blend_tau * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
+        e_fb = (e[0] - offset[0], wrap(e[1] - offset[1] - head_ff), e[2])
+
+        k_y, k_psi, k_v = state.gains
+        # --- eq. 3: feedforward, feedback, disturbance compensation
+        w_ff = err.v_ahead * err.kappa_ahead
+        v_ff = err.v_ahead
+        head_shift = 0.0
+        if v_r > _MIN_V_FOR_LATERAL_MPS:
+            head_shift = clip(w_hat[0] / (T * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
+        fb_w = -k_y * e_fb[0] - k_psi * (e_fb[1] + head_shift) - w_hat[1] / T
+        fb_v = -k_v * e_fb[2] - (w_hat[2] / (1.0 - self.a_v))
+        if state.started and self.rho > 0.0:
+            # control-increment weight: minimiser of |fb - raw|^2 + rho |fb - fb_prev|^2
+            fb_w = (fb_w + self.rho * state.fb[0]) / (1.0 + self.rho)
+            fb_v = (fb_v + self.rho * state.fb[1]) / (1.0 + self.rho)
+        prev_cmd = state.command if state.started else (robot_state.v_mps, robot_state.w_radps)
+        v_cmd, w_cmd = limit_command(v_ff + fb_v, w_ff + fb_w, prev_cmd, self.cfg.robot, T)
+
+        # --- eq. 6: fuzzy correction of the gains for the next period
+        gains = state.gains
+        dl = (0.0, 0.0, 0.0)
+        abs_fb = (abs(e_fb[0]), abs(e_fb[1]), abs(e_fb[2]))
+        rate = state.rate
+        if self.adaptive:
+            if state.started:
+                a = self.rate_alpha
+                rate = tuple(rate[i] + a * ((abs_fb[i] - state.abs_e_fb[i]) / T - rate[i]) for i in range(3))
+            e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array(abs_fb), np.array(rate), self.e_scale, self.ec_scale)
+            dl_arr = fuzzy.infer(e_n, ec_n)
+            dl = (float(dl_arr[0]), float(dl_arr[1]), float(dl_arr[2]))
+            gains = tuple(
+                clip(
+                    gains[i] + self.lam[i] * dl[i] - self.leak * (gains[i] - self.k_nom[i]),
+                    self.k_lo[i],
+                    self.k_hi[i],
+                )
+                for i in range(3)
+            )
+
+        new_state = TrackerState(
+            reference=reference,
+            started=True,
+            index=err.index,
+            gains=gains,
+            w_hat=w_hat,
+            offset=offset,
+            e_raw=e,
+            abs_e_fb=abs_fb,
+            rate=rate,
+            u_model=(w_cmd - v_r * k_r, v_cmd - v_r),
+            fb=(w_cmd - w_ff, v_cmd - v_ff),
+            command=(v_cmd, w_cmd),
+            v_ref=v_r,
+            kappa_ref=k_r,
+            e_fb=e_fb,
+            delta_lambda=dl,
+            V=self._lyapunov(e_fb, state.gains),
+            jumps=jumps,
+        )
+        return Command(v_cmd, w_cmd), new_state
+
+
+def wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
