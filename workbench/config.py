@@ -132,13 +132,13 @@ class TrackerConfig:
     k_psi_range: tuple[float, float] = bounded((0.5, 4.5), 0.0, 100.0)
     k_v_range: tuple[float, float] = bounded((0.1, 2.5), 0.0, 100.0)
     du_weight_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 100.0)
-    observer_gain: float = bounded(0.2, 0.0, 1.0, "disturbance observer update gain per period")
+    observer_gain: float = bounded(0.05, 0.0, 1.0, "disturbance observer update gain per period (heading and speed channels)")
     q1: float = bounded(10.0, 0.0, 1e6, "eq. 4 weight of e_y^2")
     q2: float = bounded(2.0, 0.0, 1e6, "eq. 4 weight of e_psi^2")
     q3: float = bounded(1.0, 0.0, 1e6, "eq. 4 weight of e_v^2")
     r1: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(delta)^2")
     r2: float = bounded(0.1, 0.0, 1e6, "eq. 4 weight of d(a)^2")
-    observer_gain_y: float = bounded(0.02, 0.0, 1.0, "observer gain of the lateral channel (its estimate steers via heading, so it sees noise amplified)")
+    observer_gain_y: float = bounded(0.005, 0.0, 1.0, "observer gain of the lateral channel (its estimate steers via heading, so it sees noise amplified)")
     observer_limit: float = bounded(0.5, 0.0, 10.0, "cap on |d_hat| per channel as a fraction of what the robot's limits change in one period")
     jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
     jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
@@ -193,11 +193,11 @@ class DisturbanceConfig:
     adhesion_regions: str = bounded(
         "", doc="rectangles of other grip, 'xmin ymin xmax ymax factor; ...' in world metres"
     )
-    pulse_rate_hz: float = bounded(0.1, 0.0, 100.0, "mean rate of lateral force pulses (Poisson process)")
+    pulse_rate_hz: float = bounded(0.2, 0.0, 100.0, "mean rate of lateral force pulses (Poisson process)")
     pulse_force_n: tuple[float, float] = bounded(
-        (250.0, 400.0), 0.0, 1e5, "pulse magnitude range; slides the robot only above its grip mu*m*g"
+        (250.0, 380.0), 0.0, 1e5, "pulse magnitude range; slides the robot only above its grip mu*m*g"
     )
-    pulse_duration_s: tuple[float, float] = bounded((0.05, 0.15), 0.0, 10.0, "pulse duration range")
+    pulse_duration_s: tuple[float, float] = bounded((0.1, 0.25), 0.0, 10.0, "pulse duration range")
     pose_noise_xy_m: float = bounded(0.005, 0.0, 1.0, "std-dev of Gaussian noise on sensed x and y")
     pose_noise_psi_rad: float = bounded(0.005, 0.0, 1.0, "std-dev of Gaussian noise on sensed heading")
     velocity_noise_mps: float = bounded(0.01, 0.0, 1.0, "std-dev of noise on sensed linear velocity")
@@ -289,10 +289,10 @@ class HybridAStarConfig:
     heading_bins: int = bounded(72, 4, 720, "discrete headings of the search lattice")
     cell_m: float = bounded(0.3, 0.01, 10.0, "xy cell of the search lattice (closed set)")
     step_m: float = bounded(0.6, 0.01, 10.0, "arc length of one motion primitive")
-    curvature_levels: int = bounded(3, 3, 21, "odd number of curvatures from -1/r to 1/r (3: left, straight, right)")
+    curvature_levels: int = bounded(5, 3, 21, "odd number of curvatures from -1/r to 1/r (5: +-1/r, +-1/2r, 0)")
     turn_penalty: float = bounded(0.05, 0.0, 10.0, "extra cost per metre driven at full curvature")
     heuristic_weight: float = bounded(1.0, 1.0, 10.0, "weight of the heuristic (1: plain A*)")
-    analytic_every_m: float = bounded(5.0, 0.1, 1000.0, "try the Dubins shot every 1 + h/this expansions")
+    analytic_every_m: float = bounded(1.0, 0.1, 1000.0, "try the Dubins shot every 1 + h/this expansions")
     goal_headings: int = bounded(16, 1, 360, "candidate final headings (the goal heading is free)")
     start_headings: int = bounded(16, 1, 360, "start headings seeded when the problem leaves it free")
 
