@@ -1,0 +1,174 @@
+"""Moving obstacles: kinematic pymunk bodies (discs or boxes) on scripted paths.
+
+Two kinds of motion (speeds of 0.2-0.8 m/s are typical; anything positive is accepted):
+
+- ``MoverSpec.bounce(a, b, speed)``: back and forth on the straight line from a to b,
+  reversing at a and b and wherever the next position would overlap an occupied cell
+  or leave the map (put b far away for "straight until something is in the way").
+- ``MoverSpec.loop(points, speed)``: round and round a closed polyline of waypoints.
+
+Kinematic bodies have infinite mass: they push the robot (through its traction limit)
+and are never pushed back. The planners see them as ``workbench.core.fields.Mover``::
+
+    mover = MovingObstacle(space, MoverSpec.bounce((1, 1), (6, 1), 0.5), is_blocked)
+    mover.step(0.005)
+    mover.as_field_mover()   # Mover(position_xy, velocity_xy, radius_m)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pymunk
+
+from workbench.core.fields import Mover
+from workbench.errors import InputError
+from workbench.sim.contacts import MOVER
+
+BlockedFn = Callable[[np.ndarray], bool]  # True if any of the (N, 2) world points is blocked
+
+
+@dataclass(frozen=True)
+class MoverSpec:
+    """What a mover is and how it moves. Use the ``bounce`` / ``loop`` constructors."""
+
+    waypoints_xy: tuple[tuple[float, float], ...]
+    speed_mps: float
+    mode: str = "bounce"  # "bounce" | "loop"
+    radius_m: float = 0.3  # disc radius; ignored for boxes
+    box_size_m: tuple[float, float] | None = None  # (length, width) makes it a box
+    box_angle_rad: float = 0.0
+
+    def __post_init__(self):
+        pts = np.asarray(self.waypoints_xy, dtype=float)
+        if self.mode not in ("bounce", "loop"):
+            raise InputError(f"mover mode must be 'bounce' or 'loop', got {self.mode!r}")
+        need = 2
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < need or not np.all(np.isfinite(pts)):
+            raise InputError(f"a {self.mode} mover needs at least {need} finite (x, y) waypoints, got {self.waypoints_xy!r}")
+        if self.mode == "bounce" and len(pts) != 2:
+            raise InputError(f"a bounce mover takes exactly 2 points (a, b), got {len(pts)}")
+        if np.any(np.hypot(*np.diff(pts, axis=0).T) <= 0):
+            raise InputError("mover waypoints must not repeat consecutively")
+        if not (math.isfinite(self.speed_mps) and self.speed_mps > 0):
+            raise InputError(f"mover speed must be positive, got {self.speed_mps}")
+        if self.box_size_m is None:
+            if not self.radius_m > 0:
+                raise InputError(f"mover radius must be positive, got {self.radius_m}")
+        elif len(self.box_size_m) != 2 or min(self.box_size_m) <= 0:
+            raise InputError(f"mover box size must be two positive numbers, got {self.box_size_m!r}")
+
+    @classmethod
+    def bounce(cls, a, b, speed_mps: float, **shape) -> "MoverSpec":
+        return cls(waypoints_xy=(tuple(map(float, a)), tuple(map(float, b))), speed_mps=float(speed_mps), mode="bounce", **shape)
+
+    @classmethod
+    def loop(cls, points, speed_mps: float, **shape) -> "MoverSpec":
+        return cls(waypoints_xy=tuple(tuple(map(float, p)) for p in points), speed_mps=float(speed_mps), mode="loop", **shape)
+
+    @property
+    def bounding_radius_m(self) -> float:
+        """Radius of the disc that holds the shape: what the planners are told."""
+        if self.box_size_m is None:
+            return float(self.radius_m)
+        return 0.5 * math.hypot(*self.box_size_m)
+
+
+def _outline_local(spec: MoverSpec, spacing_m: float) -> np.ndarray:
+    """Points on the shape's outline (body frame), no further apart than ``spacing_m``."""
+    if spec.box_size_m is None:
+        n = max(int(math.ceil(2 * math.pi * spec.radius_m / spacing_m)), 8)
+        a = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+        return spec.radius_m * np.column_stack([np.cos(a), np.sin(a)])
+    hl, hw = 0.5 * spec.box_size_m[0], 0.5 * spec.box_size_m[1]
+    corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+    pts = []
+    for p, q in zip(corners[:-1], corners[1:]):
+        n = max(int(math.ceil(np.hypot(*(q - p)) / spacing_m)), 1)
+        pts.append(p + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (q - p))
+    c, s = math.cos(spec.box_angle_rad), math.sin(spec.box_angle_rad)
+    return np.vstack(pts) @ np.array([[c, s], [-s, c]])
+
+
+class MovingObstacle:
+    """One mover in a pymunk space, advanced by ``step(dt)`` before each ``space.step``."""
+
+    def __init__(self, space: pymunk.Space, spec: MoverSpec, is_blocked: BlockedFn, check_spacing_m: float = 0.05):
+        self.spec = spec
+        self._is_blocked = is_blocked
+        self._pts = np.asarray(spec.waypoints_xy, dtype=float)
+        self._outline = _outline_local(spec, check_spacing_m)
+        # Path state: the segment we are on, the distance along it, the direction of travel.
+        self._seg = 0
+        self._s_m = 0.0
+        self._dir = 1.0
+        self.position_xy = self._pts[0].copy()
+        self.velocity_xy = np.zeros(2)
+
+        self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.body.position = tuple(self.position_xy)
+        if spec.box_size_m is None:
+            self.shape = pymunk.Circle(self.body, spec.radius_m)
+        else:
+            self.shape = pymunk.Poly.create_box(self.body, spec.box_size_m)
+            self.body.angle = spec.box_angle_rad
+        self.shape.collision_type = MOVER
+        self.shape.friction = 0.5
+        space.add(self.body, self.shape)
+
+    # --- path geometry ---------------------------------------------------------------
+    def _segment(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self._pts)
+        return self._pts[i % n], self._pts[(i + 1) % n]
+
+    def _advance_loop(self, dist_m: float) -> np.ndarray:
+        n = len(self._pts)
+        while True:
+            a, b = self._segment(self._seg)
+            length = float(np.hypot(*(b - a)))
+            if self._s_m + dist_m <= length:
+                self._s_m += dist_m
+                return a + (b - a) * (self._s_m / length)
+            dist_m -= length - self._s_m
+            self._seg = (self._seg + 1) % n
+            self._s_m = 0.0
+
+    def _advance_bounce(self, dist_m: float) -> np.ndarray:
+        a, b = self._pts[0], self._pts[1]
+        length = float(np.hypot(*(b - a)))
+        s_new = self._s_m + self._dir * dist_m
+        # Reverse at the ends a and b (reflect the overshoot).
+        if s_new > length:
+            s_new, self._dir = 2 * length - s_new, -1.0
+        elif s_new < 0.0:
+            s_new, self._dir = -s_new, 1.0
+        p_new = a + (b - a) * (s_new / length)
+        if self._is_blocked(p_new + self._outline):
+            # Something is in the way: turn round and stay put this step.
+            self._dir = -self._dir
+            return self.position_xy.copy()
+        self._s_m = s_new
+        return p_new
+
+    # --- stepping --------------------------------------------------------------------
+    def step(self, dt_s: float) -> None:
+        """Set the body's velocity so that it reaches its next path point after ``dt_s``."""
+        dist = self.spec.speed_mps * dt_s
+        target = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_bounce(dist)
+        self.velocity_xy = (target - self.position_xy) / dt_s
+        # Put the body exactly where the path says (no drift from float integration) and
+        # give it the velocity that contacts with the robot should see.
+        self.body.position = (float(self.position_xy[0]), float(self.position_xy[1]))
+        self.body.velocity = (float(self.velocity_xy[0]), float(self.velocity_xy[1]))
+        self.position_xy = target
+
+    def as_field_mover(self) -> Mover:
+        """The mover as the planners see it: a disc at constant velocity."""
+        return Mover(
+            position_xy=(float(self.body.position.x), float(self.body.position.y)),
+            velocity_xy=(float(self.velocity_xy[0]), float(self.velocity_xy[1])),
+            radius_m=self.spec.bounding_radius_m,
+        )
