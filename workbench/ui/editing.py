@@ -41,7 +41,7 @@ def brush_cells(grid, xy, radius_m: float) -> tuple[tuple[int, ...], tuple[int, 
     rows = np.arange(iy - r, iy + r + 1)
     cc, rr = np.meshgrid(cols, rows)
     centers = grid.cell_to_world(np.stack([cc, rr], axis=-1))
-    inside = np.linalg.norm(centers - np.asarray(xy, dtype=float), axis=-1) <= radius_m
+    inside = np.linalg.norm(centers - np.asarray(xy, dtype=float), axis=-1) <= radius_m + 1e-9
     inside |= (cc == ix) & (rr == iy)
     inside &= (cc >= 0) & (cc < grid.width) & (rr >= 0) & (rr < grid.height)
     return tuple(int(v) for v in rr[inside]), tuple(int(v) for v in cc[inside])

@@ -1,0 +1,63 @@
+"""`workbench serve`: the browser workbench on a local viser server.
+
+    workbench serve                                  # built-in scenario, http://127.0.0.1:8080
+    workbench serve --scenario random-nav --method ipc --port 0
+    workbench serve --map maps/warehouse.yaml --config tuned.toml --host 0.0.0.0
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from workbench.cli.common import add_config_arg, add_seed_arg
+from workbench.config import load_config
+from workbench.errors import InputError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("serve", help="open the browser workbench (viser) on a scenario or map")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--map", metavar="M.yaml", help="a ROS map (YAML + PGM/PNG) or MovingAI .map file")
+    src.add_argument("--scenario", metavar="NAME|FILE", help="a built-in scenario name or a scenario file")
+    add_config_arg(p)
+    add_seed_arg(p)
+    p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 for all)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080; taken -> the next free one; 0 = any)")
+    p.add_argument("--method", default="ipc", help="navigation method (default ipc)")
+    p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
+    p.add_argument("--paused", action="store_true", help="open paused instead of playing")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import DEFAULT_SCENARIO, METHODS, Session, default_episode_factory
+
+    if args.method not in METHODS:
+        raise InputError(f"unknown method '{args.method}' (valid: {', '.join(METHODS)})")
+    if not 0 <= args.port <= 65535:
+        raise InputError(f"--port must be in 0..65535, got {args.port}")
+    if args.map is not None and not Path(args.map).is_file():
+        raise InputError(f"map file not found: {args.map}")
+    config = load_config(args.config)
+    source = args.map or args.scenario or DEFAULT_SCENARIO
+    t0 = time.monotonic()
+    session = Session(default_episode_factory, source=source, method=args.method, config=config, seed=args.seed,
+                      speed=args.speed)
+    app = WorkbenchApp(session, host=args.host, port=args.port).start()
+    if not args.paused:
+        session.play()
+    moved = args.port not in (0, app.port)
+    note = f" (port {args.port} was busy)" if moved else ""
+    print(f"workbench: {source} with {args.method} at {app.url}{note}", flush=True)
+    print(f"workbench: ready in {time.monotonic() - t0:.1f} s; Ctrl-C stops", file=sys.stderr, flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
