@@ -1,0 +1,643 @@
+"""The rolling closed loop of Fig. 4: triggers, local reconstruction, global replanning, eq. 12.
+
+Every planning period (20 Hz) the episode calls :meth:`Supervisor.update` with what the
+robot senses. While the path ahead is clear the robot keeps tracking the main path.
+Three triggers start a local replan (section 3.2):
+
+- ``obstacle_ahead`` / ``gap_narrowing``: the clearance at the reference ahead (within
+  ``supervisor.lookahead_m``) fell inside the inflated obstacles, or fell by more than
+  ``gap_narrowing_m`` below what it was when the reference was planned and below the
+  local planner's safety distance;
+- ``mover_ahead``: a mover's constant-velocity prediction comes within
+  ``mover_safety_m`` of the robot's footprint (its circumscribed disc) as the robot
+  advances along the reference over the prediction horizon;
+- ``tracking_error``: the lateral error predicted half a second ahead exceeds
+  ``tracking_error_trigger_m``.
+
+A local reconstruction replaces the affected section: candidates are a local plan of
+the method's own planner inside a window around the section (movers' near-future discs
+marked as obstacles, their full prediction in the risk field), the best rollouts of the
+eq. 11 velocity-space planner joined back to the path, and the previous solution
+(warm start). Each candidate is joined to the remaining main path, the joined waypoints
+are B-spline smoothed into one reference, and the joint cost of eq. 12 picks the one
+handed to the tracker. After ``failures_before_global`` failed local corrections in a
+row the main path is replanned from the current pose. Baselines run with
+``local_reconstruction=False``: every trigger replans globally from the current pose (a
+standard replan-on-blockage policy)::
+
+    sup = Supervisor(config, plan_fn, rng, local_reconstruction=True, local_plan_fn=plan_local)
+    out = sup.start(0.0, robot_state, fields, movers, goal_xy)
+    out = sup.update(t_s, robot_state, fields, movers, e_y=..., e_psi=...)
+    out.reference, out.events
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from workbench.config import Config
+from workbench.core.fields import Mover, StaticFields
+from workbench.core.grid import OccupancyGrid
+from workbench.core.planners.base import PlanProblem, PlanResult
+from workbench.core.trajectory import Trajectory, smooth_path
+from workbench.core.types import Command, RobotState
+
+PlanFn = Callable[[PlanProblem, np.random.Generator], PlanResult]
+
+# Arc-length spacing of the remaining main path when it is re-smoothed after a join:
+# dense enough to keep its shape, sparse enough that smoothing stays cheap.
+_JOIN_SPACING_M = 0.5
+# Reconstructions start with a short straight piece along the robot's heading so the
+# new reference leaves the robot the way it is already going (no heading jump).
+_LEAD_IN_M = 0.3
+# The first metres of a reconstruction may lie inside the inflation (where the robot is).
+_FREE_START_M = 0.5
+
+
+@dataclass(frozen=True)
+class Trigger:
+    kind: str  # obstacle_ahead | gap_narrowing | mover_ahead | tracking_error
+    first_index: int  # the affected section of the reference
+    last_index: int
+    detail: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class SupervisorOutput:
+    reference: Trajectory | None  # what the tracker follows; None: nothing to follow yet
+    events: tuple = ()  # (t_s, kind, detail)
+    changed: bool = False  # the reference was replaced this period
+    trigger: Trigger | None = None
+    plan: PlanResult | None = None  # the last plan (tree, raw path) for display
+    local: object | None = None  # the last eq. 11 LocalPlan (rollouts) for display
+    planning_time_s: float = float("nan")
+
+
+@dataclass
+class _Memory:
+    """Mutable loop state, owned by one Supervisor."""
+
+    reference: Trajectory | None = None
+    planned_clearance_m: np.ndarray | None = None
+    arc_m: np.ndarray | None = None
+    index: int = 0
+    failures: int = 0
+    last_attempt_t_s: float = -math.inf
+    previous_section_xy: np.ndarray | None = None  # warm start: last chosen local section
+    plan: PlanResult | None = None
+    local: object | None = None
+    plan_count: int = 0
+    events: list = field(default_factory=list)
+
+
+class Supervisor:
+    """Fig. 4: keep tracking, reconstruct locally on a trigger, replan globally after failures."""
+
+    def __init__(self, config: Config, plan_fn: PlanFn, rng: np.random.Generator, *,
+                 local_reconstruction: bool = True, local_plan_fn=None,
+                 mover_block_horizon_s: float = 1.0):
+        self.config = config
+        self.plan_fn = plan_fn
+        self.rng = rng
+        self.local_reconstruction = local_reconstruction
+        self.local_plan_fn = local_plan_fn
+        # Movers are marked as obstacles for replans over this much of their prediction
+        # (0: where they are now, as a costmap's obstacle layer does).
+        self.mover_block_horizon_s = mover_block_horizon_s
+        self.goal_xy = (0.0, 0.0)
+        self.m = _Memory()
+
+    @property
+    def reference(self) -> Trajectory | None:
+        return self.m.reference
+
+    @property
+    def plan_count(self) -> int:
+        return self.m.plan_count
+
+    # --- entry points --------------------------------------------------------------
+    def start(self, t_s: float, robot: RobotState, fields: StaticFields, movers, goal_xy) -> SupervisorOutput:
+        """The first global plan from the robot's pose to the goal."""
+        self.goal_xy = (float(goal_xy[0]), float(goal_xy[1]))
+        self.m = _Memory()
+        ok = self._global_replan(t_s, robot, fields, tuple(movers), reason="initial")
+        return self._output(changed=ok)
+
+    def update(self, t_s: float, robot: RobotState, fields: StaticFields, movers=(),
+               e_y: float = 0.0, e_psi: float = 0.0) -> SupervisorOutput:
+        """One planning period: check triggers, reconstruct or replan if needed."""
+        movers = tuple(movers)
+        m = self.m
+        if m.reference is None:
+            if t_s - m.last_attempt_t_s >= self.config.supervisor.replan_cooldown_s:
+                ok = self._global_replan(t_s, robot, fields, movers, reason="no_path")
+                return self._output(changed=ok)
+            return self._output()
+        m.index = _closest(m.reference, robot.x_m, robot.y_m, m.index)
+        trig = detect_trigger(m.reference, m.arc_m, m.index, m.planned_clearance_m, robot, fields, movers,
+                              e_y, e_psi, self.config)
+        if trig is None:
+            return self._output()
+        self._event(t_s, "trigger", f"{trig.kind}: {trig.detail}")
+        if t_s - m.last_attempt_t_s < self.config.supervisor.replan_cooldown_s:
+            return self._output(trigger=trig)
+        if self.local_reconstruction and m.failures < self.config.supervisor.failures_before_global:
+            ok = self._local_replan(t_s, robot, fields, movers, trig)
+            if not ok:
+                m.failures += 1
+                if m.failures >= self.config.supervisor.failures_before_global:
+                    ok = self._global_replan(t_s, robot, fields, movers, reason=f"{m.failures} failed local corrections")
+        else:
+            ok = self._global_replan(t_s, robot, fields, movers, reason=trig.kind)
+        return self._output(changed=ok, trigger=trig)
+
+    # --- internals -----------------------------------------------------------------
+    def _event(self, t_s: float, kind: str, detail: str = "") -> None:
+        self.m.events.append((round(float(t_s), 4), kind, detail))
+
+    def _output(self, changed: bool = False, trigger: Trigger | None = None) -> SupervisorOutput:
+        events = tuple(self.m.events)
+        self.m.events = []
+        plan = self.m.plan
+        return SupervisorOutput(reference=self.m.reference, events=events, changed=changed, trigger=trigger,
+                                plan=plan, local=self.m.local,
+                                planning_time_s=plan.planning_time_s if plan is not None else float("nan"))
+
+    def _adopt(self, reference: Trajectory, fields: StaticFields) -> None:
+        m = self.m
+        m.reference = reference
+        m.arc_m = _arc(reference)
+        m.planned_clearance_m = fields.clearance_at(reference.xy)
+        m.index = 0
+        m.plan_count += 1
+
+    def _global_replan(self, t_s, robot: RobotState, fields: StaticFields, movers, reason: str) -> bool:
+        m = self.m
+        m.last_attempt_t_s = t_s
+        self._event(t_s, "replan_start", f"global ({reason})")
+        blocked = fields_with_movers(fields, movers, self.mover_block_horizon_s, self.config)
+        start = (robot.x_m, robot.y_m)
+        if not bool(blocked.is_free(np.asarray(start))):
+            # The robot stands inside a mover's marked disc (or an inflated border): plan
+            # from the static map so the robot still gets a way out.
+            blocked = fields
+        problem = PlanProblem(fields=blocked, start_xy=start, goal_xy=self.goal_xy,
+                              start_heading_rad=robot.psi_rad, movers=movers)
+        t0 = time.perf_counter()
+        try:
+            result = self.plan_fn(problem, self.rng)
+        except Exception as exc:  # a planner's input complaint (start in obstacle) is a failed replan here
+            result = PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=str(exc))
+        m.plan = result
+        traj = result.trajectory if result.success else None
+        if traj is not None and robot.v_mps > 0.05:
+            # Planners start from rest; the robot is moving: restart the profile at its speed.
+            traj = _resmooth(traj.xy, fields, self.config, robot.v_mps) or traj
+        if traj is None:
+            self._event(t_s, "replan_end", f"global failed: {result.reason or 'no trajectory'}")
+            return False
+        self._adopt(traj, fields)
+        m.failures = 0
+        m.previous_section_xy = None
+        self._event(t_s, "replan_end", f"global ok ({result.planning_time_s:.3f} s)")
+        return True
+
+    def _local_replan(self, t_s, robot: RobotState, fields: StaticFields, movers, trig: Trigger) -> bool:
+        m, sv = self.m, self.config.supervisor
+        m.last_attempt_t_s = t_s
+        self._event(t_s, "replan_start", f"local ({trig.kind})")
+        t0 = time.perf_counter()
+        ref, arc = m.reference, m.arc_m
+        robot_xy = np.array([robot.x_m, robot.y_m])
+        base_rejoin = float(arc[trig.last_index]) + sv.rejoin_ahead_m
+        rejoins = sorted({int(min(np.searchsorted(arc, base_rejoin + k * sv.rejoin_ahead_m), len(arc) - 1))
+                          for k in range(sv.local_candidates)})
+        blocked = fields_with_movers(fields, movers, self.mover_block_horizon_s, self.config)
+        sections: list[tuple[str, np.ndarray, int]] = []
+
+        # (a) the method's planner inside a window around the affected section.
+        for k, r in enumerate(rejoins):
+            goal = ref.xy[r]
+            lo = np.minimum(robot_xy, ref.xy[m.index:r + 1].min(axis=0)) - sv.local_window_margin_m
+            hi = np.maximum(robot_xy, ref.xy[m.index:r + 1].max(axis=0)) + sv.local_window_margin_m
+            window = crop_fields(blocked, lo, hi)
+            if not (bool(window.is_free(robot_xy)) and bool(window.is_free(goal))):
+                continue
+            problem = PlanProblem(fields=window, start_xy=(robot.x_m, robot.y_m), goal_xy=(float(goal[0]), float(goal[1])),
+                                  start_heading_rad=robot.psi_rad, movers=movers)
+            try:
+                res = self.plan_fn(problem, self.rng)
+            except Exception:
+                continue
+            if res.success and len(res.path_xy) >= 2:
+                m.plan = res
+                sections.append((f"window{k}", np.asarray(res.path_xy, float), r))
+
+        # (b) the best eq. 11 rollouts, joined back to the path where they end.
+        if self.local_plan_fn is not None:
+            for name, sec, r in self._rollout_sections(robot, fields, movers, ref, arc):
+                sections.append((name, sec, r))
+
+        # (c) warm start: the previous solution, from where the robot is now.
+        if m.previous_section_xy is not None and len(m.previous_section_xy) >= 2:
+            prev = m.previous_section_xy
+            ahead = _ahead_of(prev, robot_xy, robot.psi_rad)
+            if len(ahead) >= 1:
+                end = prev[-1]
+                r = _closest(ref, float(end[0]), float(end[1]), None)
+                sections.append(("previous", np.vstack([robot_xy, ahead]), r))
+
+        best, best_cost, best_sec = None, math.inf, None
+        for name, sec, r in sections:
+            traj = self._join(sec, r, robot, fields)
+            if traj is None or not _reference_clear(traj, fields, movers, robot, self.config):
+                continue
+            cost = joint_cost(traj, robot, fields, movers, self.config)
+            if cost < best_cost:
+                best, best_cost, best_sec = traj, cost, sec
+        dt = time.perf_counter() - t0
+        if best is None:
+            self._event(t_s, "replan_end", f"local failed ({len(sections)} candidates, {dt:.3f} s)")
+            return False
+        self._adopt(best, fields)
+        m.failures = 0
+        m.previous_section_xy = best_sec
+        self._event(t_s, "replan_end", f"local ok (J={best_cost:.2f}, {len(sections)} candidates, {dt:.3f} s)")
+        return True
+
+    def _rollout_sections(self, robot: RobotState, fields, movers, ref: Trajectory, arc: np.ndarray):
+        """Sections from the two best valid rollouts of the velocity-space planner (eq. 11)."""
+        m = self.m
+        target = ref.xy[int(min(np.searchsorted(arc, arc[m.index] + self.config.supervisor.lookahead_m), len(arc) - 1))]
+        try:
+            lp = self.local_plan_fn((robot.x_m, robot.y_m, robot.psi_rad), robot.v_mps, robot.w_radps, fields,
+                                    self.config, target_xy=tuple(target), reference_xy=ref.xy,
+                                    reference_psi=ref.psi_rad, movers=movers)
+        except Exception:
+            return []
+        m.local = lp
+        scores = np.where(np.asarray(lp.valid), np.asarray(lp.scores, float), -np.inf)
+        order = np.argsort(-scores)[:2]
+        out = []
+        for j in order:
+            if not np.isfinite(scores[j]):
+                continue
+            roll = np.asarray(lp.rollouts[j])[:, :2]
+            end = roll[-1]
+            k = _closest(ref, float(end[0]), float(end[1]), None)
+            r = int(min(np.searchsorted(arc, arc[k] + self.config.supervisor.rejoin_ahead_m), len(arc) - 1))
+            if r <= m.index:
+                continue
+            out.append((f"rollout{int(j)}", np.vstack([[robot.x_m, robot.y_m], roll[:: max(len(roll) // 4, 1)], end]), r))
+        return out
+
+    def _join(self, section_xy: np.ndarray, rejoin_index: int, robot: RobotState, fields) -> Trajectory | None:
+        """Section + lead-in + remaining path after the rejoin point, B-spline smoothed as one."""
+        ref = self.m.reference
+        tail = ref.xy[rejoin_index:]
+        step = max(int(round(_JOIN_SPACING_M / max(np.mean(np.diff(self.m.arc_m)), 1e-6))), 1)
+        tail = np.vstack([tail[::step], ref.xy[-1:]])
+        start = np.array([robot.x_m, robot.y_m])
+        lead = start + _LEAD_IN_M * np.array([math.cos(robot.psi_rad), math.sin(robot.psi_rad)])
+        pts = [start]
+        if bool(fields.is_free(lead)) and _segment_free(fields, start, lead):
+            pts.append(lead)
+        sec = np.asarray(section_xy, float)
+        # Drop section points behind the lead-in.
+        sec = sec[np.hypot(*(sec - start).T) > _LEAD_IN_M + 1e-6] if len(pts) == 2 else sec[1:]
+        waypoints = np.vstack([np.asarray(pts), sec, tail])
+        if not _polyline_free(fields, waypoints):
+            return None
+        return _resmooth(waypoints, fields, self.config, robot.v_mps)
+
+
+# --- triggers ---------------------------------------------------------------------------
+
+
+def detect_trigger(reference: Trajectory, arc_m: np.ndarray, index: int, planned_clearance_m: np.ndarray,
+                   robot: RobotState, fields: StaticFields, movers, e_y: float, e_psi: float,
+                   config: Config) -> Trigger | None:
+    """The first trigger that holds now, or None (see the module docstring)."""
+    sv = config.supervisor
+    inflation = config.map.inflation_radius_m
+    j = int(np.searchsorted(arc_m, arc_m[index] + sv.lookahead_m)) + 1
+    sl = slice(index, min(j, len(arc_m)))
+    xy = reference.xy[sl]
+    now = fields.clearance_at(xy)
+    blocked = now <= inflation + 1e-9
+    if blocked.any():
+        k = np.flatnonzero(blocked)
+        return Trigger("obstacle_ahead", index + int(k[0]), index + int(k[-1]),
+                       f"blocked {arc_m[index + k[0]] - arc_m[index]:.2f} m ahead")
+    narrowed = (planned_clearance_m[sl] - now > sv.gap_narrowing_m) & (now < config.local_planner.min_safety_m)
+    if narrowed.any():
+        k = np.flatnonzero(narrowed)
+        return Trigger("gap_narrowing", index + int(k[0]), index + int(k[-1]),
+                       f"clearance {now[k].min():.2f} m, planned {planned_clearance_m[sl][k].min():.2f} m")
+    if movers:
+        hit = mover_conflicts(reference, index, robot, movers, config)
+        if hit is not None:
+            first, last, gap = hit
+            return Trigger("mover_ahead", first, last, f"predicted gap {gap:.2f} m")
+    predicted = e_y + robot.v_mps * math.sin(e_psi) * 0.5
+    if abs(predicted) > sv.tracking_error_trigger_m:
+        return Trigger("tracking_error", index, index, f"predicted e_y {predicted:+.2f} m")
+    return None
+
+
+def robot_radius_m(config: Config) -> float:
+    """Circumscribed radius of the footprint: a mover closer than this plus a margin may touch it."""
+    return 0.5 * math.hypot(config.robot.length_m, config.robot.width_m)
+
+
+def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers, config: Config):
+    """(first, last, gap_m) of reference indices where a predicted mover meets the robot, else None.
+
+    The robot is predicted along the reference's own timing from where it is now; each
+    mover at constant velocity; the gap is mover surface to the robot's circumscribed disc.
+    """
+    sv = config.supervisor
+    n = max(int(round(config.local_planner.horizon_s / sv.prediction_dt_s)), 1)
+    tau = np.arange(n + 1) * sv.prediction_dt_s
+    t_ref = reference.t_s[index] + tau
+    rx = np.interp(t_ref, reference.t_s, reference.x_m)
+    ry = np.interp(t_ref, reference.t_s, reference.y_m)
+    pos = np.array([m.position_xy for m in movers], float)
+    vel = np.array([m.velocity_xy for m in movers], float)
+    rad = np.array([m.radius_m for m in movers], float)
+    mx = pos[:, 0, None] + vel[:, 0, None] * tau[None, :]
+    my = pos[:, 1, None] + vel[:, 1, None] * tau[None, :]
+    gap = np.hypot(mx - rx[None, :], my - ry[None, :]) - rad[:, None] - robot_radius_m(config)
+    bad = gap < sv.mover_safety_m
+    if not bad.any():
+        return None
+    steps = np.flatnonzero(bad.any(axis=0))
+    near = [_closest(reference, float(rx[s]), float(ry[s]), index) for s in (steps[0], steps[-1])]
+    return max(min(near), index), max(near), float(gap.min())
+
+
+# --- fields helpers -------------------------------------------------------------------------
+
+
+def crop_fields(fields: StaticFields, lo_xy, hi_xy) -> StaticFields:
+    """The fields inside a world box (cells outside count as off the map = blocked)."""
+    g = fields.grid
+    lo = np.maximum(g.world_to_cell(np.asarray(lo_xy, float)), 0)
+    hi = np.minimum(g.world_to_cell(np.asarray(hi_xy, float)) + 1, (g.width, g.height))
+    c0, r0 = int(lo[0]), int(lo[1])
+    c1, r1 = int(max(hi[0], c0 + 2)), int(max(hi[1], r0 + 2))
+    c1, r1 = min(c1, g.width), min(r1, g.height)
+    sl = (slice(r0, r1), slice(c0, c1))
+    origin = (g.origin_xy[0] + c0 * g.resolution_m, g.origin_xy[1] + r0 * g.resolution_m)
+    sub = OccupancyGrid(g.occupied[sl], g.resolution_m, origin)
+    return StaticFields(grid=sub, inflated=fields.inflated[sl].copy(), clearance_m=fields.clearance_m[sl].copy(),
+                        occupancy_risk=fields.occupancy_risk[sl].copy(), passage_risk=fields.passage_risk[sl].copy(),
+                        inflation_radius_m=fields.inflation_radius_m)
+
+
+def fields_with_movers(fields: StaticFields, movers, horizon_s: float, config: Config) -> StaticFields:
+    """Static fields with each mover's disc marked occupied along its prediction over ``horizon_s``.
+
+    Only the cells near the movers are touched (a window per mover), so this is cheap on
+    large maps. Clearance becomes the distance to the nearer of wall and disc.
+    """
+    if not movers:
+        return fields
+    g = fields.grid
+    res = g.resolution_m
+    inflation = fields.inflation_radius_m
+    steps = np.arange(0.0, horizon_s + 1e-9, max(config.risk.prediction_step_s, 0.05)) if horizon_s > 0 else np.zeros(1)
+    occ = g.occupied.copy()
+    inflated = fields.inflated.copy()
+    clearance = fields.clearance_m.copy()
+    occupancy = fields.occupancy_risk.copy()
+    passage = fields.passage_risk.copy()
+    reach = inflation + config.risk.occupancy_decay_m * 3
+    for mv in movers:
+        p = np.asarray(mv.position_xy) + np.outer(steps, mv.velocity_xy)
+        lo = g.world_to_cell(p.min(axis=0) - mv.radius_m - reach)
+        hi = g.world_to_cell(p.max(axis=0) + mv.radius_m + reach) + 1
+        c0, r0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+        c1, r1 = min(int(hi[0]), g.width), min(int(hi[1]), g.height)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        xs = g.origin_xy[0] + (np.arange(c0, c1) + 0.5) * res
+        ys = g.origin_xy[1] + (np.arange(r0, r1) + 0.5) * res
+        d = np.min(np.hypot(xs[None, None, :] - p[:, 0, None, None], ys[None, :, None] - p[:, 1, None, None]), axis=0)
+        d = np.maximum(d - mv.radius_m, 0.0)
+        sl = (slice(r0, r1), slice(c0, c1))
+        occ[sl] |= d <= 0.0
+        clearance[sl] = np.minimum(clearance[sl], d)
+        inflated[sl] |= d <= inflation + 1e-9
+        occupancy[sl] = np.maximum(occupancy[sl], np.where(d <= inflation, 1.0,
+                                                           np.exp(-np.maximum(d - inflation, 0) / config.risk.occupancy_decay_m)))
+        passage[sl] = np.where(inflated[sl], 1.0, passage[sl])
+    return StaticFields(grid=OccupancyGrid(occ, res, g.origin_xy), inflated=inflated, clearance_m=clearance,
+                        occupancy_risk=occupancy, passage_risk=passage, inflation_radius_m=inflation)
+
+
+# --- eq. 12 ---------------------------------------------------------------------------------
+
+
+def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, movers, config: Config) -> float:
+    """Eq. 12 for one candidate reference: sum over N_p predicted steps of J_g + xi e'Qe + nu du'Rdu.
+
+    The robot is predicted tracking the candidate with the tracker's law (feedforward
+    plus the nominal gains) on the unicycle model. J_g^tau is eq. 10's integrand at the
+    predicted point: alpha * step length + beta * Phi_t (static risk plus each mover's
+    risk at its position predicted for tau) + gamma * |kappa| + zeta / (clearance + eps).
+    The arc length of the candidate left after the horizon enters as alpha * length, so
+    short predictions do not favour long detours. Infeasible predictions cost inf.
+    """
+    sv, gp, tr, rb, rk = config.supervisor, config.global_planner, config.tracker, config.robot, config.risk
+    dt = sv.prediction_dt_s
+    x, y, psi, v = robot.x_m, robot.y_m, robot.psi_rad, max(robot.v_mps, 0.0)
+    w_prev, v_prev = robot.w_radps, v
+    static_phi = fields.static_risk(rk)
+    pos = np.array([m.position_xy for m in movers], float).reshape(-1, 2)
+    vel = np.array([m.velocity_xy for m in movers], float).reshape(-1, 2)
+    rad = np.array([m.radius_m for m in movers], float)
+    r_robot = robot_radius_m(config)
+    idx = 0
+    total = 0.0
+    for k in range(1, sv.prediction_steps + 1):
+        idx = _closest(candidate, x, y, idx)
+        pr = candidate.psi_rad[idx]
+        c, s = math.cos(pr), math.sin(pr)
+        e_y = -s * (x - candidate.x_m[idx]) + c * (y - candidate.y_m[idx])
+        e_psi = (psi - pr + math.pi) % (2 * math.pi) - math.pi
+        v_ref, kappa = float(candidate.v_mps[idx]), float(candidate.kappa_1pm[idx])
+        e_v = v - v_ref
+        v_cmd = float(np.clip(v_ref - tr.k_v * e_v, 0.0, rb.v_max_mps))
+        w_cmd = float(np.clip(v_ref * kappa - tr.k_y * max(v_ref, 0.1) * e_y - tr.k_psi * e_psi, -rb.w_max_radps, rb.w_max_radps))
+        v_cmd = float(np.clip(v_cmd, v - rb.a_max_mps2 * dt, v + rb.a_max_mps2 * dt))
+        nx, ny = x + v_cmd * math.cos(psi) * dt, y + v_cmd * math.sin(psi) * dt
+        psi += w_cmd * dt
+        step_len = math.hypot(nx - x, ny - y)
+        x, y, v = nx, ny, v_cmd
+        p = np.array([x, y])
+        clear = float(fields.clearance_at(p))
+        if clear <= fields.inflation_radius_m * 0.5:
+            return math.inf
+        phi = float(fields.grid.lookup(static_phi, p, outside=rk.lambda1))
+        if len(pos):
+            mp = pos + vel * (k * dt)
+            dist = np.hypot(*(mp - p).T)
+            if np.any(dist - rad - r_robot < 0.0):
+                return math.inf
+            sigma = rad + rk.mover_sigma_m + rk.mover_sigma_growth_mps * k * dt
+            phi += rk.lambda2 * float(np.max(np.exp(-dist**2 / (2 * sigma**2))))
+        free = max(clear - fields.inflation_radius_m, 0.0)
+        j_g = gp.alpha * step_len + gp.beta * phi * step_len + gp.gamma * abs(kappa) * step_len + gp.zeta / (free + gp.epsilon_m) * step_len
+        e_q = tr.q1 * e_y**2 + tr.q2 * e_psi**2 + tr.q3 * e_v**2
+        du_r = tr.r1 * (w_cmd - w_prev) ** 2 + tr.r2 * ((v_cmd - v_prev) / dt * dt) ** 2
+        total += j_g + sv.xi * e_q + sv.nu * du_r
+        w_prev, v_prev = w_cmd, v_cmd
+    idx = _closest(candidate, x, y, idx)
+    arc = _arc(candidate)
+    return total + gp.alpha * float(arc[-1] - arc[idx])
+
+
+# --- collision monitor (shared by every method) ---------------------------------------------
+
+
+def footprint_points(config: Config, n_side: int = 3) -> np.ndarray:
+    """Points on the footprint's outline in the body frame (corners and edge points)."""
+    hl, hw = 0.5 * config.robot.length_m, 0.5 * config.robot.width_m
+    t = np.linspace(-1.0, 1.0, n_side + 2)
+    edges = [np.column_stack([hl * t, np.full_like(t, hw)]), np.column_stack([hl * t, np.full_like(t, -hw)]),
+             np.column_stack([np.full_like(t, hl), hw * t]), np.column_stack([np.full_like(t, -hl), hw * t])]
+    return np.unique(np.vstack(edges).round(6), axis=0)
+
+
+def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, config: Config,
+                 outline: np.ndarray | None = None) -> tuple[Command, bool]:
+    """The command, or a stop if driving on with it would bring the footprint too close.
+
+    Predicts the footprint at the command's constant (v, w) over the stopping time
+    plus 0.2 s; too close is ``stop_margin_m`` to a wall (clearance field) or to a
+    mover's predicted disc. Rotation on the spot stays allowed where it is safe, so a
+    stopped robot can still turn onto a new reference. Returns (command, stopped).
+    """
+    sv, rb = config.supervisor, config.robot
+    outline = footprint_points(config) if outline is None else outline
+    v = max(command.v_mps, 0.0)
+    horizon = v / rb.a_max_mps2 + 0.2
+    tau = np.linspace(0.0, horizon, 6)[1:]
+
+    def hits(v_mps: float, w_radps: float) -> bool:
+        x0, y0, p0 = robot_xyp
+        if abs(w_radps) > 1e-6:
+            psi = p0 + w_radps * tau
+            xs = x0 + v_mps / w_radps * (np.sin(psi) - math.sin(p0))
+            ys = y0 - v_mps / w_radps * (np.cos(psi) - math.cos(p0))
+        else:
+            psi = np.full_like(tau, p0)
+            xs = x0 + v_mps * math.cos(p0) * tau
+            ys = y0 + v_mps * math.sin(p0) * tau
+        c, s = np.cos(psi), np.sin(psi)
+        px = xs[:, None] + c[:, None] * outline[None, :, 0] - s[:, None] * outline[None, :, 1]
+        py = ys[:, None] + s[:, None] * outline[None, :, 0] + c[:, None] * outline[None, :, 1]
+        pts = np.stack([px, py], axis=-1)
+        # Clearance counts from cell centres; subtract half a cell for the obstacle's surface.
+        clear = fields.clearance_at(pts) - 0.5 * fields.grid.resolution_m
+        if np.any(clear < sv.stop_margin_m):
+            return True
+        for mv in movers:
+            mp = np.asarray(mv.position_xy)[None, :] + np.outer(tau, mv.velocity_xy)
+            d = np.hypot(px - mp[:, 0, None], py - mp[:, 1, None]) - mv.radius_m
+            if np.any(d < sv.stop_margin_m):
+                return True
+        return False
+
+    if v <= 1e-6 or not hits(v, command.w_radps):
+        return command, False
+    if abs(command.w_radps) > 1e-6 and not hits(0.0, command.w_radps):
+        return Command(0.0, command.w_radps), True
+    return Command(0.0, 0.0), True
+
+
+# --- small geometry -------------------------------------------------------------------------
+
+
+def _arc(traj: Trajectory) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x_m), np.diff(traj.y_m)))])
+
+
+def _closest(traj: Trajectory, x: float, y: float, prev: int | None) -> int:
+    """Nearest sample; near ``prev`` first (window of ~6 m ahead, 0.5 m behind) so loops don't confuse it."""
+    n = len(traj.x_m)
+    if prev is not None:
+        lo, hi = max(prev - 10, 0), min(prev + 120, n)
+        d2 = (traj.x_m[lo:hi] - x) ** 2 + (traj.y_m[lo:hi] - y) ** 2
+        j = int(np.argmin(d2))
+        if d2[j] < 1.0 and (lo + j < hi - 1 or hi == n):
+            return lo + j
+    d2 = (traj.x_m - x) ** 2 + (traj.y_m - y) ** 2
+    return int(np.argmin(d2))
+
+
+def _segment_free(fields: StaticFields, a, b) -> bool:
+    n = max(int(math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / (0.5 * fields.grid.resolution_m))), 1) + 1
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return bool(fields.is_free(np.asarray(a) + t * (np.asarray(b) - np.asarray(a))).all())
+
+
+def _polyline_free(fields: StaticFields, pts: np.ndarray) -> bool:
+    """All segments of a polyline outside the inflated obstacles (vectorized over segments)."""
+    if len(pts) < 2:
+        return True
+    pts = _drop_start(pts)
+    if len(pts) < 2:
+        return True
+    seg = np.diff(pts, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    n = np.maximum(np.ceil(length / (0.5 * fields.grid.resolution_m)).astype(int), 1) + 1
+    idx = np.repeat(np.arange(len(seg)), n)
+    t = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n - 1, n)
+    samples = pts[idx] + t[:, None] * seg[idx]
+    return bool(fields.is_free(samples).all())
+
+
+def _drop_start(pts: np.ndarray) -> np.ndarray:
+    """The polyline from the point _FREE_START_M along it (the robot's own spot is exempt)."""
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    if arc[-1] <= _FREE_START_M:
+        return pts[-1:]
+    k = int(np.searchsorted(arc, _FREE_START_M))
+    t = (_FREE_START_M - arc[k - 1]) / max(seg[k - 1], 1e-12)
+    first = pts[k - 1] + t * (pts[k] - pts[k - 1])
+    return np.vstack([first, pts[k:]])
+
+
+def _ahead_of(points: np.ndarray, xy: np.ndarray, psi: float) -> np.ndarray:
+    """The points lying ahead of the pose (positive along the heading, beyond the lead-in)."""
+    d = points - xy
+    along = d[:, 0] * math.cos(psi) + d[:, 1] * math.sin(psi)
+    return points[along > _LEAD_IN_M]
+
+
+def _resmooth(waypoints: np.ndarray, fields: StaticFields, config: Config, v_start: float) -> Trajectory | None:
+    try:
+        traj = smooth_path(waypoints, fields, config, v_start_mps=max(float(v_start), 0.0))
+    except Exception:
+        return None
+    if len(traj) < 2 or not _reference_clear(traj, fields, (), None, config):
+        return None
+    return traj
+
+
+def _reference_clear(traj: Trajectory, fields: StaticFields, movers, robot: RobotState, config: Config) -> bool:
+    """A candidate must be free of inflated obstacles past its first half metre.
+
+    The start may sit inside the inflation (the robot was pushed close to a wall); mover
+    conflicts are judged by the eq. 12 prediction, which rejects contacts.
+    """
+    arc = _arc(traj)
+    return bool(fields.is_free(traj.xy[arc > _FREE_START_M]).all())
