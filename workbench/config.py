@@ -87,6 +87,8 @@ class GlobalPlannerConfig:
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
     guide_cell_m: float = bounded(0.5, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
     time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
+    preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
+    margin_penalty: float = bounded(20.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m")
     converge_iterations: int = bounded(300, 1, 1_000_000, "stop after this many iterations without improving the best cost")
     converge_tolerance: float = bounded(0.002, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
     shortcut_window: int = bounded(16, 2, 10_000, "waypoints ahead tried by each shortcut step of the final pass")

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import BSpline
 
 from workbench.errors import InputError
 
@@ -55,3 +56,181 @@ class Trajectory:
         if a.ndim != 2 or a.shape[1] != 6:
             raise InputError(f"a reference array needs 6 columns (t, x, y, psi, v, kappa), got shape {a.shape}")
         return cls(*(a[:, i].copy() for i in range(6)))
+
+    @property
+    def length_m(self) -> float:
+        """Arc length of the sampled curve."""
+        return float(np.hypot(np.diff(self.x_m), np.diff(self.y_m)).sum())
+
+
+# --- smoothing: waypoints -> cubic B-spline -> velocity profile -> samples ---------------
+#
+# The B-spline's control polygon is the waypoint polyline with two extra control points
+# per corner, at distance r before and after it on the adjacent segments. Four collinear
+# control points give a straight curve piece, so the curve follows the (collision-checked)
+# polyline exactly along segments and deviates only inside a corner, by about r/6 of the
+# turn. Cutting a corner into an obstacle is repaired by shrinking r there: as r -> 0
+# the curve tends to the polyline, so repair always converges to a free curve.
+
+
+def _clean_polyline(path_xy) -> np.ndarray:
+    """Drop repeated points and collinear vertices (they carry no corner)."""
+    p = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+    if len(p) == 0 or not np.all(np.isfinite(p)):
+        raise InputError("a path to smooth needs finite waypoints")
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:] = np.hypot(*np.diff(p, axis=0).T) > 1e-9
+    p = p[keep]
+    if len(p) < 3:
+        return p
+    d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = np.einsum("ij,ij->i", d[:-1], d[1:])
+    turn = np.abs(np.arctan2(cross, dot))
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:-1] = turn > 1e-4
+    return p[keep]
+
+
+def _corner_turns(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit directions in/out of each interior vertex, and segment lengths."""
+    d = np.diff(p, axis=0)
+    seg = np.hypot(d[:, 0], d[:, 1])
+    u = d / seg[:, None]
+    return u[:-1], u[1:], seg
+
+
+def _control_points(p: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Control polygon for corner offsets ``r`` (one per interior vertex) and each corner's P index."""
+    if len(p) == 2:
+        # A straight line: 4 collinear control points.
+        return np.array([p[0], p[0] + (p[1] - p[0]) / 3, p[0] + 2 * (p[1] - p[0]) / 3, p[1]]), np.zeros(0, dtype=int)
+    u_in, u_out, _ = _corner_turns(p)
+    mid = p[1:-1]
+    corners = np.stack([mid - r[:, None] * u_in, mid, mid + r[:, None] * u_out], axis=1).reshape(-1, 2)
+    ctrl = np.vstack([p[:1], corners, p[-1:]])
+    return ctrl, 2 + 3 * np.arange(len(mid))
+
+
+def _clamped_knots(n_ctrl: int) -> np.ndarray:
+    inner = np.arange(1, n_ctrl - 3) / (n_ctrl - 3)
+    return np.concatenate([np.zeros(4), inner, np.ones(4)])
+
+
+def _dense_params(ctrl: np.ndarray, knots: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Curve parameters dense enough for arc length: per knot span, by its control length."""
+    spans = len(ctrl) - 3
+    seg = np.hypot(*np.diff(ctrl, axis=0).T)
+    # The control polygon of span i is ctrl[i:i+4]; its length bounds the curve's length.
+    span_len = np.convolve(seg, np.ones(3), mode="valid")[:spans]
+    n = np.ceil(span_len / spacing_m).astype(int) + 4
+    lo, hi = knots[3 : 3 + spans], knots[4 : 4 + spans]
+    idx = np.repeat(np.arange(spans), n)
+    local = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    u = lo[idx] + local * (hi - lo)[idx]
+    return np.append(u, 1.0)
+
+
+def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
+    """(u, s, xy, psi, kappa) at fixed arc-length spacing, both ends included exactly."""
+    u_dense = _dense_params(spline.c, spline.t, 0.2 * spacing_m)
+    xy_dense = spline(u_dense)
+    s_dense = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy_dense, axis=0).T))])
+    total = s_dense[-1]
+    n = max(int(np.ceil(total / spacing_m)), 1) + 1
+    s = np.linspace(0.0, total, n)
+    u = np.interp(s, s_dense, u_dense)
+    xy = spline(u)
+    xy[0], xy[-1] = spline.c[0], spline.c[-1]
+    d1 = spline(u, 1)
+    d2 = spline(u, 2)
+    psi = np.arctan2(d1[:, 1], d1[:, 0])
+    speed = np.maximum(np.hypot(d1[:, 0], d1[:, 1]), 1e-12)
+    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
+    return u, s, xy, psi, kappa
+
+
+def velocity_profile(s_m: np.ndarray, kappa_1pm: np.ndarray, robot, a_lat_max_mps2: float,
+                     v_start_mps: float = 0.0, v_end_mps: float = 0.0) -> np.ndarray:
+    """Speeds along arc length: curvature limits, then acceleration limits both ways.
+
+    v <= v_max, v <= w_max/|kappa|, v <= sqrt(a_lat/|kappa|); forward pass
+    v_i^2 <= v_j^2 + 2 a (s_i - s_j) for all j <= i, written as a running minimum so it
+    is vectorized (likewise backward for braking)::
+
+        v = velocity_profile(s, kappa, config.robot, 0.8)
+    """
+    k = np.abs(kappa_1pm)
+    with np.errstate(divide="ignore"):
+        v_lim = np.minimum.reduce([
+            np.full_like(k, robot.v_max_mps),
+            robot.w_max_radps / k,
+            np.sqrt(a_lat_max_mps2 / k),
+        ])
+    v_lim[0] = min(v_lim[0], max(v_start_mps, 0.0))
+    v_lim[-1] = min(v_lim[-1], max(v_end_mps, 0.0))
+    two_a = 2.0 * robot.a_max_mps2
+    fwd = two_a * s_m + np.minimum.accumulate(v_lim**2 - two_a * s_m)
+    rs = s_m[-1] - s_m
+    bwd = two_a * rs + np.minimum.accumulate((v_lim**2 - two_a * rs)[::-1])[::-1]
+    return np.sqrt(np.maximum(np.minimum.reduce([v_lim**2, fwd, bwd]), 0.0))
+
+
+def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
+    """Arrival time at each sample for piecewise-constant acceleration (trapezoid rule)."""
+    ds = np.diff(s_m)
+    # Guard the (degenerate) case of two consecutive zero speeds with a crawl speed.
+    mean_v = np.maximum(0.5 * (v_mps[:-1] + v_mps[1:]), 1e-3)
+    return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
+
+
+def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0) -> Trajectory:
+    """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
+
+        traj = smooth_path(result.path_xy, problem.fields, config)
+
+    The curve starts exactly at the first waypoint and ends exactly at the last. Corner
+    offsets aim at curvature w_max/v_max (full speed through the turn), capped by
+    ``smoothing.max_corner_radius_m`` and by 45% of the adjacent segments; a corner whose
+    curve touches an inflated cell is tightened by ``repair_shrink`` per round, at most
+    ``max_repair_rounds`` rounds (the last round falls back to nearly the polyline).
+    The velocity profile starts at ``v_start_mps`` and stops at the goal.
+    """
+    sm, robot = config.smoothing, config.robot
+    p = _clean_polyline(path_xy)
+    if len(p) == 1:
+        # Start equals goal: a two-sample standstill reference.
+        x = np.full(2, p[0, 0])
+        y = np.full(2, p[0, 1])
+        return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
+    blocked = fields.inflated
+    grid = fields.grid
+    if len(p) > 2:
+        u_in, u_out, seg = _corner_turns(p)
+        turn = np.abs(np.arctan2(u_in[:, 0] * u_out[:, 1] - u_in[:, 1] * u_out[:, 0], np.einsum("ij,ij->i", u_in, u_out)))
+        kappa_goal = robot.w_max_radps / robot.v_max_mps
+        # Offset r turns by `turn` over roughly 1.5 r of arc (measured on this control layout).
+        r = np.minimum(turn / (0.75 * kappa_goal), sm.max_corner_radius_m)
+        r = np.minimum(r, 0.45 * np.minimum(seg[:-1], seg[1:]))
+    else:
+        r = np.zeros(0)
+    for round_ in range(sm.max_repair_rounds + 1):
+        ctrl, corner_idx = _control_points(p, r)
+        knots = _clamped_knots(len(ctrl))
+        spline = BSpline(knots, ctrl, 3, extrapolate=False)
+        u, s, xy, psi, kappa = _sample_curve(spline, sm.sample_spacing_m)
+        hit = grid.lookup(blocked, xy, outside=True).astype(bool)
+        if not hit.any() or len(r) == 0 or round_ == sm.max_repair_rounds:
+            break
+        # Corner k's control points A, P, B are ctrl[j-1..j+1]; together they influence
+        # the parameter range [t[j-1], t[j+5]] of the clamped cubic.
+        u_hit = u[hit]
+        lo, hi = knots[corner_idx - 1], knots[corner_idx + 5]
+        touched = np.any((u_hit[None, :] >= lo[:, None]) & (u_hit[None, :] <= hi[:, None]), axis=1)
+        if not touched.any():
+            touched[:] = True
+        factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
+        r = np.where(touched, r * factor, r)
+    v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps)
+    t = _times(s, v)
+    return Trajectory(t, xy[:, 0].copy(), xy[:, 1].copy(), psi, v, kappa)

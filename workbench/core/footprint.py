@@ -1,0 +1,164 @@
+"""Exact footprint validation with python-fcl: the robot's oriented rectangle vs the map.
+
+The inflated grid is what planners search on; this is the exactness layer used once
+per trajectory. Static obstacles become few boxes (runs of occupied cells merged into
+rectangles), held by one broad-phase manager built once per grid::
+
+    checker = FootprintChecker(grid, config.robot, clearance_m=fields.clearance_m)
+    hits = checker.collides(traj.xy, traj.psi_rad)      # (N,) bool
+    gap_m = checker.min_distance(traj.xy, traj.psi_rad)  # <= 0 when touching
+
+Poses far from every obstacle (EDT clearance beyond the footprint's circumradius plus
+the grid's rounding) cannot collide and skip fcl; only the rest are queried.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import fcl
+import numpy as np
+from scipy import ndimage
+
+from workbench.config import RobotConfig
+from workbench.core.grid import OccupancyGrid
+
+
+def merged_boxes(occupied: np.ndarray) -> np.ndarray:
+    """Occupied cells as axis-aligned rectangles (row0, row1, col0, col1), ends exclusive.
+
+    Horizontal runs of each row are merged with identical runs of the rows above, so a
+    solid rectangle of cells becomes one box. Fully vectorized.
+    """
+    occ = np.asarray(occupied, dtype=bool)
+    h, w = occ.shape
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = occ
+    step = np.diff(padded, axis=1)
+    r_start, c_start = np.nonzero(step == 1)
+    r_end, c_end = np.nonzero(step == -1)
+    # Both come out in row-major order, so the k-th start pairs with the k-th end.
+    if len(r_start) == 0:
+        return np.zeros((0, 4), dtype=np.int64)
+    order = np.lexsort((r_start, c_end, c_start))
+    rows, c0, c1 = r_start[order], c_start[order], c_end[order]
+    new = np.ones(len(rows), dtype=bool)
+    new[1:] = (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1]) | (rows[1:] != rows[:-1] + 1)
+    first = np.flatnonzero(new)
+    last = np.append(first[1:] - 1, len(rows) - 1)
+    return np.column_stack([rows[first], rows[last] + 1, c0[first], c1[first]]).astype(np.int64)
+
+
+def _transform(x: float, y: float, psi: float) -> fcl.Transform:
+    c, s = np.cos(psi), np.sin(psi)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return fcl.Transform(rot, np.array([x, y, 0.0]))
+
+
+class FootprintChecker:
+    """Oriented-rectangle collision and distance queries against one grid's obstacles."""
+
+    def __init__(self, grid: OccupancyGrid, robot: RobotConfig | None = None, clearance_m: np.ndarray | None = None):
+        robot = robot or RobotConfig()
+        self.grid = grid
+        self.length_m = float(robot.length_m)
+        self.width_m = float(robot.width_m)
+        self.circumradius_m = 0.5 * float(np.hypot(self.length_m, self.width_m))
+        res = grid.resolution_m
+        if clearance_m is None:
+            clearance_m = (
+                ndimage.distance_transform_edt(~grid.occupied) * res if grid.occupied.any() else np.full(grid.shape, np.inf)
+            )
+        self._clearance = clearance_m
+        # A pose's true distance to the nearest occupied cell is at least the EDT value of
+        # its cell minus one cell diagonal (pose off its cell centre, obstacle cell extent).
+        self._rounding_m = float(np.sqrt(2.0) * res)
+        self.boxes = merged_boxes(grid.occupied)
+        ox, oy = grid.origin_xy
+        objects = []
+        for r0, r1, c0, c1 in self.boxes:
+            size = ((c1 - c0) * res, (r1 - r0) * res)
+            centre = (ox + 0.5 * (c0 + c1) * res, oy + 0.5 * (r0 + r1) * res)
+            objects.append(self._box(centre, size))
+        # The map edge is a wall: a footprint leaving the map collides.
+        xmin, ymin, xmax, ymax = grid.bounds_m
+        t = 1.0
+        wx, wy = xmax - xmin + 2 * t, ymax - ymin + 2 * t
+        objects += [
+            self._box(((xmin + xmax) / 2, ymin - t / 2), (wx, t)),
+            self._box(((xmin + xmax) / 2, ymax + t / 2), (wx, t)),
+            self._box((xmin - t / 2, (ymin + ymax) / 2), (t, wy)),
+            self._box((xmax + t / 2, (ymin + ymax) / 2), (t, wy)),
+        ]
+        self._objects = objects  # fcl keeps raw pointers: hold the Python objects alive
+        self.manager = fcl.DynamicAABBTreeCollisionManager()
+        self.manager.registerObjects(objects)
+        self.manager.setup()
+        self._robot = fcl.CollisionObject(fcl.Box(self.length_m, self.width_m, 1.0), fcl.Transform())
+
+    @staticmethod
+    def _box(centre, size) -> fcl.CollisionObject:
+        return fcl.CollisionObject(fcl.Box(float(size[0]), float(size[1]), 1.0), _transform(centre[0], centre[1], 0.0))
+
+    def _centre_gap_m(self, xy: np.ndarray) -> np.ndarray:
+        """Lower bound of the distance from each pose centre to any obstacle or the map edge."""
+        edt = self.grid.lookup(self._clearance, xy, outside=0.0) - self._rounding_m
+        xmin, ymin, xmax, ymax = self.grid.bounds_m
+        edge = np.minimum.reduce([xy[:, 0] - xmin, xmax - xy[:, 0], xy[:, 1] - ymin, ymax - xy[:, 1]])
+        return np.minimum(edt, edge)
+
+    def collides(self, xy, psi) -> np.ndarray:
+        """(N,) True where the footprint at pose (x, y, psi) overlaps an obstacle or leaves the map."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        psi = np.broadcast_to(np.asarray(psi, dtype=float), (len(xy),))
+        out = np.zeros(len(xy), dtype=bool)
+        near = np.flatnonzero(self._centre_gap_m(xy) <= self.circumradius_m)
+        for i in near:
+            self._robot.setTransform(_transform(xy[i, 0], xy[i, 1], psi[i]))
+            data = fcl.CollisionData()
+            self.manager.collide(self._robot, data, fcl.defaultCollisionCallback)
+            out[i] = data.result.is_collision
+        return out
+
+    def distance_m(self, x: float, y: float, psi: float) -> float:
+        """Distance from the footprint at one pose to the nearest obstacle (0 when touching)."""
+        self._robot.setTransform(_transform(x, y, psi))
+        data = fcl.CollisionData()
+        self.manager.collide(self._robot, data, fcl.defaultCollisionCallback)
+        if data.result.is_collision:
+            return 0.0
+        ddata = fcl.DistanceData()
+        self.manager.distance(self._robot, ddata, fcl.defaultDistanceCallback)
+        return max(float(ddata.result.min_distance), 0.0)
+
+    def min_distance(self, xy, psi) -> float:
+        """Smallest footprint-to-obstacle distance over the poses (0 when any pose touches).
+
+        Only poses whose lower bound could beat the best upper bound are queried.
+        """
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        psi = np.broadcast_to(np.asarray(psi, dtype=float), (len(xy),))
+        if len(xy) == 0:
+            return float("nan")
+        gap = self._centre_gap_m(xy)
+        lower = gap - self.circumradius_m
+        upper = gap + 2 * self._rounding_m - 0.5 * self.width_m
+        candidates = np.flatnonzero(lower <= upper.min())
+        best = np.inf
+        for i in candidates[np.argsort(lower[candidates])]:
+            if lower[i] >= best:
+                break
+            best = min(best, self.distance_m(xy[i, 0], xy[i, 1], psi[i]))
+        return float(best)
+
+
+_CACHE: "weakref.WeakKeyDictionary[OccupancyGrid, dict]" = weakref.WeakKeyDictionary()
+
+
+def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None) -> FootprintChecker:
+    """The FootprintChecker of ``grid`` for this robot, built once and reused while the grid lives."""
+    per_grid = _CACHE.setdefault(grid, {})
+    key = (robot.length_m, robot.width_m)
+    if key not in per_grid:
+        per_grid[key] = FootprintChecker(grid, robot, clearance_m)
+    return per_grid[key]
