@@ -1,11 +1,15 @@
 """Moving obstacles: kinematic pymunk bodies (discs or boxes) on scripted paths.
 
-Two kinds of motion (speeds of 0.2-0.8 m/s are typical; anything positive is accepted):
+Three kinds of motion (speeds of 0.2-0.8 m/s are typical; 0 parks a mover):
 
-- ``MoverSpec.bounce(a, b, speed)``: back and forth on the straight line from a to b,
-  reversing at a and b and wherever the next position would overlap an occupied cell
-  or leave the map (put b far away for "straight until something is in the way").
+- ``MoverSpec.straight(xy, velocity_xy)``: a straight line at constant speed, reversing
+  wherever the next position would overlap an occupied cell or leave the map.
+- ``MoverSpec.bounce(a, b, speed)``: back and forth between a and b, reversing at a, at b
+  and, as above, at obstacles and map edges.
 - ``MoverSpec.loop(points, speed)``: round and round a closed polyline of waypoints.
+
+``MoverSpec.coerce(m)`` also takes a scenario mover (workbench.sim.scenario.MoverSpec:
+position + velocity, or position + waypoints + speed).
 
 Kinematic bodies have infinite mass: they push the robot (through its traction limit)
 and are never pushed back. The planners see them as ``workbench.core.fields.Mover``::
@@ -37,29 +41,53 @@ class MoverSpec:
 
     waypoints_xy: tuple[tuple[float, float], ...]
     speed_mps: float
-    mode: str = "bounce"  # "bounce" | "loop"
+    mode: str = "bounce"  # "straight" | "bounce" | "loop"
     radius_m: float = 0.3  # disc radius; ignored for boxes
     box_size_m: tuple[float, float] | None = None  # (length, width) makes it a box
     box_angle_rad: float = 0.0
 
     def __post_init__(self):
         pts = np.asarray(self.waypoints_xy, dtype=float)
-        if self.mode not in ("bounce", "loop"):
-            raise InputError(f"mover mode must be 'bounce' or 'loop', got {self.mode!r}")
+        if self.mode not in ("straight", "bounce", "loop"):
+            raise InputError(f"mover mode must be 'straight', 'bounce' or 'loop', got {self.mode!r}")
         need = 2
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < need or not np.all(np.isfinite(pts)):
             raise InputError(f"a {self.mode} mover needs at least {need} finite (x, y) waypoints, got {self.waypoints_xy!r}")
-        if self.mode == "bounce" and len(pts) != 2:
-            raise InputError(f"a bounce mover takes exactly 2 points (a, b), got {len(pts)}")
+        if self.mode != "loop" and len(pts) != 2:
+            raise InputError(f"a {self.mode} mover takes exactly 2 points, got {len(pts)}")
         if np.any(np.hypot(*np.diff(pts, axis=0).T) <= 0):
             raise InputError("mover waypoints must not repeat consecutively")
-        if not (math.isfinite(self.speed_mps) and self.speed_mps > 0):
-            raise InputError(f"mover speed must be positive, got {self.speed_mps}")
+        if not (math.isfinite(self.speed_mps) and self.speed_mps >= 0):
+            raise InputError(f"mover speed must be >= 0, got {self.speed_mps}")
         if self.box_size_m is None:
             if not self.radius_m > 0:
                 raise InputError(f"mover radius must be positive, got {self.radius_m}")
         elif len(self.box_size_m) != 2 or min(self.box_size_m) <= 0:
             raise InputError(f"mover box size must be two positive numbers, got {self.box_size_m!r}")
+
+    @classmethod
+    def straight(cls, xy, velocity_xy, **shape) -> "MoverSpec":
+        """From ``xy`` along ``velocity_xy``; a zero velocity parks it."""
+        x, y = map(float, xy)
+        vx, vy = map(float, velocity_xy)
+        speed = math.hypot(vx, vy)
+        dx, dy = (vx / speed, vy / speed) if speed > 0 else (1.0, 0.0)
+        return cls(waypoints_xy=((x, y), (x + dx, y + dy)), speed_mps=speed, mode="straight", **shape)
+
+    @classmethod
+    def coerce(cls, m) -> "MoverSpec":
+        """A MoverSpec from this class or from a scenario mover (duck-typed)."""
+        if isinstance(m, cls):
+            return m
+        radius = float(getattr(m, "radius_m", 0.3))
+        waypoints = tuple(getattr(m, "waypoints_xy", ()) or ())
+        if waypoints:
+            start = tuple(map(float, m.position_xy))
+            points = [start] + [tuple(map(float, p)) for p in waypoints if tuple(map(float, p)) != start]
+            if len(points) < 2:
+                return cls.straight(start, (0.0, 0.0), radius_m=radius)
+            return cls.loop(points, float(m.speed_mps), radius_m=radius)
+        return cls.straight(m.position_xy, m.velocity_xy, radius_m=radius)
 
     @classmethod
     def bounce(cls, a, b, speed_mps: float, **shape) -> "MoverSpec":
@@ -129,22 +157,23 @@ class MovingObstacle:
         while True:
             a, b = self._segment(self._seg)
             length = float(np.hypot(*(b - a)))
-            if self._s_m + dist_m <= length:
+            if length > 0 and self._s_m + dist_m <= length:
                 self._s_m += dist_m
                 return a + (b - a) * (self._s_m / length)
             dist_m -= length - self._s_m
             self._seg = (self._seg + 1) % n
             self._s_m = 0.0
 
-    def _advance_bounce(self, dist_m: float) -> np.ndarray:
+    def _advance_line(self, dist_m: float) -> np.ndarray:
         a, b = self._pts[0], self._pts[1]
         length = float(np.hypot(*(b - a)))
         s_new = self._s_m + self._dir * dist_m
-        # Reverse at the ends a and b (reflect the overshoot).
-        if s_new > length:
-            s_new, self._dir = 2 * length - s_new, -1.0
-        elif s_new < 0.0:
-            s_new, self._dir = -s_new, 1.0
+        if self.spec.mode == "bounce":
+            # Reverse at the ends a and b (reflect the overshoot).
+            if s_new > length:
+                s_new, self._dir = 2 * length - s_new, -1.0
+            elif s_new < 0.0:
+                s_new, self._dir = -s_new, 1.0
         p_new = a + (b - a) * (s_new / length)
         if self._is_blocked(p_new + self._outline):
             # Something is in the way: turn round and stay put this step.
@@ -157,7 +186,7 @@ class MovingObstacle:
     def step(self, dt_s: float) -> None:
         """Set the body's velocity so that it reaches its next path point after ``dt_s``."""
         dist = self.spec.speed_mps * dt_s
-        target = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_bounce(dist)
+        target = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_line(dist)
         self.velocity_xy = (target - self.position_xy) / dt_s
         # Put the body exactly where the path says (no drift from float integration) and
         # give it the velocity that contacts with the robot should see.

@@ -197,9 +197,9 @@ class World:
         return bool(self._occupied[iy, ix].any())
 
     # --- movers ----------------------------------------------------------------------------
-    def add_mover(self, spec: MoverSpec) -> int:
-        """Add a moving obstacle; returns its index."""
-        mover = MovingObstacle(self.space, spec, self.is_blocked, check_spacing_m=self.resolution_m)
+    def add_mover(self, spec) -> int:
+        """Add a moving obstacle (a MoverSpec or a scenario mover); returns its index."""
+        mover = MovingObstacle(self.space, MoverSpec.coerce(spec), self.is_blocked, check_spacing_m=self.resolution_m)
         self.movers.append(mover)
         self._mover_of_body[mover.body] = len(self.movers) - 1
         return len(self.movers) - 1
