@@ -51,6 +51,7 @@ from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
+from workbench.errors import InputError
 
 _NAN = float("nan")
 _MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
@@ -137,6 +138,15 @@ class TrackerState:
         }
 
 
+def check_in_ranges(section, names, prefix: str) -> None:
+    """InputError if a gain lies outside its ``<name>_range`` (the set Omega of eq. 6)."""
+    for name in names:
+        value = getattr(section, name)
+        lo, hi = getattr(section, f"{name}_range")
+        if not lo <= value <= hi:
+            raise InputError(f"config: {prefix}.{name} = {value} is outside its range {prefix}.{name}_range = [{lo}, {hi}]")
+
+
 def limit_command(v: float, w: float, prev: tuple[float, float], robot, period_s: float) -> tuple[float, float]:
     """Clip (v, w) to the robot's velocity limits and to what its accelerations allow per period."""
     dv = robot.a_max_mps2 * period_s
@@ -160,6 +170,7 @@ class AdaptiveTracker:
         self.k_nom = (tr.k_y, tr.k_psi, tr.k_v)
         self.k_lo = (tr.k_y_range[0], tr.k_psi_range[0], tr.k_v_range[0])
         self.k_hi = (tr.k_y_range[1], tr.k_psi_range[1], tr.k_v_range[1])
+        check_in_ranges(tr, ("k_y", "k_psi", "k_v", "du_weight"), "tracker")
         self.lam = np.array([fz.lambda_y, fz.lambda_psi, fz.lambda_v])
         self.leak = fz.gain_leak
         self.rate_alpha = 1.0 - math.exp(-self.T / fz.rate_filter_s) if fz.rate_filter_s > 0 else 1.0

@@ -1,0 +1,95 @@
+"""`workbench tune`: PSO tuning (eq. 4-5) of a controller's gains on simulated runs.
+
+    workbench tune --controller adaptive --particles 30 --iterations 120 --workers 2 --out tuned.toml
+
+Writes ``tuned.toml`` (the full config with the tuned gains; use it with --config),
+``tuned_history.csv`` (iteration, best_J, mean_J) and ``tuned_history.png`` (best J
+against iteration) next to it. All three are written atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import sys
+from pathlib import Path
+
+from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("tune", help="tune controller gains by PSO (eq. 4-5) and write them as a config TOML")
+    p.add_argument("--controller", default="adaptive", choices=("adaptive", "fixed", "pid"), help="default: adaptive")
+    p.add_argument("--particles", type=int, default=None, help="swarm size (default: pso.particles, 30)")
+    p.add_argument("--iterations", type=int, default=None, help="iterations (default: pso.iterations, 120)")
+    add_workers_arg(p)
+    add_seed_arg(p)
+    add_config_arg(p)
+    p.add_argument("--sim-seeds", type=int, default=1, metavar="N", help="simulation seeds 0..N-1 per reference (default 1)")
+    p.add_argument("--out", required=True, metavar="tuned.toml", help="where to write the tuned config")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.set_defaults(func=main)
+
+
+def _plot_png(history_best, history_mean, title: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=100)
+    ax.plot(range(len(history_best)), history_best, label="best J")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("J (eq. 4)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    buf = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def main(args) -> int:
+    from workbench.bench.tuning import tune_controller
+    from workbench.config import load_config, to_toml
+    from workbench.errors import InputError
+    from workbench.fileio import write_bytes_atomic, write_text_atomic
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".toml":
+        raise InputError(f"--out must name a .toml file, got {out}")
+    if args.sim_seeds < 1:
+        raise InputError("--sim-seeds must be at least 1")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    cfg = load_config(args.config)
+    res = tune_controller(args.controller, cfg, particles=args.particles, iterations=args.iterations,
+                          workers=args.workers, seed=args.seed, sim_seeds=range(args.sim_seeds),
+                          progress=True)
+    header = f"# workbench tune --controller {args.controller}: J {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
+    write_text_atomic(out, header + to_toml(res.config))
+    stem = out.with_suffix("")
+    csv_path = Path(f"{stem}_history.csv")
+    png_path = Path(f"{stem}_history.png")
+    rows = ["iteration,best_J,mean_J"] + [f"{i},{b:.9g},{m:.9g}" for i, (b, m) in enumerate(zip(res.history_best, res.history_mean))]
+    write_text_atomic(csv_path, "\n".join(rows) + "\n")
+    write_bytes_atomic(png_path, _plot_png(res.history_best, res.history_mean, f"PSO tuning: {args.controller}"))
+    summary = {
+        "controller": args.controller,
+        "default_J": res.default_cost,
+        "tuned_J": res.best_cost,
+        "evaluations": res.evaluations,
+        "parameters": {p: float(v) for p, v in zip(res.parameters, res.best_position)},
+        "out": str(out),
+        "history_csv": str(csv_path),
+        "history_png": str(png_path),
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        for p, v in summary["parameters"].items():
+            print(f"{p:20s} {v:.4f}")
+        print(f"J: {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned), {res.evaluations} evaluations")
+        print(f"wrote {out}, {csv_path}, {png_path}")
+    return 0
