@@ -100,3 +100,63 @@ def test_bad_density_rejected(bad):
 def test_start_off_map_rejected():
     with pytest.raises(InputError, match="start"):
         random_density_map(0.2, seed=0, size_m=(20, 20), start_xy=(25, 2), goal_xy=(5, 5))
+
+
+# --- built-in maps -----------------------------------------------------------------
+
+from pathlib import Path  # noqa: E402
+
+from workbench.core.mapgen import BUILTIN_MAPS, WAREHOUSE_NARROW_GAP_M, builtin_map, office_map, warehouse_map  # noqa: E402
+from workbench.core.mapio import encode_pgm, load_map  # noqa: E402
+from workbench.core.reachability import check_endpoints, reachable  # noqa: E402
+
+SHIPPED = Path(__file__).resolve().parents[2] / "maps"
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_MAPS))
+def test_builtin_endpoints_are_free_and_connected(name):
+    m = BUILTIN_MAPS[name]
+    fields = static_fields(m.make(), Config())
+    check_endpoints(fields, m.start_xy, m.goal_xy)
+    assert reachable(fields, m.start_xy, m.goal_xy)
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_MAPS))
+def test_shipped_files_match_the_generators(name):
+    grid = builtin_map(name)
+    assert (SHIPPED / f"{name}.pgm").read_bytes() == encode_pgm(grid)
+    loaded = load_map(SHIPPED / f"{name}.yaml")
+    assert np.array_equal(loaded.occupied, grid.occupied) and loaded.resolution_m == 0.1
+
+
+def test_builtin_sizes():
+    assert warehouse_map().size_m == pytest.approx((40.0, 30.0))
+    assert office_map().size_m == pytest.approx((30.0, 20.0))
+    with pytest.raises(InputError, match="unknown built-in map"):
+        builtin_map("mall")
+
+
+def test_warehouse_narrow_passage_is_narrow_passable_and_needed():
+    grid = warehouse_map()
+    fields = static_fields(grid, Config())
+    assert WAREHOUSE_NARROW_GAP_M < 1.4
+    # The gap along the east wall beside a rack end (rack row at y 13.3-14.2).
+    row = int(13.75 / grid.resolution_m)
+    free_run = ~grid.occupied[row, int(36.0 / 0.1) : int(40.0 / 0.1)]
+    assert free_run.sum() == round(WAREHOUSE_NARROW_GAP_M / grid.resolution_m)
+    # Still passable for the inflated robot, all along its length.
+    ys = np.arange(4.0, 25.0, 0.1)
+    assert fields.is_free(np.column_stack([np.full_like(ys, 39.15), ys])).all()
+    # And the suggested goal can only be reached through it.
+    m = BUILTIN_MAPS["warehouse"]
+    rows, cols = np.mgrid[40:250, 386:397]
+    blocked = grid.with_cells(rows.ravel(), cols.ravel(), True)
+    assert not reachable(static_fields(blocked, Config()), m.start_xy, m.goal_xy)
+
+
+def test_office_doors_connect_every_room():
+    fields = static_fields(office_map(), Config())
+    corridor = (2.0, 10.0)
+    xs = np.linspace(0.3, 23.8, 6)
+    centres = [((a + b) / 2, y) for a, b in zip(xs[:-1], xs[1:]) for y in (5.5, 13.0)] + [(27.0, 10.0)]
+    assert all(reachable(fields, corridor, c) for c in centres)

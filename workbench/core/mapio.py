@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import re
 import warnings
 import zipfile
@@ -45,7 +46,7 @@ import yaml
 
 from workbench.core.grid import OccupancyGrid
 from workbench.errors import InputError
-from workbench.fileio import atomic_path, write_text_atomic
+from workbench.fileio import atomic_path
 
 ROS_EXTENSIONS = (".yaml", ".yml")
 MOVINGAI_EXTENSIONS = (".map",)
@@ -358,7 +359,16 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str =
         with atomic_path(image_path) as image_tmp:
             image_tmp.write_bytes(image_bytes)
             yaml_tmp.write_bytes(yaml_bytes)
+            _usual_permissions(image_tmp, yaml_tmp)
     return [yaml_path, image_path]
+
+
+def _usual_permissions(*paths: Path) -> None:
+    """Give temporary files (created 0600) the mode a plain open() would: 0666 minus umask."""
+    umask = os.umask(0)
+    os.umask(umask)
+    for p in paths:
+        os.chmod(p, 0o666 & ~umask)
 
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,100}$")
@@ -454,4 +464,6 @@ def save_movingai(grid: OccupancyGrid, path: str | Path) -> None:
     path = Path(path)
     if path.suffix.lower() not in MOVINGAI_EXTENSIONS:
         raise InputError(f"{path}: a MovingAI map must be saved as .map")
-    write_text_atomic(path, movingai_text(grid))
+    with atomic_path(path) as tmp:
+        tmp.write_text(movingai_text(grid))
+        _usual_permissions(tmp)
