@@ -455,13 +455,20 @@ class SceneLayers:
         handle.position = (x, y, 0.2)
         handle.wxyz = yaw_wxyz(psi)
 
+    def _marker_radius_m(self) -> float:
+        if self._map_bounds is None:
+            return 0.3
+        xmin, ymin, xmax, ymax = self._map_bounds
+        return float(np.clip(0.012 * max(xmax - xmin, ymax - ymin), 0.12, 0.6))
+
     def _draw_markers(self, frame) -> None:
         for name, xy, color in (("start", frame.start_xy, (30, 160, 60)), ("goal", frame.goal_xy, (220, 150, 0))):
             key = f"/markers/{name}"
             handle = self._handles.get(key)
             if handle is None:
+                radius = self._marker_radius_m()
                 handle = self._put(
-                    key, lambda vis, c=color, k=key: self.scene.add_icosphere(k, radius=0.3, color=c, visible=vis)
+                    key, lambda vis, c=color, k=key: self.scene.add_icosphere(k, radius=radius, color=c, visible=vis)
                 )
             handle.position = (float(xy[0]), float(xy[1]), 0.3)
 

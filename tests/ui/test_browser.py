@@ -1,0 +1,166 @@
+"""End to end in real headless Chromium (Debian's /usr/bin/chromium via Playwright).
+
+The browser renders in software at a few frames per second here, so every assertion is
+on server state (session, episode, config) or on a screenshot taken after waiting for
+the server; never on frame rate. Screenshots go to artifacts/.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.config import Config, config_to_dict, parse_toml
+
+CHROMIUM = "/usr/bin/chromium"
+ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
+VIEWPORT = {"width": 1280, "height": 800}
+
+pytestmark = pytest.mark.browser
+
+if not os.path.exists(CHROMIUM):
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
+playwright_sync = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
+
+
+@pytest.fixture(scope="module")
+def app():
+    from fake_episode import FakeEpisode
+
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session
+
+    # The fake episode (real grid, fields and commands) keeps this test about the UI and
+    # fast on two shared cores; the closed loop has its own tests.
+    session = Session(FakeEpisode, source="known-static")
+    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def page(app, tmp_path_factory):
+    ARTIFACTS.mkdir(exist_ok=True)
+    with playwright_sync.sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--no-first-run"],
+            viewport=VIEWPORT,
+            accept_downloads=True,
+        )
+        pg = ctx.new_page()
+        pg.goto(app.url)
+        # The GUI appears only once the websocket is up: a visible button means connected.
+        pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
+        yield pg
+        ctx.close()
+
+
+def world_to_pixel(app, xy):
+    """Where the opening top-down camera shows world point xy (perspective, straight down)."""
+    from workbench.ui.app import top_down_camera
+
+    position, look_at = top_down_camera(app.current_grid().bounds_m)
+    height = position[2]
+    m_per_px = 2.0 * height * np.tan(np.deg2rad(75.0) / 2) / VIEWPORT["height"]
+    u = VIEWPORT["width"] / 2 + (xy[0] - look_at[0]) / m_per_px
+    v = VIEWPORT["height"] / 2 - (xy[1] - look_at[1]) / m_per_px
+    return float(u), float(v)
+
+
+def _wait(pred, timeout=15.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _open_folder(page, label):
+    page.get_by_text(label, exact=True).first.click()
+
+
+def _control_for(page, label):
+    """The input a viser label points at (labels carry for=<input id>)."""
+    target = page.locator("label", has_text=label).first.get_attribute("for")
+    return page.locator(f"[id='{target}']")
+
+
+def _slider_box(page, label):
+    row = page.locator("label", has_text=label).first.locator("xpath=ancestor::div[.//*[@role='slider']][1]")
+    return row.get_by_role("textbox")
+
+
+def test_page_shows_the_map(app, page):
+    time.sleep(2.0)  # a few software-rendered frames
+    shot = ARTIFACTS / "browser-map.png"
+    page.screenshot(path=str(shot))
+    from PIL import Image
+
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    # The wall of the fake map (x 3.8-4.2 m, y 2-4 m) is dark; open floor is near-white.
+    u, v = world_to_pixel(app, (4.0, 2.4))
+    wall = img[int(v) - 2 : int(v) + 3, int(u) - 1 : int(u) + 2].mean(axis=(0, 1))
+    u, v = world_to_pixel(app, (2.0, 4.5))
+    floor = img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].mean(axis=(0, 1))
+    assert wall.max() < 110, f"no obstacle drawn at the wall: {wall}"
+    assert floor.min() > 200, f"no free floor drawn: {floor}"
+
+
+def test_slider_text_box_changes_config_and_replans(app, page):
+    session = app.session
+    _open_folder(page, "Parameters")
+    _open_folder(page, "Risk field (eq. 8)")
+    box = _slider_box(page, "lambda1")
+    box.wait_for(timeout=10_000)
+    plans = session.latest()[1].plan_count
+    box.fill("2.5")
+    box.press("Enter")
+    assert _wait(lambda: session.config.risk.lambda1 == 2.5)
+    assert _wait(lambda: session.episode.config.risk.lambda1 == 2.5)
+    assert _wait(lambda: session.latest()[1].plan_count > plans)
+    page.screenshot(path=str(ARTIFACTS / "browser-slider.png"))
+
+
+def test_click_on_the_map_paints_there(app, page):
+    session = app.session
+    _control_for(page, "Click mode").click()
+    page.get_by_role("option", name="paint", exact=True).click()
+    assert _wait(lambda: app.editing.mode.value == "paint")
+    before = app.current_grid().occupied.copy()
+    target = (2.0, 4.5)
+    page.mouse.click(*world_to_pixel(app, target))
+    assert _wait(lambda: (app.current_grid().occupied & ~before).any())
+    new = np.argwhere(app.current_grid().occupied & ~before)  # (iy, ix)
+    centre = app.current_grid().cell_to_world(new[:, ::-1]).mean(axis=0)
+    assert np.linalg.norm(centre - target) < 0.4, f"painted at {centre}, clicked {target}"
+    page.screenshot(path=str(ARTIFACTS / "browser-paint.png"))
+
+
+def test_export_config_downloads_the_same_config(app, page):
+    _open_folder(page, "Files")
+    with page.expect_download(timeout=15_000) as info:
+        page.get_by_role("button", name="Download config (TOML)").click()
+    path = info.value.path()
+    cfg = parse_toml(Path(path).read_text())
+    assert config_to_dict(cfg) == config_to_dict(app.session.config)
+    assert cfg.risk.lambda1 == app.session.config.risk.lambda1
+
+
+def test_invalid_upload_shows_a_message_and_changes_nothing(app, page, tmp_path):
+    before = config_to_dict(app.session.config)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[risk]\nlambda1 = -3.0\n")
+    page.locator("input[type=file]").first.set_input_files(str(bad))
+    page.get_by_text("out of range").first.wait_for(timeout=15_000)
+    assert config_to_dict(app.session.config) == before
+    assert app.session.alive and app.pump._thread.is_alive()
+    page.screenshot(path=str(ARTIFACTS / "browser-bad-upload.png"))
