@@ -160,3 +160,20 @@ def test_office_doors_connect_every_room():
     xs = np.linspace(0.3, 23.8, 6)
     centres = [((a + b) / 2, y) for a, b in zip(xs[:-1], xs[1:]) for y in (5.5, 13.0)] + [(27.0, 10.0)]
     assert all(reachable(fields, corridor, c) for c in centres)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    density=st.floats(0.02, 0.6),
+    seed=st.integers(0, 2**32),
+    w=st.floats(12.0, 25.0),
+    h=st.floats(12.0, 25.0),
+)
+def test_density_property(density, seed, w, h):
+    grid = random_density_map(density, seed=seed, size_m=(w, h), start_xy=(2, 2), goal_xy=(w - 2, h - 2))
+    assert abs(grid.occupied.mean() - density) <= 0.01
+    assert not grid.is_occupied([(2, 2), (w - 2, h - 2)]).any()

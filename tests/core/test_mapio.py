@@ -342,3 +342,29 @@ def test_yaw_is_ignored_with_a_warning(tmp_path):
     with pytest.warns(UserWarning, match="yaw"):
         g = load_map(_yaml(tmp_path, origin="[1.0, 2.0, 0.5]"))
     assert g.origin_xy == (1.0, 2.0)
+
+
+# --- properties --------------------------------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    h=st.integers(1, 12),
+    w=st.integers(1, 12),
+    seed=st.integers(0, 10_000),
+    res=st.sampled_from([0.05, 0.1, 0.25, 1.0]),
+    ox=st.floats(-100, 100, allow_nan=False),
+    oy=st.floats(-100, 100, allow_nan=False),
+)
+def test_any_grid_survives_both_formats(tmp_path_factory, h, w, seed, res, ox, oy):
+    d = tmp_path_factory.mktemp("rt")
+    grid = OccupancyGrid(np.random.default_rng(seed).random((h, w)) < 0.5, res, (ox, oy))
+    save_ros_map(grid, d / "m.yaml")
+    back = load_map(d / "m.yaml")
+    assert np.array_equal(back.occupied, grid.occupied)
+    assert back.resolution_m == res and back.origin_xy == grid.origin_xy
+    save_movingai(grid, d / "m.map")
+    assert np.array_equal(load_map(d / "m.map", resolution_m=res).occupied, grid.occupied)
