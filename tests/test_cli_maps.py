@@ -134,3 +134,17 @@ def test_builtin_writes_the_shipped_files(tmp_path):
         for ext in (".yaml", ".pgm"):
             assert (tmp_path / f"{name}{ext}").read_bytes() == (shipped / f"{name}{ext}").read_bytes()
     assert cli.main(["maps", "builtin", "--out", str(tmp_path), "--only", "mall"]) == 2
+
+
+def test_info_reachability(tmp_path, capsys):
+    occ = np.zeros((20, 40), bool)
+    occ[:, 20:22] = True  # a wall across the map
+    save_ros_map(OccupancyGrid(occ, 0.1), tmp_path / "m.yaml")
+    base = ["maps", "info", str(tmp_path / "m.yaml"), "--json"]
+    assert cli.main([*base, "--start", "0.5", "1", "--goal", "1.5", "1"]) == 0
+    assert json.loads(capsys.readouterr().out)["reachable"] is True
+    assert cli.main([*base, "--start", "0.5", "1", "--goal", "3.5", "1"]) == 0
+    assert json.loads(capsys.readouterr().out)["reachable"] is False
+    assert cli.main([*base, "--start", "2.05", "1", "--goal", "3.5", "1"]) == 2
+    assert "start" in capsys.readouterr().err
+    assert cli.main([*base, "--start", "0.5", "1"]) == 2

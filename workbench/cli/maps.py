@@ -42,6 +42,8 @@ def register(sub) -> None:
     i.add_argument("path", help="a .yaml (ROS map_server) or .map (MovingAI) file")
     i.add_argument("--resolution", type=float, default=0.1, metavar="M",
                    help="cell size for MovingAI files, which carry none (default 0.1)")
+    i.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="with --goal: also report reachability")
+    i.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="with --start: also report reachability")
     i.add_argument("--json", action="store_true", help="print a JSON object on stdout")
     add_config_arg(i)
     i.set_defaults(func=_info)
@@ -136,10 +138,23 @@ def _info(args) -> int:
     else:
         grid = load_map(path, resolution_m=args.resolution)
     summary = {"path": str(path), **_summary(grid, args.config, unknown)}
+    if (args.start is None) != (args.goal is None):
+        raise InputError("--start and --goal go together")
+    if args.start is not None:
+        from workbench.config import load_config
+        from workbench.core.fields import static_fields
+        from workbench.core.reachability import check_endpoints, reachable
+
+        fields = static_fields(grid, load_config(args.config))
+        check_endpoints(fields, args.start, args.goal)  # InputError naming start or goal
+        summary["reachable"] = reachable(fields, args.start, args.goal)
     if args.json:
         print_json(summary)
     else:
-        print(f"{path}: {_line(summary)}")
+        line = f"{path}: {_line(summary)}"
+        if "reachable" in summary:
+            line += "; goal " + ("reachable" if summary["reachable"] else "NOT reachable") + " from start"
+        print(line)
     return 0
 
 
