@@ -368,3 +368,15 @@ def test_any_grid_survives_both_formats(tmp_path_factory, h, w, seed, res, ox, o
     assert back.resolution_m == res and back.origin_xy == grid.origin_xy
     save_movingai(grid, d / "m.map")
     assert np.array_equal(load_map(d / "m.map", resolution_m=res).occupied, grid.occupied)
+
+
+def test_awkward_names_and_yaml_1_1_floats(tmp_path):
+    g = OccupancyGrid(np.eye(4, dtype=bool), 1e-5 * 1000, (1e-05, -2e21))
+    p = tmp_path / "my map: #1.yaml"
+    save_ros_map(g, p)
+    back = load_map(p)
+    assert np.array_equal(back.occupied, g.occupied) and back.origin_xy == g.origin_xy
+    # Written by a YAML 1.2 tool: exponent without a dot is still a number.
+    save_ros_map(g, tmp_path / "a.yaml")
+    _yaml(tmp_path, image="a.pgm", resolution="1e-2", origin="[1e-3, 0, 0]")
+    assert load_map(tmp_path / "m.yaml").resolution_m == 0.01

@@ -34,6 +34,7 @@ Every bad input raises InputError with a one-line message naming the file and th
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import re
@@ -121,13 +122,27 @@ def _read_yaml(path: Path) -> dict:
     return data
 
 
+def _as_number(value) -> float | None:
+    """A YAML scalar as a float, or None. PyYAML follows YAML 1.1, where ``1e-05`` (no
+    dot) is a string; yaml-cpp, which ROS uses, reads it as a number, so we do too."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return None
+    return None
+
+
 def _number(path: Path, data: dict, key: str) -> float:
     if key not in data:
         raise InputError(f"{path}: missing field '{key}'")
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{path}: field '{key}' must be a number, got {value!r}")
-    value = float(value)
+    value = _as_number(data[key])
+    if value is None:
+        raise InputError(f"{path}: field '{key}' must be a number, got {data[key]!r}")
     if not math.isfinite(value):
         raise InputError(f"{path}: field '{key}' must be finite, got {value}")
     return value
@@ -146,13 +161,10 @@ def _ros_metadata(path: Path, data: dict) -> dict:
     if "origin" not in data:
         raise InputError(f"{path}: missing field 'origin'")
     origin = data["origin"]
-    if (
-        not isinstance(origin, (list, tuple))
-        or len(origin) not in (2, 3)
-        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in origin)
-    ):
+    values = [_as_number(v) for v in origin] if isinstance(origin, (list, tuple)) else []
+    if len(values) not in (2, 3) or any(v is None for v in values):
         raise InputError(f"{path}: field 'origin' must be [x, y, yaw] numbers, got {origin!r}")
-    origin = [float(v) for v in origin]
+    origin = values
     if not all(math.isfinite(v) for v in origin):
         raise InputError(f"{path}: field 'origin' must be finite, got {origin}")
     if len(origin) == 3 and abs(origin[2]) > 1e-9:
@@ -326,13 +338,24 @@ def encode_png(grid: OccupancyGrid) -> bytes:
     return buf.getvalue()
 
 
+def _yaml_float(v: float) -> str:
+    """Shortest round-tripping form that every YAML reader takes as a float ('1.0e-05')."""
+    text = repr(float(v))
+    if "e" in text and "." not in text.split("e")[0]:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}.0e{exponent}"
+    return text
+
+
 def ros_yaml_text(grid: OccupancyGrid, image_name: str) -> str:
     ox, oy = grid.origin_xy
+    # A JSON string is a valid YAML double-quoted scalar: safe for any file name.
+    image = image_name if re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9._-]*", image_name) else json.dumps(image_name)
     return (
-        f"image: {image_name}\n"
+        f"image: {image}\n"
         "mode: trinary\n"
-        f"resolution: {grid.resolution_m!r}\n"
-        f"origin: [{ox!r}, {oy!r}, 0.0]\n"
+        f"resolution: {_yaml_float(grid.resolution_m)}\n"
+        f"origin: [{_yaml_float(ox)}, {_yaml_float(oy)}, 0.0]\n"
         "negate: 0\n"
         f"occupied_thresh: {DEFAULT_OCCUPIED_THRESH}\n"
         f"free_thresh: {DEFAULT_FREE_THRESH}\n"
