@@ -234,6 +234,8 @@ class SupervisorConfig:
     stop_margin_m: float = bounded(0.15, 0.0, 5.0, "collision monitor: stop when the next 1 s of motion comes this close to an obstacle")
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")
     recovery_hold_s: float = bounded(1.0, 0.0, 60.0, "... for this long")
+    local_max_nodes: int = bounded(600, 2, 1_000_000, "node cap of a windowed local replan")
+    local_time_budget_s: float = bounded(0.3, 0.01, 60.0, "wall-clock budget of a windowed local replan")
 
 
 @dataclass(frozen=True)
@@ -254,7 +256,7 @@ class PidConfig:
     kd_psi_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 100.0)
     kp_v_range: tuple[float, float] = bounded((0.1, 2.5), 0.0, 100.0)
     ki_v_range: tuple[float, float] = bounded((0.0, 1.5), 0.0, 100.0)
-    integral_limit: float = bounded(0.5, 0.0, 100.0, "anti-windup clamp of each integrator (error x s)")
+    integral_limit: float = bounded(0.5, 0.0, 100.0, "anti-windup: cap on each integral term's share of the command (rad/s, m/s)")
     derivative_filter_s: float = bounded(0.05, 0.0, 10.0, "low-pass time constant of the derivative terms")
     curvature_feedforward: bool = bounded(False, doc="add w_ff = v_ref*kappa_ref (off: the classical PID baseline)")
 

@@ -92,13 +92,15 @@ class PidController:
             d = (0.0, 0.0)  # no derivative kick on the first step or on a replaced reference
         i_y, i_v = state.integral
         w_ff = err.v_ref * err.kappa_ref if p.curvature_feedforward else 0.0
-        lim = p.integral_limit
-        # candidate integrals; kept only if the output they produce is not saturated further
-        i_y_new = clip(i_y + e[0] * T, -lim, lim)
-        i_v_new = clip(i_v + e[2] * T, -lim, lim)
+        # anti-windup 1: each integral's contribution to the command is capped at integral_limit
+        lim_y = p.integral_limit / p.ki_y if p.ki_y > 0 else 0.0
+        lim_v = p.integral_limit / p.ki_v if p.ki_v > 0 else 0.0
+        i_y_new = clip(i_y + e[0] * T, -lim_y, lim_y)
+        i_v_new = clip(i_v + e[2] * T, -lim_v, lim_v)
         w_raw = w_ff - (p.kp_y * e[0] + p.ki_y * i_y_new + p.kd_y * d[0]) - (p.kp_psi * e[1] + p.kd_psi * d[1])
         v_raw = err.v_ref - (p.kp_v * e[2] + p.ki_v * i_v_new)
         rb = self.cfg.robot
+        # anti-windup 2: conditional integration while the output saturates
         if abs(w_raw) > rb.w_max_radps and (w_raw > 0) == (-e[0] > 0):
             i_y_new = i_y  # saturated in the direction the integral pushes: hold it
         if (v_raw > rb.v_max_mps and -e[2] > 0) or (v_raw < 0.0 and -e[2] < 0):
@@ -270,7 +272,7 @@ class MpcController:
             self._setup_done = True
         else:
             self.solver.update(q=self.q, l=self.l, u=self.u, Ax=self.A_data)
-        res = self.solver.solve()
+        res = self.solver.solve(raise_error=False)
         status = str(res.info.status)
         if res.x is None or not np.all(np.isfinite(res.x)):
             u0 = np.zeros(nu)

@@ -1,0 +1,99 @@
+import numpy as np
+import pytest
+
+from tests.core.unicycle_sim import constant_speed_line, simulate
+from workbench.config import Config, with_value
+from workbench.core.control.base import make_controller, tracking_error
+from workbench.core.control.tracker import AdaptiveTracker, error_model
+from workbench.core.references import builtin_reference
+from workbench.core.types import RobotState
+from workbench.errors import InputError
+
+
+def test_error_state_signs():
+    ref = constant_speed_line()
+    err = tracking_error(ref, RobotState(0.0, 2.0, 0.1, 0.2, 1.0, 0.0))
+    assert err.e_y == pytest.approx(0.1)  # left of the reference
+    assert err.e_psi == pytest.approx(0.2)
+    assert err.e_v == pytest.approx(0.2)
+    assert err.x_ref == pytest.approx(2.0)
+
+
+def test_error_model_matches_linearised_unicycle():
+    A, B = error_model(1.0, 0.5, 0.02, 0.1)
+    assert A[0, 1] == pytest.approx(0.02) and A[1, 2] == pytest.approx(-0.01)
+    assert B[1, 0] == pytest.approx(0.02) and 0 < B[2, 1] < 1
+
+
+def test_projection_keeps_gains_inside_omega():
+    cfg = with_value(Config(), "fuzzy.lambda_y", 5.0)
+    cfg = with_value(cfg, "fuzzy.lambda_psi", 5.0)
+    cfg = with_value(cfg, "fuzzy.lambda_v", 5.0)
+    ctrl = AdaptiveTracker(cfg)
+    ref = constant_speed_line()
+    state = ctrl.initial_state(ref)
+    rng = np.random.default_rng(1)
+    lo, hi = np.array(ctrl.k_lo), np.array(ctrl.k_hi)
+    for k in range(400):  # wild, jumping errors in both directions
+        rs = RobotState(k * 0.02, 0.02 * k, rng.uniform(-1, 1), rng.uniform(-1.5, 1.5), rng.uniform(0, 1.2), 0.0)
+        _, state = ctrl.step(state, rs, ref)
+        g = np.array(state.gains)
+        assert np.all(g >= lo - 1e-12) and np.all(g <= hi + 1e-12)
+
+
+def test_gains_outside_bounds_rejected():
+    with pytest.raises(InputError, match="k_y"):
+        AdaptiveTracker(with_value(Config(), "tracker.k_y", 5.0))
+
+
+@pytest.mark.parametrize("name", ["adaptive", "fixed"])
+def test_error_converges_and_v_does_not_grow(name):
+    cfg = Config()
+    ref = constant_speed_line()
+    run = simulate(make_controller(name, cfg), ref, cfg, 20.0, start=(0.0, 0.3, -0.2), v0=0.8)
+    assert abs(run["e_y"][-1]) < 0.005 and abs(run["e_psi"][-1]) < 0.005
+    V = run["V"]
+    after = V[int(len(V) * 0.3):]  # past the transient (6 s)
+    assert np.all(np.diff(after) <= 1e-9 + 1e-3 * after[0])
+    assert after[-1] < 1e-3 * V[0]
+
+
+def test_tracks_builtin_curve_closely():
+    cfg = Config()
+    ref = builtin_reference("curve", cfg)
+    run = simulate(make_controller("adaptive", cfg), ref, cfg, ref.duration_s)
+    assert np.max(np.abs(run["e_y"])) < 0.05
+
+
+def test_observer_converges_to_constant_disturbance():
+    cfg = Config()
+    ref = constant_speed_line(40.0)
+    T = 1.0 / cfg.sim.control_hz
+    yaw_d, drift = 0.2, 0.05
+    ad = simulate(make_controller("adaptive", cfg), ref, cfg, 40.0, v0=0.8, yaw_disturbance_radps=yaw_d,
+                  lateral_drift_mps=drift)
+    fx = simulate(make_controller("fixed", cfg), ref, cfg, 40.0, v0=0.8, yaw_disturbance_radps=yaw_d,
+                  lateral_drift_mps=drift)
+    assert ad["d_hat_psi"][-1] == pytest.approx(yaw_d * T, rel=0.1)
+    assert ad["d_hat_y"][-1] == pytest.approx(drift * T, rel=0.15)
+    assert abs(ad["e_y"][-1]) < 0.01
+    assert abs(fx["e_y"][-1]) > 5 * abs(ad["e_y"][-1])  # the fixed law keeps an offset
+
+
+def test_reference_replacement_is_absorbed():
+    cfg = Config()
+    old = constant_speed_line()
+    new = constant_speed_line(y0=0.4)
+    runs = {n: simulate(make_controller(n, cfg), old, cfg, 20.0, v0=0.8, replace_at_s=5.0, replacement=new)
+            for n in ("adaptive", "fixed")}
+    ad = runs["adaptive"]
+    assert ad["jumps"][-1] == 1
+    k = int(5.0 * cfg.sim.control_hz)
+    assert abs(ad["d_hat_y"][k]) < 1e-3  # the jump did not go into the disturbance estimate
+    assert abs(ad["jump_offset_y"][k] + 0.4) < 0.02
+    assert abs(ad["y"][-1] - 0.4) < 0.01  # it ends on the new reference
+    # handed over as a feedforward lane change: onto the new reference sooner, without overshoot
+    area = {n: np.abs(r["y"][k:] - 0.4).sum() for n, r in runs.items()}
+    assert area["adaptive"] < area["fixed"]
+    assert ad["y"].max() - 0.4 < 0.02
+    assert np.max(np.abs(np.diff(ad["w_cmd"]))) <= cfg.robot.alpha_max_radps2 / cfg.sim.control_hz + 1e-9
