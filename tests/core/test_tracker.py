@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tests.core.unicycle_sim import constant_speed_line, simulate
+from unicycle_sim import constant_speed_line, simulate
 from workbench.config import Config, with_value
 from workbench.core.control.base import make_controller, tracking_error
 from workbench.core.control.tracker import AdaptiveTracker, error_model
