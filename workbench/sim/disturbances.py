@@ -28,6 +28,7 @@ import numpy as np
 from workbench.config import Config, DisturbanceConfig, with_value
 from workbench.core.types import RobotState
 from workbench.errors import InputError
+from workbench.sim.robot import state_from_raw
 
 
 def disturbances_off(config: Config) -> Config:
@@ -62,19 +63,28 @@ def parse_adhesion_regions(text: str) -> np.ndarray:
 
 
 class SensorDelayLine:
-    """The last true states, one per physics step, newest last: what a late sensor reads."""
+    """The last true states, one per physics step, newest last: what a late sensor reads.
+
+    ``push_raw`` keeps the robot's raw tuple and builds the RobotState only when it is
+    read: most recorded states are never sensed, and the plant records every 5 ms.
+    """
 
     def __init__(self, max_age_steps: int):
-        self._states: deque[RobotState] = deque(maxlen=max_age_steps + 1)
+        self._states: deque = deque(maxlen=max_age_steps + 1)
 
     def push(self, state: RobotState) -> None:
         self._states.append(state)
+
+    def push_raw(self, t_s: float, raw: tuple) -> None:
+        """Record ``Robot.raw_state()`` taken at ``t_s``."""
+        self._states.append((t_s, raw))
 
     def sample(self, age_steps: int) -> RobotState:
         """The state ``age_steps`` physics steps ago (the oldest one kept if younger history)."""
         if not self._states:
             raise RuntimeError("sensor delay line is empty: push the initial state first")
-        return self._states[-1 - min(age_steps, len(self._states) - 1)]
+        item = self._states[-1 - min(age_steps, len(self._states) - 1)]
+        return item if isinstance(item, RobotState) else state_from_raw(*item)
 
 
 class Disturbances:

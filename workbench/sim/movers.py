@@ -122,22 +122,37 @@ def _outline_local(spec: MoverSpec, spacing_m: float) -> np.ndarray:
 
 
 class MovingObstacle:
-    """One mover in a pymunk space, advanced by ``step(dt)`` before each ``space.step``."""
+    """One mover in a pymunk space, advanced by ``step(dt)`` before each ``space.step``.
 
-    def __init__(self, space: pymunk.Space, spec: MoverSpec, is_blocked: BlockedFn, check_spacing_m: float = 0.05):
+    ``is_blocked(points)`` is the exact test against the map; ``is_clear(x, y, r)`` an
+    optional cheap one that may say "certainly free" (a clearance lookup), so that the
+    exact test runs only near obstacles. Path arithmetic is on plain floats: numpy's
+    per-call overhead would dominate a 5 ms physics step.
+    """
+
+    def __init__(
+        self,
+        space: pymunk.Space,
+        spec: MoverSpec,
+        is_blocked: BlockedFn,
+        check_spacing_m: float = 0.05,
+        is_clear: Callable[[float, float, float], bool] | None = None,
+    ):
         self.spec = spec
         self._is_blocked = is_blocked
-        self._pts = np.asarray(spec.waypoints_xy, dtype=float)
+        self._is_clear = is_clear
+        self._pts = [tuple(map(float, p)) for p in spec.waypoints_xy]
         self._outline = _outline_local(spec, check_spacing_m)
+        self._radius_m = spec.bounding_radius_m
         # Path state: the segment we are on, the distance along it, the direction of travel.
         self._seg = 0
         self._s_m = 0.0
         self._dir = 1.0
-        self.position_xy = self._pts[0].copy()
-        self.velocity_xy = np.zeros(2)
+        self._xy = self._pts[0]
+        self._vxy = (0.0, 0.0)
 
         self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        self.body.position = tuple(self.position_xy)
+        self.body.position = self._xy
         if spec.box_size_m is None:
             self.shape = pymunk.Circle(self.body, spec.radius_m)
         else:
@@ -147,26 +162,38 @@ class MovingObstacle:
         self.shape.friction = 0.5
         space.add(self.body, self.shape)
 
-    # --- path geometry ---------------------------------------------------------------
-    def _segment(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        n = len(self._pts)
-        return self._pts[i % n], self._pts[(i + 1) % n]
+    @property
+    def position_xy(self) -> tuple[float, float]:
+        """Where the path puts the mover at the end of the current physics step."""
+        return self._xy
 
-    def _advance_loop(self, dist_m: float) -> np.ndarray:
-        n = len(self._pts)
+    @property
+    def velocity_xy(self) -> tuple[float, float]:
+        return self._vxy
+
+    # --- path geometry ---------------------------------------------------------------
+    def _advance_loop(self, dist_m: float) -> tuple[float, float]:
+        pts = self._pts
+        n = len(pts)
         while True:
-            a, b = self._segment(self._seg)
-            length = float(np.hypot(*(b - a)))
+            (ax, ay), (bx, by) = pts[self._seg], pts[(self._seg + 1) % n]
+            length = math.hypot(bx - ax, by - ay)
             if length > 0 and self._s_m + dist_m <= length:
                 self._s_m += dist_m
-                return a + (b - a) * (self._s_m / length)
+                f = self._s_m / length
+                return ax + (bx - ax) * f, ay + (by - ay) * f
             dist_m -= length - self._s_m
             self._seg = (self._seg + 1) % n
             self._s_m = 0.0
 
-    def _advance_line(self, dist_m: float) -> np.ndarray:
-        a, b = self._pts[0], self._pts[1]
-        length = float(np.hypot(*(b - a)))
+    def _blocked_at(self, x: float, y: float) -> bool:
+        if self._is_clear is not None and self._is_clear(x, y, self._radius_m):
+            return False
+        return self._is_blocked(self._outline + (x, y))
+
+    def _advance_line(self, dist_m: float) -> tuple[float, float]:
+        (ax, ay), (bx, by) = self._pts
+        length = math.hypot(bx - ax, by - ay)
         s_new = self._s_m + self._dir * dist_m
         if self.spec.mode == "bounce":
             # Reverse at the ends a and b (reflect the overshoot).
@@ -174,30 +201,29 @@ class MovingObstacle:
                 s_new, self._dir = 2 * length - s_new, -1.0
             elif s_new < 0.0:
                 s_new, self._dir = -s_new, 1.0
-        p_new = a + (b - a) * (s_new / length)
-        if self._is_blocked(p_new + self._outline):
+        f = s_new / length
+        x, y = ax + (bx - ax) * f, ay + (by - ay) * f
+        if self._blocked_at(x, y):
             # Something is in the way: turn round and stay put this step.
             self._dir = -self._dir
-            return self.position_xy.copy()
+            return self._xy
         self._s_m = s_new
-        return p_new
+        return x, y
 
     # --- stepping --------------------------------------------------------------------
     def step(self, dt_s: float) -> None:
         """Set the body's velocity so that it reaches its next path point after ``dt_s``."""
         dist = self.spec.speed_mps * dt_s
-        target = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_line(dist)
-        self.velocity_xy = (target - self.position_xy) / dt_s
+        x, y = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_line(dist)
+        x0, y0 = self._xy
+        self._vxy = ((x - x0) / dt_s, (y - y0) / dt_s)
         # Put the body exactly where the path says (no drift from float integration) and
         # give it the velocity that contacts with the robot should see.
-        self.body.position = (float(self.position_xy[0]), float(self.position_xy[1]))
-        self.body.velocity = (float(self.velocity_xy[0]), float(self.velocity_xy[1]))
-        self.position_xy = target
+        self.body.position = self._xy
+        self.body.velocity = self._vxy
+        self._xy = (x, y)
 
     def as_field_mover(self) -> Mover:
         """The mover as the planners see it: a disc at constant velocity."""
-        return Mover(
-            position_xy=(float(self.body.position.x), float(self.body.position.y)),
-            velocity_xy=(float(self.velocity_xy[0]), float(self.velocity_xy[1])),
-            radius_m=self.spec.bounding_radius_m,
-        )
+        p = self.body.position
+        return Mover(position_xy=(float(p.x), float(p.y)), velocity_xy=self._vxy, radius_m=self._radius_m)

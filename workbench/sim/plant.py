@@ -28,7 +28,7 @@ from workbench.sim.clock import SimClock
 from workbench.sim.contacts import Collision
 from workbench.sim.disturbances import Disturbances, SensorDelayLine
 from workbench.sim.movers import MoverSpec
-from workbench.sim.robot import Robot
+from workbench.sim.robot import Robot, state_from_raw
 from workbench.sim.world import World
 
 
@@ -52,6 +52,8 @@ class Plant:
         self.robot = Robot(self.world.space, config.robot, x, y, psi, v0_mps=v0_mps)
         self.disturbances = Disturbances(config.disturbance, np.random.default_rng(seed), config.sim.physics_dt_s)
         self.delay_line = SensorDelayLine(self.disturbances.max_age_steps)
+        # Without latency the controller reads the current state: nothing to record.
+        self._record_history = self.disturbances.max_age_steps > 0
         self.delay_line.push(self.true_state())
         self._half_length_m = 0.5 * config.robot.length_m
 
@@ -69,12 +71,12 @@ class Plant:
         return self.world.collision
 
     def true_state(self) -> RobotState:
-        x, y, psi = self.robot.pose()
-        v, _, w = self.robot.body_velocity()
-        return RobotState(self.time_s, x, y, psi, v, w)
+        return state_from_raw(self.time_s, self.robot.raw_state())
 
     def sense(self) -> RobotState:
         """What the controller gets now (see workbench.sim.disturbances)."""
+        if not self._record_history:
+            self.delay_line.push(self.true_state())
         return self.disturbances.sense(self.delay_line, self.time_s)
 
     # --- stepping -------------------------------------------------------------------------
@@ -91,7 +93,8 @@ class Plant:
             if force_n:
                 robot.apply_lateral_force(force_n, offset_m)
         self.world.step()
-        self.delay_line.push(self.true_state())
+        if self._record_history:
+            self.delay_line.push_raw(self.time_s, robot.raw_state())
 
     def advance(self, command: Command, steps: int | None = None) -> None:
         """Hold ``command`` for one control period (or ``steps`` physics steps).

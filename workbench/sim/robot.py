@@ -27,7 +27,7 @@ import numpy as np
 import pymunk
 
 from workbench.config import RobotConfig
-from workbench.core.types import Command
+from workbench.core.types import Command, RobotState
 from workbench.sim.contacts import ROBOT
 
 GRAVITY_MPS2 = 9.81
@@ -36,6 +36,13 @@ GRAVITY_MPS2 = 9.81
 def wrap_angle(a: float) -> float:
     """Angle in [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def state_from_raw(t_s: float, raw: tuple[float, float, float, float, float, float]) -> RobotState:
+    """The RobotState (wrapped heading, body-frame speed) of a ``Robot.raw_state()`` tuple."""
+    x, y, angle, vx, vy, w = raw
+    c, s = math.cos(angle), math.sin(angle)
+    return RobotState(t_s, x, y, wrap_angle(angle), vx * c + vy * s, w)
 
 
 class Robot:
@@ -97,10 +104,10 @@ class Robot:
         self.w_act_radps += dw
         # Drive along the robot's actual heading: lateral velocity is held at zero by the
         # same friction-limited joint, which is what makes a wheeled robot non-holonomic.
+        # Only velocities matter: with max_bias = 0 and both anchors at the centres of
+        # gravity, where the control body is does not enter the joints.
         angle = self.body.angle
         cb = self.control_body
-        cb.position = self.body.position
-        cb.angle = angle
         cb.velocity = (self.v_act_mps * math.cos(angle), self.v_act_mps * math.sin(angle))
         cb.angular_velocity = self.w_act_radps
 
@@ -112,6 +119,12 @@ class Robot:
     def pose(self) -> tuple[float, float, float]:
         p = self.body.position
         return float(p.x), float(p.y), wrap_angle(float(self.body.angle))
+
+    def raw_state(self) -> tuple[float, float, float, float, float, float]:
+        """(x, y, angle unwrapped, vx, vy, yaw rate) in the world frame: cheap to record."""
+        b = self.body
+        (x, y), (vx, vy) = b.position, b.velocity
+        return x, y, b.angle, vx, vy, b.angular_velocity
 
     def body_velocity(self) -> tuple[float, float, float]:
         """(forward, lateral, yaw rate) in the body frame: lateral != 0 means slip."""

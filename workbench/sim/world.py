@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pymunk
+from scipy import ndimage
 
 from workbench.config import Config
 from workbench.core.fields import Mover
@@ -81,6 +82,7 @@ class World:
         self.origin_xy = grid.origin_xy
         self.tile_cells = int(tile_cells)
         self._occupied = grid.occupied.copy()
+        self._clearance_m: np.ndarray | None = None  # EDT for the movers' quick test, lazily
         self.dt_s = float(config.sim.physics_dt_s)
         self.t0_s = float(t0_s)
         self.step_count = 0
@@ -139,6 +141,7 @@ class World:
         if rows.size and (rows.min() < 0 or rows.max() >= h or cols.min() < 0 or cols.max() >= w):
             raise InputError(f"set_cells: a cell lies outside the {h} x {w} map")
         self._occupied[rows, cols] = bool(occupied)
+        self._clearance_m = None  # recomputed when a mover next asks
         tiles = np.unique(np.column_stack([rows // self.tile_cells, cols // self.tile_cells]), axis=0)
         for ty, tx in tiles:
             self._rebuild_tile(int(ty), int(tx))
@@ -196,10 +199,30 @@ class World:
             return True
         return bool(self._occupied[iy, ix].any())
 
+    def is_clear(self, x_m: float, y_m: float, radius_m: float) -> bool:
+        """True if a disc of ``radius_m`` at (x, y) certainly touches no occupied cell and
+        stays on the map; False means "look closer" (``is_blocked``), not "blocked"."""
+        ox, oy = self.origin_xy
+        h, w = self._occupied.shape
+        res = self.resolution_m
+        if not (ox + radius_m < x_m < ox + w * res - radius_m and oy + radius_m < y_m < oy + h * res - radius_m):
+            return False
+        if self._clearance_m is None:
+            if self._occupied.any():
+                self._clearance_m = ndimage.distance_transform_edt(~self._occupied) * res
+            else:
+                self._clearance_m = np.full(self._occupied.shape, np.inf)
+        # Centre-to-centre distances: a point and a cell each sit up to res/sqrt(2) off
+        # their cell centres, hence the margin of one cell diagonal.
+        c = self._clearance_m[int((y_m - oy) / res), int((x_m - ox) / res)]
+        return bool(c > radius_m + res * 1.4143)
+
     # --- movers ----------------------------------------------------------------------------
     def add_mover(self, spec) -> int:
         """Add a moving obstacle (a MoverSpec or a scenario mover); returns its index."""
-        mover = MovingObstacle(self.space, MoverSpec.coerce(spec), self.is_blocked, check_spacing_m=self.resolution_m)
+        mover = MovingObstacle(
+            self.space, MoverSpec.coerce(spec), self.is_blocked, check_spacing_m=self.resolution_m, is_clear=self.is_clear
+        )
         self.movers.append(mover)
         self._mover_of_body[mover.body] = len(self.movers) - 1
         return len(self.movers) - 1
