@@ -234,8 +234,8 @@ class SupervisorConfig:
     stop_margin_m: float = bounded(0.15, 0.0, 5.0, "collision monitor: stop when the next 1 s of motion comes this close to an obstacle")
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")
     recovery_hold_s: float = bounded(1.0, 0.0, 60.0, "... for this long")
-    local_max_nodes: int = bounded(600, 2, 1_000_000, "node cap of a windowed local replan")
-    local_time_budget_s: float = bounded(0.3, 0.01, 60.0, "wall-clock budget of a windowed local replan")
+    local_max_nodes: int = bounded(200, 2, 1_000_000, "node cap of a windowed local replan")
+    local_time_budget_s: float = bounded(1.0, 0.01, 60.0, "wall-clock budget of a windowed local replan")
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ from workbench.core.planners.base import PlanProblem, PlanResult
 from workbench.core.trajectory import Trajectory, smooth_path
 from workbench.core.types import Command, RobotState
 
-PlanFn = Callable[[PlanProblem, np.random.Generator], PlanResult]
+PlanFn = Callable[[PlanProblem, np.random.Generator, Config], PlanResult]
 
 # Arc-length spacing of the remaining main path when it is re-smoothed after a join:
 # dense enough to keep its shape, sparse enough that smoothing stays cheap.
@@ -76,6 +76,7 @@ class SupervisorOutput:
     plan: PlanResult | None = None  # the last plan (tree, raw path) for display
     local: object | None = None  # the last eq. 11 LocalPlan (rollouts) for display
     planning_time_s: float = float("nan")
+    v_cap_mps: float = math.inf  # yielding to a mover: the speed that still stops before the crossing
 
 
 @dataclass
@@ -92,6 +93,8 @@ class _Memory:
     plan: PlanResult | None = None
     local: object | None = None
     plan_count: int = 0
+    active_kind: str | None = None
+    yield_stop_arc_m: float | None = None  # yielding: stop before this arc length of the reference
     events: list = field(default_factory=list)
 
 
@@ -111,6 +114,15 @@ class Supervisor:
         self.mover_block_horizon_s = mover_block_horizon_s
         self.goal_xy = (0.0, 0.0)
         self.m = _Memory()
+
+    @property
+    def window_config(self) -> Config:
+        """The config of windowed local plans: a node cap and budget sized for a few metres."""
+        from workbench.config import with_value
+
+        sv, gp = self.config.supervisor, self.config.global_planner
+        cfg = with_value(self.config, "global_planner.max_nodes", min(gp.max_nodes, sv.local_max_nodes))
+        return with_value(cfg, "global_planner.time_budget_s", min(gp.time_budget_s, sv.local_time_budget_s))
 
     @property
     def reference(self) -> Trajectory | None:
@@ -142,8 +154,12 @@ class Supervisor:
         trig = detect_trigger(m.reference, m.arc_m, m.index, m.planned_clearance_m, robot, fields, movers,
                               e_y, e_psi, self.config)
         if trig is None:
+            m.active_kind = None
+            m.yield_stop_arc_m = None
             return self._output()
-        self._event(t_s, "trigger", f"{trig.kind}: {trig.detail}")
+        if trig.kind != m.active_kind:  # one event per trigger, not one per period it holds
+            self._event(t_s, "trigger", f"{trig.kind}: {trig.detail}")
+        m.active_kind = trig.kind
         if t_s - m.last_attempt_t_s < self.config.supervisor.replan_cooldown_s:
             return self._output(trigger=trig)
         if self.local_reconstruction and m.failures < self.config.supervisor.failures_before_global:
@@ -164,9 +180,15 @@ class Supervisor:
         events = tuple(self.m.events)
         self.m.events = []
         plan = self.m.plan
-        return SupervisorOutput(reference=self.m.reference, events=events, changed=changed, trigger=trigger,
-                                plan=plan, local=self.m.local,
-                                planning_time_s=plan.planning_time_s if plan is not None else float("nan"))
+        m = self.m
+        v_cap = math.inf
+        if m.yield_stop_arc_m is not None and m.reference is not None:
+            room = m.yield_stop_arc_m - float(m.arc_m[m.index])
+            v_cap = math.sqrt(2.0 * self.config.robot.a_max_mps2 * max(room, 0.0))
+        return SupervisorOutput(reference=m.reference, events=events, changed=changed, trigger=trigger,
+                                plan=plan, local=m.local,
+                                planning_time_s=plan.planning_time_s if plan is not None else float("nan"),
+                                v_cap_mps=v_cap)
 
     def _adopt(self, reference: Trajectory, fields: StaticFields) -> None:
         m = self.m
@@ -175,6 +197,7 @@ class Supervisor:
         m.planned_clearance_m = fields.clearance_at(reference.xy)
         m.index = 0
         m.plan_count += 1
+        m.yield_stop_arc_m = None
 
     def _global_replan(self, t_s, robot: RobotState, fields: StaticFields, movers, reason: str) -> bool:
         m = self.m
@@ -190,7 +213,7 @@ class Supervisor:
                               start_heading_rad=robot.psi_rad, movers=movers)
         t0 = time.perf_counter()
         try:
-            result = self.plan_fn(problem, self.rng)
+            result = self.plan_fn(problem, self.rng, self.config)
         except Exception as exc:  # a planner's input complaint (start in obstacle) is a failed replan here
             result = PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=str(exc))
         m.plan = result
@@ -231,7 +254,7 @@ class Supervisor:
             problem = PlanProblem(fields=window, start_xy=(robot.x_m, robot.y_m), goal_xy=(float(goal[0]), float(goal[1])),
                                   start_heading_rad=robot.psi_rad, movers=movers)
             try:
-                res = self.plan_fn(problem, self.rng)
+                res = self.plan_fn(problem, self.rng, self.window_config)
             except Exception:
                 continue
             if res.success and len(res.path_xy) >= 2:
@@ -252,22 +275,34 @@ class Supervisor:
                 r = _closest(ref, float(end[0]), float(end[1]), None)
                 sections.append(("previous", np.vstack([robot_xy, ahead]), r))
 
-        best, best_cost, best_sec = None, math.inf, None
+        best, best_cost, best_sec, best_name = None, math.inf, None, ""
+        if trig.kind == "mover_ahead":
+            stop = yield_stop_arc(ref, arc, m.index, trig.first_index, movers, self.config)
+            if stop is not None:
+                cost = joint_cost(ref, robot, fields, movers, self.config, stop_arc_m=stop)
+                if cost < best_cost:
+                    best, best_cost, best_sec, best_name = ref, cost, None, "yield"
+                    yield_arc = stop
         for name, sec, r in sections:
             traj = self._join(sec, r, robot, fields)
             if traj is None or not _reference_clear(traj, fields, movers, robot, self.config):
                 continue
             cost = joint_cost(traj, robot, fields, movers, self.config)
             if cost < best_cost:
-                best, best_cost, best_sec = traj, cost, sec
+                best, best_cost, best_sec, best_name = traj, cost, sec, name
         dt = time.perf_counter() - t0
+        n = len(sections) + (trig.kind == "mover_ahead")
         if best is None:
-            self._event(t_s, "replan_end", f"local failed ({len(sections)} candidates, {dt:.3f} s)")
+            self._event(t_s, "replan_end", f"local failed ({n} candidates, {dt:.3f} s)")
             return False
-        self._adopt(best, fields)
         m.failures = 0
-        m.previous_section_xy = best_sec
-        self._event(t_s, "replan_end", f"local ok (J={best_cost:.2f}, {len(sections)} candidates, {dt:.3f} s)")
+        if best_name == "yield":
+            # Keep the path, slow down to stop short of the crossing until it clears.
+            m.yield_stop_arc_m = yield_arc
+        else:
+            self._adopt(best, fields)
+            m.previous_section_xy = best_sec
+        self._event(t_s, "replan_end", f"local ok ({best_name}, J={best_cost:.2f}, {n} candidates, {dt:.3f} s)")
         return True
 
     def _rollout_sections(self, robot: RobotState, fields, movers, ref: Trajectory, arc: np.ndarray):
@@ -381,6 +416,32 @@ def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers
     return max(min(near), index), max(near), float(gap.min())
 
 
+def yield_stop_arc(reference: Trajectory, arc_m: np.ndarray, index: int, conflict_index: int, movers,
+                   config: Config) -> float | None:
+    """Arc length at which to wait for movers to cross: short of every sample their
+    predicted discs (over the horizon, plus the footprint and the safety distance)
+    sweep, or None if the robot cannot stop before it (then yielding is no option).
+    """
+    sv = config.supervisor
+    tau = np.arange(0.0, config.local_planner.horizon_s + 1e-9, sv.prediction_dt_s)
+    lo = index
+    hi = int(min(np.searchsorted(arc_m, arc_m[index] + sv.lookahead_m + 2.0), len(arc_m)))
+    xy = reference.xy[lo:hi]
+    reach = robot_radius_m(config) + sv.mover_safety_m
+    swept = np.zeros(len(xy), bool)
+    for mv in movers:
+        p = np.asarray(mv.position_xy) + np.outer(tau, mv.velocity_xy)
+        d = np.min(np.hypot(xy[:, None, 0] - p[None, :, 0], xy[:, None, 1] - p[None, :, 1]), axis=1)
+        swept |= d < mv.radius_m + reach
+    if not swept.any():
+        return None
+    first = lo + int(np.argmax(swept))
+    stop = float(arc_m[first]) - 0.1
+    if stop <= float(arc_m[index]):
+        return None
+    return stop
+
+
 # --- fields helpers -------------------------------------------------------------------------
 
 
@@ -444,7 +505,8 @@ def fields_with_movers(fields: StaticFields, movers, horizon_s: float, config: C
 # --- eq. 12 ---------------------------------------------------------------------------------
 
 
-def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, movers, config: Config) -> float:
+def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, movers, config: Config,
+               stop_arc_m: float | None = None) -> float:
     """Eq. 12 for one candidate reference: sum over N_p predicted steps of J_g + xi e'Qe + nu du'Rdu.
 
     The robot is predicted tracking the candidate with the tracker's law (feedforward
@@ -453,6 +515,8 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
     risk at its position predicted for tau) + gamma * |kappa| + zeta / (clearance + eps).
     The arc length of the candidate left after the horizon enters as alpha * length, so
     short predictions do not favour long detours. Infeasible predictions cost inf.
+    ``stop_arc_m`` evaluates yielding: the same path with the speed capped so that the
+    robot stops at that arc length (the error to the reference speed is then paid in e_v).
     """
     sv, gp, tr, rb, rk = config.supervisor, config.global_planner, config.tracker, config.robot, config.risk
     dt = sv.prediction_dt_s
@@ -465,6 +529,7 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
     r_robot = robot_radius_m(config)
     idx = 0
     total = 0.0
+    arc = _arc(candidate)
     for k in range(1, sv.prediction_steps + 1):
         idx = _closest(candidate, x, y, idx)
         pr = candidate.psi_rad[idx]
@@ -475,6 +540,8 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
         e_v = v - v_ref
         v_cmd = float(np.clip(v_ref - tr.k_v * e_v, 0.0, rb.v_max_mps))
         w_cmd = float(np.clip(v_ref * kappa - tr.k_y * max(v_ref, 0.1) * e_y - tr.k_psi * e_psi, -rb.w_max_radps, rb.w_max_radps))
+        if stop_arc_m is not None:
+            v_cmd = min(v_cmd, math.sqrt(2.0 * rb.a_max_mps2 * max(stop_arc_m - arc[idx], 0.0)))
         v_cmd = float(np.clip(v_cmd, v - rb.a_max_mps2 * dt, v + rb.a_max_mps2 * dt))
         nx, ny = x + v_cmd * math.cos(psi) * dt, y + v_cmd * math.sin(psi) * dt
         psi += w_cmd * dt
@@ -488,7 +555,7 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
         if len(pos):
             mp = pos + vel * (k * dt)
             dist = np.hypot(*(mp - p).T)
-            if np.any(dist - rad - r_robot < 0.0):
+            if np.any(dist - rad - r_robot < sv.stop_margin_m):
                 return math.inf
             sigma = rad + rk.mover_sigma_m + rk.mover_sigma_growth_mps * k * dt
             phi += rk.lambda2 * float(np.max(np.exp(-dist**2 / (2 * sigma**2))))
@@ -499,7 +566,6 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
         total += j_g + sv.xi * e_q + sv.nu * du_r
         w_prev, v_prev = w_cmd, v_cmd
     idx = _closest(candidate, x, y, idx)
-    arc = _arc(candidate)
     return total + gp.alpha * float(arc[-1] - arc[idx])
 
 
@@ -519,47 +585,81 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
                  outline: np.ndarray | None = None) -> tuple[Command, bool]:
     """The command, or a stop if driving on with it would bring the footprint too close.
 
-    Predicts the footprint at the command's constant (v, w) over the stopping time
-    plus 0.2 s; too close is ``stop_margin_m`` to a wall (clearance field) or to a
-    mover's predicted disc. Rotation on the spot stays allowed where it is safe, so a
-    stopped robot can still turn onto a new reference. Returns (command, stopped).
+    Predicts the footprint along the command's arc over the distance the robot still
+    covers when it brakes now (actuator lag + full deceleration); too close is
+    ``stop_margin_m`` to a wall (clearance field) or to a mover's predicted disc, and
+    only motion that gets closer than the robot is now counts (so it can leave a tight
+    spot). Rotation on the spot stays allowed where it is safe, so a stopped robot can
+    still turn onto a new reference. Returns (command, stopped).
     """
     sv, rb = config.supervisor, config.robot
     outline = footprint_points(config) if outline is None else outline
     v = max(command.v_mps, 0.0)
-    horizon = v / rb.a_max_mps2 + 0.2
-    tau = np.linspace(0.0, horizon, 6)[1:]
+    # Braking at full deceleration after one control period of reaction: the distance the
+    # robot still covers if it has to stop now.
+    reaction = 1.0 / config.sim.control_hz + rb.actuator_tau_s
+    t_stop = v / rb.a_max_mps2
+    tau = np.linspace(0.0, reaction + t_stop, 6)[1:]
+    dist = v * np.minimum(tau, reaction) + np.where(tau > reaction, v * (tau - reaction) - 0.5 * rb.a_max_mps2 * (tau - reaction) ** 2, 0.0)
 
-    def hits(v_mps: float, w_radps: float) -> bool:
-        x0, y0, p0 = robot_xyp
-        if abs(w_radps) > 1e-6:
-            psi = p0 + w_radps * tau
-            xs = x0 + v_mps / w_radps * (np.sin(psi) - math.sin(p0))
-            ys = y0 - v_mps / w_radps * (np.cos(psi) - math.cos(p0))
-        else:
-            psi = np.full_like(tau, p0)
-            xs = x0 + v_mps * math.cos(p0) * tau
-            ys = y0 + v_mps * math.sin(p0) * tau
+    def footprint_clearance(xs, ys, psi):
         c, s = np.cos(psi), np.sin(psi)
         px = xs[:, None] + c[:, None] * outline[None, :, 0] - s[:, None] * outline[None, :, 1]
         py = ys[:, None] + s[:, None] * outline[None, :, 0] + c[:, None] * outline[None, :, 1]
-        pts = np.stack([px, py], axis=-1)
         # Clearance counts from cell centres; subtract half a cell for the obstacle's surface.
-        clear = fields.clearance_at(pts) - 0.5 * fields.grid.resolution_m
-        if np.any(clear < sv.stop_margin_m):
-            return True
-        for mv in movers:
-            mp = np.asarray(mv.position_xy)[None, :] + np.outer(tau, mv.velocity_xy)
-            d = np.hypot(px - mp[:, 0, None], py - mp[:, 1, None]) - mv.radius_m
-            if np.any(d < sv.stop_margin_m):
-                return True
-        return False
+        clear = fields.clearance_at(np.stack([px, py], axis=-1)) - 0.5 * fields.grid.resolution_m
+        return px, py, clear.min(axis=1)
 
-    if v <= 1e-6 or not hits(v, command.w_radps):
-        return command, False
-    if abs(command.w_radps) > 1e-6 and not hits(0.0, command.w_radps):
-        return Command(0.0, command.w_radps), True
-    return Command(0.0, 0.0), True
+    x_now, y_now, p_now = robot_xyp
+    _, _, clear_now = footprint_clearance(np.array([x_now]), np.array([y_now]), np.array([p_now]))
+    limit = min(sv.stop_margin_m, float(clear_now[0]) - 0.01)
+
+    def poses(v_mps: float, w_radps: float, s_m: np.ndarray, t_s: np.ndarray):
+        """Centre and heading after arc length s_m reached at times t_s along the command's arc."""
+        x0, y0, p0 = robot_xyp
+        psi = p0 + w_radps * t_s
+        if abs(w_radps) > 1e-6 and v_mps > 1e-6:
+            xs = x0 + v_mps / w_radps * (np.sin(psi) - math.sin(p0))
+            ys = y0 - v_mps / w_radps * (np.cos(psi) - math.cos(p0))
+        else:
+            xs = x0 + s_m * math.cos(p0)
+            ys = y0 + s_m * math.sin(p0)
+        return xs, ys, psi
+
+    def mover_gap(px, py, t_s) -> float:
+        gap = math.inf
+        for mv in movers:
+            mp = np.asarray(mv.position_xy)[None, :] + np.outer(t_s, mv.velocity_xy)
+            d = np.hypot(px - mp[:, 0, None], py - mp[:, 1, None]) - mv.radius_m
+            gap = min(gap, float(d.min()))
+        return gap
+
+    def braking_hits(v_mps: float, w_radps: float) -> bool:
+        # Along the command's arc, at the braking distances (the heading follows the arc).
+        s_m = dist * (v_mps / v if v > 0 else 0.0)
+        t_eq = s_m / v_mps if v_mps > 1e-6 else tau
+        xs, ys, psi = poses(v_mps, w_radps, s_m, t_eq)
+        px, py, clear = footprint_clearance(xs, ys, psi)
+        return bool(np.any(clear < limit))
+
+    if v > 1e-6 and braking_hits(v, command.w_radps):
+        if abs(command.w_radps) > 1e-6 and not braking_hits(0.0, command.w_radps):
+            return Command(0.0, command.w_radps), True
+        return Command(0.0, 0.0), True
+    if movers and v > 1e-6:
+        # A mover: stopping is not always safer (one crossing behind would walk into a
+        # stopped robot). Compare going on with braking over the next second; brake
+        # only if going on comes too close and braking keeps a wider gap.
+        t_s = np.linspace(0.0, max(1.0, reaction + t_stop), 11)[1:]
+        go = poses(v, command.w_radps, v * t_s, t_s)
+        gap_go = mover_gap(*footprint_clearance(*go)[:2], t_s)
+        if gap_go < sv.stop_margin_m:
+            s_b = np.interp(t_s, np.concatenate([[0.0], tau]), np.concatenate([[0.0], dist]))
+            br = poses(v, command.w_radps, s_b, np.where(s_b > 0, s_b / v, 0.0))
+            gap_brake = mover_gap(*footprint_clearance(*br)[:2], t_s)
+            if gap_brake > gap_go:
+                return Command(0.0, 0.0), True
+    return command, False
 
 
 # --- small geometry -------------------------------------------------------------------------

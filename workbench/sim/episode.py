@@ -1,0 +1,609 @@
+"""The closed-loop episode: world, supervisor, planner and controller in sim time.
+
+One tick is one planning period (0.05 s at 20 Hz): the supervisor runs once, then ten
+5 ms physics steps follow with the controller at 50 Hz in between (every fourth step,
+counted on the global step count, so control keeps its own rate across ticks)::
+
+    ep = Episode(load_scenario("unknown-intrusion"), "ipc", Config(), seed=0)
+    ep.submit(PaintCells((50,), (70,)))   # thread-safe; applied before the next tick
+    ep.tick()
+    frame = ep.frame()                    # immutable snapshot, built once per tick
+    result = ep.run_to_end()              # headless: until goal, collision or time limit
+
+Sensing is the same for every method: movers within ``supervisor.sensor_range_m`` of
+the robot are seen with their position and velocity; a scripted obstacle enters the
+robot's map once it is within that range; the pose comes from the sensor model of
+``workbench.sim.disturbances`` (noise, latency). All planning sees the sensed pose.
+A collision monitor shared by all methods (``supervisor.safe_command``) stops the robot
+when its next second of motion would touch something.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.config import Config, config_to_dict, get_value, with_value
+from workbench.core.control.base import closest_index, make_controller
+from workbench.core.fields import Mover, StaticFields, static_fields
+from workbench.core.grid import OccupancyGrid
+from workbench.core.supervisor import Supervisor, footprint_points, robot_radius_m, safe_command
+from workbench.core.trajectory import Trajectory
+from workbench.core.types import Command, RobotState
+from workbench.errors import InputError
+from workbench.sim import commands as cmd
+from workbench.sim.methods import local_plan_fn, make_plan_fn, method_config, method_spec
+from workbench.sim.metrics import project_on_polyline
+from workbench.sim.movers import MoverSpec as SimMoverSpec
+from workbench.sim.nav_metrics import RecoveryTracker, episode_metrics
+from workbench.sim.plant import Plant
+from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cells
+
+# Config sections whose change means a new plan; the rest change the controller or need a reset.
+_PLANNING_SECTIONS = {"map", "risk", "global_planner", "smoothing", "local_planner", "supervisor",
+                      "rrtstar", "hybrid_astar", "dwa"}
+_CONTROL_SECTIONS = {"tracker", "fuzzy", "pid", "mpc", "pso"}
+
+
+def sim_mover(spec: MoverSpec) -> SimMoverSpec:
+    """The scenario's mover as the simulation's MoverSpec (straight with bounce, or waypoint loop)."""
+    return SimMoverSpec.coerce(spec)
+
+
+@dataclass(frozen=True, eq=False)
+class EpisodeResult:
+    scenario: str
+    method: str
+    seed: int
+    success: bool
+    collided: bool
+    reason: str
+    metrics: dict
+    events: tuple
+    log: dict  # column arrays per control period (t, x, y, psi, v, w, cmd_v, cmd_w, error_m, lateral_m, ...)
+    references: tuple = ()  # (t_s, (M, 6) array) for every reference the tracker was given
+    wall_time_s: float = float("nan")
+
+    def summary(self) -> dict:
+        """The flat row the CLI prints and the benchmarks store."""
+        return {"scenario": self.scenario, "method": self.method, "seed": self.seed, "success": self.success,
+                "collided": self.collided, **self.metrics, "reason": self.reason,
+                "events": [list(e) for e in self.events], "wall_time_s": self.wall_time_s}
+
+
+class Episode:
+    """Owns the world, the supervisor, the planner and the controller of one run."""
+
+    def __init__(self, scenario: Scenario | str, method: str = "ipc", config: Config | None = None, seed: int = 0,
+                 display: bool = True):
+        self._queue: queue.Queue = queue.Queue()
+        self.base_config = config or Config()
+        self.seed = int(seed)
+        self.display = display  # False (headless): skip display-only work such as live rollouts
+        self.scenario = load_scenario(scenario, seed=self.seed) if isinstance(scenario, str) else scenario
+        self.method = method_spec(method).name
+        self._undo: list[tuple] = []
+        self._grid_version = 0
+        self._field_version = 0
+        self._reset()
+
+    # --- set-up --------------------------------------------------------------------------
+    def _reset(self) -> None:
+        sc = self.scenario
+        self.spec = method_spec(self.method)
+        self.config = method_config(self.method, self.base_config)
+        cfg = self.config
+        psi0 = sc.start_heading_rad
+        if psi0 is None:
+            psi0 = math.atan2(sc.goal_xy[1] - sc.start_xy[1], sc.goal_xy[0] - sc.start_xy[0])
+        self.plant = Plant(sc.grid, cfg, start=(sc.start_xy[0], sc.start_xy[1], psi0), seed=self.seed,
+                           movers=[sim_mover(m) for m in sc.movers])
+        self.steps_per_control = self.plant.clock.steps_per_control
+        self.steps_per_tick = max(int(round(1.0 / (cfg.sim.planning_hz * cfg.sim.physics_dt_s))), 1)
+        self.truth_fields = static_fields(sc.grid, cfg)
+        self.fields = self.truth_fields  # what the robot knows (scripted obstacles join when sensed)
+        self._unsensed: list[tuple[np.ndarray, np.ndarray, tuple[float, float]]] = []
+        self._pending_events = list(sc.events)
+        self.outline = footprint_points(cfg)
+        self.rng = np.random.default_rng([self.seed, 1])
+        plan_fn = make_plan_fn(self.spec, cfg)
+        self.supervisor = Supervisor(cfg, plan_fn, self.rng, local_reconstruction=self.spec.local_reconstruction,
+                                     local_plan_fn=local_plan_fn() if self.spec.local_reconstruction else None,
+                                     mover_block_horizon_s=self.spec.mover_block_horizon_s)
+        self.controller = make_controller(self.spec.controller, cfg)
+        self.ctrl_state = None
+        self.reference: Trajectory | None = None
+        self.guide: Trajectory | None = None  # dwa-fixed: the global path the DWA follows
+        self._ref_index = None
+        self.command = Command(0.0, 0.0)
+        self.stopped = False
+        self.status = "running"
+        self.reason = ""
+        self.events: list[tuple] = []
+        self.recovery = RecoveryTracker(cfg.supervisor.recovery_error_m, cfg.supervisor.recovery_hold_s)
+        self.log: dict[str, list] = {k: [] for k in ("t", "x", "y", "psi", "v", "w", "sx", "sy", "spsi",
+                                                      "cmd_v", "cmd_w", "error_m", "lateral_m", "clearance_m",
+                                                      "stopped", "has_ref")}
+        self.telemetry_log: list[dict] = []
+        self.references: list[tuple[float, np.ndarray]] = []
+        self._ref_array = np.zeros((0, 6))
+        self._last_plan = None
+        self._last_local = None
+        self._trigger = None
+        self._planning_time_s = float("nan")
+        self._v_cap = math.inf
+        self._wall_s = 0.0
+        self._frame: cmd.Frame | None = None
+        t0 = time.perf_counter()
+        sensed = self.plant.sense()
+        out = self.supervisor.start(0.0, sensed, self.fields, self._sensed_movers(), sc.goal_xy)
+        self._take(out)
+        self._wall_s += time.perf_counter() - t0
+        self._build_frame()
+
+    # --- commands --------------------------------------------------------------------------
+    def submit(self, command) -> None:
+        """Queue a command (any thread); it is applied before the next tick."""
+        self._queue.put(command)
+
+    def apply_commands(self) -> None:
+        """Apply every queued command now; bad input raises InputError after the rest are applied."""
+        errors = []
+        while True:
+            try:
+                c = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            try:
+                self._apply(c)
+            except InputError as exc:
+                errors.append(str(exc))
+        if errors:
+            self._build_frame()
+            raise InputError("; ".join(errors))
+        self._build_frame()
+
+    def _apply(self, c) -> None:
+        if isinstance(c, cmd.PaintCells):
+            rows = np.asarray(c.rows, dtype=np.int64)
+            cols = np.asarray(c.cols, dtype=np.int64)
+            g = self.plant.world.grid
+            if rows.size and (rows.min() < 0 or cols.min() < 0 or rows.max() >= g.height or cols.max() >= g.width):
+                raise InputError("paint: cells outside the map")
+            before = g.occupied[rows, cols].copy()
+            self._paint(rows, cols, c.occupied)
+            self._undo.append(("paint", rows, cols, before))
+        elif isinstance(c, cmd.SetParam):
+            self._set_param(c.path, c.value)
+        elif isinstance(c, cmd.SetConfig):
+            if not isinstance(c.config, Config):
+                raise InputError("SetConfig needs a workbench.config.Config")
+            self.base_config = c.config
+            self._reset()
+        elif isinstance(c, cmd.AddMover):
+            spec = MoverSpec(tuple(map(float, c.position_xy)), tuple(map(float, c.velocity_xy)), float(c.radius_m))
+            self.plant.world.add_mover(sim_mover(spec))
+            self.scenario = _replace(self.scenario, movers=self.scenario.movers + (spec,))
+            self._undo.append(("mover",))
+        elif isinstance(c, cmd.SetStart):
+            self._check_point(c.xy, "start")
+            self._undo.append(("scenario", self.scenario))
+            self.scenario = self.scenario.with_start(c.xy)
+            self._reset()
+        elif isinstance(c, cmd.SetGoal):
+            self._check_point(c.xy, "goal")
+            self._undo.append(("scenario", self.scenario))
+            self.scenario = self.scenario.with_goal(c.xy)
+            self._reset()
+        elif isinstance(c, cmd.SetMethod):
+            self.method = method_spec(c.name).name
+            self._reset()
+        elif isinstance(c, cmd.LoadScenario):
+            self.scenario = load_scenario(c.source, seed=self.seed)
+            self._undo.clear()
+            self._grid_version += 1
+            self._field_version += 1
+            self._reset()
+        elif isinstance(c, cmd.Reset):
+            self._reset()
+        elif isinstance(c, cmd.Replan):
+            self._replan("user request")
+        elif isinstance(c, cmd.Undo):
+            self._undo_last()
+        else:
+            raise InputError(f"unknown command {type(c).__name__}")
+
+    def _check_point(self, xy, what: str) -> None:
+        p = np.asarray(xy, float)
+        if p.shape != (2,) or not np.all(np.isfinite(p)) or not bool(self.truth_fields.grid.in_bounds(p)):
+            raise InputError(f"{what} {tuple(xy)} is off the map")
+        if bool(self.truth_fields.grid.is_occupied(p)):
+            raise InputError(f"{what} {tuple(xy)} is inside an obstacle")
+
+    def _paint(self, rows: np.ndarray, cols: np.ndarray, occupied) -> None:
+        """Cells changed in the world, the robot's map and the fields (local update)."""
+        occupied = np.broadcast_to(np.asarray(occupied, bool), rows.shape)
+        world = self.plant.world
+        for value in (True, False):
+            sel = occupied == value
+            if sel.any():
+                world.set_cells(rows[sel], cols[sel], value)
+        grid = world.grid
+        self.truth_fields = self.truth_fields.updated(grid, rows, cols, self.config)
+        self.fields = self.truth_fields if not self._unsensed else self.fields.updated(
+            _with_cells(self.fields.grid, rows, cols, occupied), rows, cols, self.config)
+        self.scenario = _replace(self.scenario, grid=grid)
+        self._grid_version += 1
+        self._field_version += 1
+
+    def _set_param(self, path: str, value) -> None:
+        self.base_config = with_value(self.base_config, path, value)
+        section = path.split(".")[0]
+        if section in _CONTROL_SECTIONS:
+            self.config = method_config(self.method, self.base_config)
+            self.controller = make_controller(self.spec.controller, self.config)
+            self.ctrl_state = self.controller.initial_state(self.reference) if self.reference is not None else None
+            self.supervisor.config = self.config
+        elif section in _PLANNING_SECTIONS:
+            self.config = method_config(self.method, self.base_config)
+            if section in ("map", "risk"):
+                self.truth_fields = static_fields(self.plant.world.grid, self.config)
+                self.fields = self.truth_fields
+                self._field_version += 1
+            self.supervisor.config = self.config
+            self.supervisor.plan_fn = make_plan_fn(self.spec, self.config)
+            self._replan(f"{path} changed")
+        else:
+            self._reset()
+
+    def _replan(self, reason: str) -> None:
+        sensed = self.plant.sense()
+        ok = self.supervisor._global_replan(self.plant.time_s, sensed, self.fields, self._sensed_movers(), reason)
+        out = self.supervisor._output(changed=ok)
+        self._take(out)
+
+    def _undo_last(self) -> None:
+        if not self._undo:
+            return
+        item = self._undo.pop()
+        if item[0] == "paint":
+            _, rows, cols, before = item
+            self._paint(rows, cols, before)
+        elif item[0] == "mover":
+            self.scenario = _replace(self.scenario, movers=self.scenario.movers[:-1])
+            self._reset()
+        elif item[0] == "scenario":
+            self.scenario = item[1]
+            self._reset()
+
+    # --- the loop --------------------------------------------------------------------------
+    def tick(self) -> None:
+        """One planning period: commands, scripted events, supervisor, 10 physics steps."""
+        error = None
+        try:
+            self.apply_commands()
+        except InputError as exc:
+            error = exc
+        if self.status == "running":
+            t0 = time.perf_counter()
+            self._step_period()
+            self._wall_s += time.perf_counter() - t0
+            self._build_frame()
+        if error is not None:
+            raise error
+
+    def _step_period(self) -> None:
+        plant = self.plant
+        t = plant.time_s
+        self._fire_events(t)
+        self._sense_obstacles()
+        sensed = plant.sense()
+        movers = self._sensed_movers()
+        e_y, e_psi = self._last_errors()
+        out = self.supervisor.update(t, sensed, self.fields, movers, e_y=e_y, e_psi=e_psi)
+        self._trigger = out.trigger
+        if out.trigger is not None:
+            self.recovery.on_trigger(t)
+        self._take(out)
+        if self.spec.dwa_follow:
+            self._dwa_step(sensed, movers)
+        elif self.display and self.spec.local_reconstruction and self.reference is not None:
+            self._display_rollouts(sensed, movers)
+        for _ in range(self.steps_per_tick):
+            if plant.step_count % self.steps_per_control == 0:
+                self._control_step(movers)
+            plant.physics_step(self.command)
+            if plant.collision is not None:
+                c = plant.collision
+                self._end("collided", f"collision with {c.kind} at ({c.point_xy[0]:.2f}, {c.point_xy[1]:.2f})", c.t_s)
+                return
+            x, y, _ = plant.robot.pose()
+            gx, gy = self.scenario.goal_xy
+            if math.hypot(x - gx, y - gy) <= self.config.supervisor.goal_tolerance_m:
+                self._end("goal", "", plant.time_s)
+                return
+        if plant.time_s >= self.scenario.time_limit_s - 1e-9:
+            why = "no path to the goal" if self.reference is None else "time limit reached before the goal"
+            self._end("timeout", why, plant.time_s)
+
+    def _end(self, status: str, reason: str, t_s: float) -> None:
+        self.status = status
+        self.reason = reason
+        kind = {"goal": "goal", "collided": "collision", "timeout": "timeout"}[status]
+        self.events.append((round(t_s, 4), kind, reason))
+        self.recovery.close(t_s)
+        self.events.extend(self.recovery.pop_events())
+
+    def _take(self, out) -> None:
+        """Adopt what the supervisor decided (new reference, events, display data)."""
+        self.events.extend(out.events)
+        self._v_cap = out.v_cap_mps
+        if out.plan is not None:
+            self._last_plan = out.plan
+            self._planning_time_s = out.planning_time_s
+        if out.local is not None:
+            self._last_local = out.local
+        if self.spec.dwa_follow:
+            self.guide = out.reference
+            return
+        if out.reference is not None and out.reference is not self.reference:
+            self._set_reference(out.reference)
+
+    def _set_reference(self, ref: Trajectory) -> None:
+        if self.ctrl_state is None:
+            self.ctrl_state = self.controller.initial_state(ref)
+        self.reference = ref
+        self._ref_index = None
+        self._ref_array = ref.as_array()
+        self._ref_array.setflags(write=False)
+        if not self.spec.dwa_follow or len(self.references) == 0 or self.display:
+            self.references.append((round(self.plant.time_s, 4), self._ref_array))
+
+    def _dwa_step(self, sensed: RobotState, movers) -> None:
+        """dwa-fixed: the DWA local planner picks a rollout along the A* path; the tracker follows it."""
+        if self.guide is None:
+            return
+        plan_local = local_plan_fn()
+        if plan_local is None:
+            return
+        lp = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps, self.fields,
+                        self.config, target_xy=self.scenario.goal_xy, reference_xy=self.guide.xy,
+                        reference_psi=self.guide.psi_rad, movers=movers)
+        self._last_local = lp
+        best = int(lp.best)
+        if best < 0:
+            self._dwa_direct = Command(0.0, 0.0)
+            return
+        v, w = float(lp.command.v_mps), float(lp.command.w_radps)
+        roll = np.asarray(lp.rollouts[best], float)
+        dt = self.config.local_planner.rollout_dt_s
+        if v < 0.05 or len(roll) < 2:
+            self._dwa_direct = Command(v, w)  # turning on the spot: no path to track
+            return
+        self._dwa_direct = None
+        t = self.plant.time_s + dt * np.arange(len(roll))
+        kappa = np.full(len(roll), w / v)
+        ref = Trajectory(t, roll[:, 0].copy(), roll[:, 1].copy(), roll[:, 2].copy(), np.full(len(roll), v), kappa)
+        self._set_reference(ref)
+
+    def _display_rollouts(self, sensed: RobotState, movers) -> None:
+        """Live eq. 11 rollouts around the reference, for the browser only."""
+        ref = self.reference
+        plan_local = local_plan_fn()
+        if plan_local is None:
+            return
+        try:
+            self._last_local = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps,
+                                          self.fields, self.config, target_xy=self.scenario.goal_xy,
+                                          reference_xy=ref.xy, reference_psi=ref.psi_rad, movers=movers)
+        except Exception:
+            self._last_local = None
+
+    def _control_step(self, movers) -> None:
+        plant = self.plant
+        true = plant.true_state()
+        sensed = plant.sense()
+        ref = self.reference
+        direct = getattr(self, "_dwa_direct", None) if self.spec.dwa_follow else None
+        if direct is not None:
+            command = direct
+        elif ref is not None and self.ctrl_state is not None:
+            command, self.ctrl_state = self.controller.step(self.ctrl_state, sensed, ref)
+        else:
+            command = Command(0.0, 0.0)
+        if command.v_mps > self._v_cap:  # yielding to a mover
+            command = Command(self._v_cap, command.w_radps)
+        command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
+                                             movers, self.config, self.outline)
+        self.command = Command(float(command.v_mps), float(command.w_radps))
+        err, lat = self._tracking_error(true)
+        clear = self._clearance(true)
+        L = self.log
+        for k, v in (("t", true.t_s), ("x", true.x_m), ("y", true.y_m), ("psi", true.psi_rad), ("v", true.v_mps),
+                     ("w", true.w_radps), ("sx", sensed.x_m), ("sy", sensed.y_m), ("spsi", sensed.psi_rad),
+                     ("cmd_v", self.command.v_mps), ("cmd_w", self.command.w_radps), ("error_m", err),
+                     ("lateral_m", lat), ("clearance_m", clear), ("stopped", float(self.stopped)),
+                     ("has_ref", float(ref is not None))):
+            L[k].append(float(v))
+        tel = self.ctrl_state.telemetry() if (self.ctrl_state is not None and ref is not None) else {}
+        self.telemetry_log.append(tel)
+        ok = ref is not None and not self.stopped and self._trigger is None
+        self.recovery.on_sample(true.t_s, err, ok)
+        self.events.extend(self.recovery.pop_events())
+
+    def _tracking_error(self, true: RobotState) -> tuple[float, float]:
+        """Distance from the true position to the reference polyline near its closest sample."""
+        ref = self.reference
+        if ref is None:
+            return math.nan, math.nan
+        i = closest_index(ref, true.x_m, true.y_m, self._ref_index)
+        self._ref_index = i
+        lo, hi = max(i - 3, 0), min(i + 4, len(ref))
+        proj = project_on_polyline(np.array([[true.x_m, true.y_m]]), ref.xy[lo:hi])
+        return float(proj.distance_m[0]), float(proj.lateral_m[0])
+
+    def _clearance(self, true: RobotState) -> float:
+        """Footprint to the nearest obstacle surface (walls, obstacles, movers) in metres."""
+        c, s = math.cos(true.psi_rad), math.sin(true.psi_rad)
+        o = self.outline
+        pts = np.column_stack([true.x_m + c * o[:, 0] - s * o[:, 1], true.y_m + s * o[:, 0] + c * o[:, 1]])
+        clear = float(self.truth_fields.clearance_at(pts).min()) - 0.5 * self.truth_fields.grid.resolution_m
+        for mv in self.plant.world.movers:
+            p = mv.position_xy
+            d = float(np.min(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]))) - mv.spec.bounding_radius_m
+            clear = min(clear, d)
+        return max(clear, 0.0)
+
+    def _last_errors(self) -> tuple[float, float]:
+        if not self.telemetry_log:
+            return 0.0, 0.0
+        tel = self.telemetry_log[-1]
+        return float(tel.get("e_y", 0.0) or 0.0), float(tel.get("e_psi", 0.0) or 0.0)
+
+    # --- world changes and sensing ------------------------------------------------------------
+    def _fire_events(self, t_s: float) -> None:
+        x, y, _ = self.plant.robot.pose()
+        keep = []
+        for ev in self._pending_events:
+            due = (ev.t_s is not None and t_s >= ev.t_s) or (
+                ev.robot_within_m is not None and math.hypot(x - ev.place_xy[0], y - ev.place_xy[1]) <= ev.robot_within_m)
+            if not due:
+                keep.append(ev)
+                continue
+            if ev.kind == "add_rectangle":
+                rows, cols = rect_cells(self.plant.world.grid, ev.rect_xyxy)
+                self.plant.world.set_cells(rows, cols, True)
+                self.truth_fields = self.truth_fields.updated(self.plant.world.grid, rows, cols, self.config)
+                self._unsensed.append((rows, cols, ev.place_xy))
+                self._grid_version += 1
+                self.events.append((round(t_s, 4), "world", f"obstacle appears at {ev.rect_xyxy}"))
+            elif ev.kind == "spawn_mover":
+                self.plant.world.add_mover(sim_mover(ev.mover))
+                self.events.append((round(t_s, 4), "world", f"mover appears at {ev.mover.position_xy}"))
+        self._pending_events = keep
+
+    def _sense_obstacles(self) -> None:
+        """Scripted obstacles within sensor range join the robot's map (incremental field update)."""
+        if not self._unsensed:
+            return
+        x, y, _ = self.plant.robot.pose()
+        rng = self.config.supervisor.sensor_range_m
+        still = []
+        for rows, cols, place in self._unsensed:
+            if math.hypot(x - place[0], y - place[1]) <= rng:
+                grid = _with_cells(self.fields.grid, rows, cols, True)
+                self.fields = self.fields.updated(grid, rows, cols, self.config)
+                self._field_version += 1
+            else:
+                still.append((rows, cols, place))
+        self._unsensed = still
+        if not still:
+            self.fields = self.truth_fields
+
+    def _sensed_movers(self) -> tuple[Mover, ...]:
+        x, y, _ = self.plant.robot.pose()
+        rng = self.config.supervisor.sensor_range_m
+        return tuple(m for m in self.plant.world.mover_states()
+                     if math.hypot(m.position_xy[0] - x, m.position_xy[1] - y) <= rng)
+
+    # --- outputs ----------------------------------------------------------------------------
+    def frame(self) -> cmd.Frame:
+        """The latest snapshot (built once per tick; cheap to call)."""
+        return self._frame
+
+    def _build_frame(self) -> None:
+        plant = self.plant
+        x, y, psi = plant.robot.pose()
+        movers = plant.world.mover_states()
+        rk = self.config.risk
+        steps = np.arange(0.0, rk.prediction_horizon_s + 1e-9, rk.prediction_step_s)
+        if movers:
+            mxy = np.array([m.position_xy for m in movers], float)
+            mvel = np.array([m.velocity_xy for m in movers], float)
+            mrad = np.array([m.radius_m for m in movers], float)
+            pred = mxy[:, None, :] + mvel[:, None, :] * steps[None, :, None]
+        else:
+            mxy, mrad, pred = np.zeros((0, 2)), np.zeros(0), np.zeros((0, len(steps), 2))
+        plan = self._last_plan
+        raw = np.asarray(plan.path_xy, float).reshape(-1, 2) if plan is not None else np.zeros((0, 2))
+        tree = np.asarray(plan.tree_edges, float).reshape(-1, 2, 2) if plan is not None else np.zeros((0, 2, 2))
+        lp = self._last_local
+        if lp is not None:
+            rollouts = np.asarray(lp.rollouts, float)[..., :2]
+            valid = np.asarray(lp.valid, bool)
+            scores = np.where(valid, np.asarray(lp.scores, float), np.nan)
+            chosen = int(lp.best)
+        else:
+            rollouts, scores, chosen = np.zeros((0, 0, 2)), np.zeros(0), -1
+        tel = dict(self.telemetry_log[-1]) if self.telemetry_log else {}
+        tel.update(v=float(self.log["v"][-1]) if self.log["v"] else 0.0,
+                   error_m=float(self.log["error_m"][-1]) if self.log["error_m"] else math.nan,
+                   stopped=bool(self.stopped))
+        for a in (raw, tree, rollouts, scores, mxy, mrad, pred):
+            a.setflags(write=False)
+        c, s = math.cos(psi), math.sin(psi)
+        hl, hw = 0.5 * self.config.robot.length_m, 0.5 * self.config.robot.width_m
+        corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) @ np.array([[c, s], [-s, c]]) + (x, y)
+        status = self.status
+        self._frame = cmd.Frame(
+            t_s=plant.time_s, status=status, pose_xyp=(x, y, psi), footprint_xy=corners,
+            start_xy=self.scenario.start_xy, goal_xy=self.scenario.goal_xy,
+            grid_version=self._grid_version, field_version=self._field_version,
+            raw_path_xy=raw, reference=self._ref_array if not self.spec.dwa_follow or self.guide is None
+            else self._ref_array, tree_edges=tree, rollouts_xy=rollouts, rollout_scores=scores, chosen_rollout=chosen,
+            movers_xy=mxy, movers_radius_m=mrad, mover_predictions_xy=pred, telemetry=tel,
+            metrics=self._running_metrics(), events=tuple(self.events), planning_time_s=self._planning_time_s,
+            plan_count=self.supervisor.plan_count)
+
+    def _running_metrics(self) -> dict:
+        e = np.asarray(self.log["error_m"], float)
+        e = e[np.isfinite(e)]
+        clear = self.log["clearance_m"]
+        return {"mean_tracking_error_m": float(e.mean()) if e.size else math.nan,
+                "min_clearance_m": float(min(clear)) if clear else math.nan,
+                "plan_count": self.supervisor.plan_count, "method": self.method, "scenario": self.scenario.name}
+
+    @property
+    def grid(self) -> OccupancyGrid:
+        """The world's occupancy now (for the UI)."""
+        return self.plant.world.grid
+
+    def run_to_end(self) -> EpisodeResult:
+        """Tick until the goal, a collision or the time limit (never longer)."""
+        max_ticks = int(math.ceil(self.scenario.time_limit_s * self.config.sim.planning_hz)) + 2
+        for _ in range(max_ticks):
+            if self.status != "running":
+                break
+            self.tick()
+        if self.status == "running":
+            self._end("timeout", "time limit reached before the goal", self.plant.time_s)
+        return self.result()
+
+    def result(self) -> EpisodeResult:
+        log = {k: np.asarray(v, float) for k, v in self.log.items()}
+        keys: dict = {}
+        for row in self.telemetry_log:
+            keys.update(dict.fromkeys(row))
+        for k in keys:
+            log[f"tel_{k}"] = np.array([float(r.get(k, math.nan)) for r in self.telemetry_log])
+        metrics = episode_metrics(log, self.events, self.status, self.plant.time_s, self.config)
+        return EpisodeResult(scenario=self.scenario.name, method=self.method, seed=self.seed,
+                             success=self.status == "goal", collided=self.status == "collided",
+                             reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
+                             references=tuple(self.references), wall_time_s=self._wall_s)
+
+
+def _with_cells(grid: OccupancyGrid, rows, cols, value) -> OccupancyGrid:
+    occ = grid.occupied.copy()
+    occ[rows, cols] = value
+    return OccupancyGrid(occ, grid.resolution_m, grid.origin_xy)
+
+
+def _replace(scenario: Scenario, **changes) -> Scenario:
+    from dataclasses import replace
+
+    return replace(scenario, **changes)

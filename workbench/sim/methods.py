@@ -1,0 +1,87 @@
+"""The closed-loop methods compared in section 4.2: planner + supervisor policy + controller.
+
+Every method runs on the same scenarios, sim, disturbances, sensing and limits; they
+differ only in the pieces below::
+
+    m = method_spec("ipc")
+    m.planner, m.controller, m.local_reconstruction
+
+- ``ipc``: guided RRT* on the risk field (eq. 8-10), the Fig. 4 supervisor with local
+  reconstruction (windowed replans, eq. 11 rollouts, eq. 12 choice; movers' predictions
+  marked for 1 s and in the risk field), and the adaptive tracker (eq. 3-7).
+- ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
+  replans globally from the current pose with the movers marked where they are now (a
+  costmap's obstacle layer), the standard replan-on-blockage policy.
+- ``hybrid-astar-mpc``: Hybrid A* with Dubins expansion + linear MPC, same policy.
+- ``dwa-fixed``: move_base's classic pairing: a grid A* global path (replanned on
+  blockage) followed by the DWA local planner every 50 ms, whose chosen rollout the
+  fixed-gain tracker follows.
+- ``ipc-no-adapt``: ipc with the online gain adjustment off (fixed gains, observer on).
+- ``ipc-no-risk``: ipc without the risk term: lambda2 = lambda3 = 0 and beta = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from workbench.config import Config, with_value
+from workbench.errors import InputError
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    name: str
+    planner: str  # a name of workbench.core.planners.PLANNERS (via workbench.core.planning.solve)
+    controller: str  # adaptive | fixed | pid | mpc
+    local_reconstruction: bool  # Fig. 4 local replans (True) or global replan on every trigger
+    mover_block_horizon_s: float  # how much of a mover's prediction replans treat as obstacle
+    dwa_follow: bool = False  # track the DWA local planner's chosen rollout instead of the path
+    description: str = ""
+
+
+METHODS: dict[str, MethodSpec] = {
+    "ipc": MethodSpec("ipc", "ipc", "adaptive", True, 1.0, description="guided RRT* + risk field + supervisor + adaptive tracker"),
+    "rrtstar-pid": MethodSpec("rrtstar-pid", "rrtstar", "pid", False, 0.0, description="RRT* + PID, replan on blockage"),
+    "hybrid-astar-mpc": MethodSpec("hybrid-astar-mpc", "hybrid-astar", "mpc", False, 0.0, description="Hybrid A* + MPC, replan on blockage"),
+    "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True,
+                            description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
+    "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "fixed", True, 1.0, description="ipc with online gain adjustment off"),
+    "ipc-no-risk": MethodSpec("ipc-no-risk", "ipc", "adaptive", True, 1.0, description="ipc without the risk cost term"),
+}
+
+METHOD_NAMES = tuple(METHODS)
+
+
+def method_spec(name: str) -> MethodSpec:
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise InputError(f"unknown method '{name}' (valid: {', '.join(METHOD_NAMES)})") from None
+
+
+def method_config(name: str, config: Config) -> Config:
+    """The config a method runs with: the shared one, with the ablation's switch applied."""
+    method_spec(name)
+    if name == "ipc-no-risk":
+        for path in ("risk.lambda2", "risk.lambda3", "global_planner.beta"):
+            config = with_value(config, path, 0.0)
+    return config
+
+
+def make_plan_fn(spec: MethodSpec, config: Config):
+    """``plan(problem, rng, config) -> PlanResult`` with a smoothed, validated trajectory."""
+    from workbench.core.planning import solve
+
+    def plan(problem, rng, cfg=None):
+        return solve(problem, spec.planner, cfg or config, rng)
+
+    return plan
+
+
+def local_plan_fn():
+    """The eq. 11 velocity-space planner (workbench.core.local_planner.plan_local), None if absent."""
+    try:
+        from workbench.core.local_planner import plan_local
+    except ImportError:
+        return None
+    return plan_local
