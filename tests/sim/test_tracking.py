@@ -131,3 +131,9 @@ def test_non_finite_commands_are_reported():
 
     with pytest.raises(PlanningError, match="non-finite"):
         run_tracking(straight_reference(2.0), Broken(), Config(), seed=0)
+
+
+def test_a_reference_starting_off_the_map_is_an_input_error():
+    grid = OccupancyGrid(np.zeros((20, 20), dtype=bool), 0.1, (5.0, 5.0))
+    with pytest.raises(InputError, match="outside the map"):
+        run_tracking(straight_reference(2.0), PurePursuit(), Config(), seed=0, grid=grid)

@@ -103,6 +103,8 @@ def run_tracking(
     if grid is None:
         grid = open_field_grid(reference.xy)
     start = (float(reference.x_m[0]), float(reference.y_m[0]), float(reference.psi_rad[0]))
+    if not bool(grid.in_bounds(np.array(start[:2]))):
+        raise InputError(f"the reference starts at ({start[0]:.2f}, {start[1]:.2f}) m, outside the map {grid.bounds_m}")
     plant = Plant(grid, config, start=start, seed=seed, movers=movers, v0_mps=float(reference.v_mps[0]), t0_s=t0)
     end_xy = np.array([reference.x_m[-1], reference.y_m[-1]])
     # Tick count instead of a float comparison of times: the same number of ticks every run.
