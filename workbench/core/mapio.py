@@ -36,7 +36,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
 import re
 import warnings
 import zipfile
@@ -382,16 +381,7 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str =
         with atomic_path(image_path) as image_tmp:
             image_tmp.write_bytes(image_bytes)
             yaml_tmp.write_bytes(yaml_bytes)
-            _usual_permissions(image_tmp, yaml_tmp)
     return [yaml_path, image_path]
-
-
-def _usual_permissions(*paths: Path) -> None:
-    """Give temporary files (created 0600) the mode a plain open() would: 0666 minus umask."""
-    umask = os.umask(0)
-    os.umask(umask)
-    for p in paths:
-        os.chmod(p, 0o666 & ~umask)
 
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,100}$")
@@ -489,4 +479,3 @@ def save_movingai(grid: OccupancyGrid, path: str | Path) -> None:
         raise InputError(f"{path}: a MovingAI map must be saved as .map")
     with atomic_path(path) as tmp:
         tmp.write_text(movingai_text(grid))
-        _usual_permissions(tmp)
