@@ -81,16 +81,17 @@ class GlobalPlannerConfig:
     step_m: float = bounded(1.5, 0.01, 100.0, "steering distance per extension")
     goal_tolerance_m: float = bounded(0.5, 0.0, 10.0, "a node this close to the goal connects to it")
     alpha: float = bounded(1.0, 0.0, 100.0, "eq. 10 length weight")
-    beta: float = bounded(1.0, 0.0, 100.0, "eq. 10 risk weight")
+    beta: float = bounded(0.1, 0.0, 100.0, "eq. 10 risk weight (per metre of path); larger trades length for distance from risk")
     gamma: float = bounded(0.3, 0.0, 100.0, "eq. 10 curvature weight")
     zeta: float = bounded(0.05, 0.0, 100.0, "eq. 10 clearance weight")
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
-    guide_cell_m: float = bounded(0.5, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
+    guide_cell_m: float = bounded(0.3, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
     time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
     margin_penalty: float = bounded(20.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m")
-    converge_iterations: int = bounded(300, 1, 1_000_000, "stop after this many iterations without improving the best cost")
-    converge_tolerance: float = bounded(0.002, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
+    ring_penalty: float = bounded(200.0, 0.0, 1e6, "extra cost per metre on the cells touching inflated obstacles")
+    converge_iterations: int = bounded(150, 1, 1_000_000, "stop after this many iterations without improving the best cost")
+    converge_tolerance: float = bounded(0.005, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
     shortcut_window: int = bounded(16, 2, 10_000, "waypoints ahead tried by each shortcut step of the final pass")
 
 
@@ -102,6 +103,7 @@ class SmoothingConfig:
     a_lat_max_mps2: float = bounded(0.8, 0.01, 50.0, "lateral acceleration limit of the profile")
     max_repair_rounds: int = bounded(8, 0, 100, "rounds of corner-cut repair")
     max_corner_radius_m: float = bounded(1.5, 0.01, 50.0, "largest control-point offset used to round a corner")
+    keep_clearance_m: float = bounded(0.55, 0.0, 10.0, "the curve may not come closer to obstacles than its waypoint polyline does, up to this clearance")
     repair_shrink: float = bounded(0.4, 0.01, 0.99, "factor applied to a colliding corner's offset per repair round")
 
 

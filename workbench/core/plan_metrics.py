@@ -91,6 +91,8 @@ class RasterSampler:
         padded[1:-1, 1:-1] = raster
         self.flat = padded.ravel()
         self.stride = self.w + 2
+        self.origin = np.array([self.ox, self.oy])
+        self.inv_res = 1.0 / self.res
 
     def __call__(self, xy) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)

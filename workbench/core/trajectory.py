@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline
+from scipy.spatial import cKDTree
 
+from workbench.core.plan_metrics import densify
 from workbench.errors import InputError
 
 
@@ -214,12 +216,20 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0) -> Trajectory
         r = np.minimum(r, 0.45 * np.minimum(seg[:-1], seg[1:]))
     else:
         r = np.zeros(0)
+    # Clearance the curve must keep near each part of the polyline: what the polyline
+    # itself keeps there (less a cell of rounding), at most keep_clearance_m.
+    dense = densify(p, 2 * grid.resolution_m)
+    poly_clear = np.minimum(grid.lookup(fields.clearance_m, dense, outside=0.0) - grid.resolution_m, sm.keep_clearance_m)
+    poly_tree = cKDTree(dense)
     for round_ in range(sm.max_repair_rounds + 1):
         ctrl, corner_idx = _control_points(p, r)
         knots = _clamped_knots(len(ctrl))
         spline = BSpline(knots, ctrl, 3, extrapolate=False)
         u, s, xy, psi, kappa = _sample_curve(spline, sm.sample_spacing_m)
         hit = grid.lookup(blocked, xy, outside=True).astype(bool)
+        if len(r):
+            _, nearest = poly_tree.query(xy)
+            hit |= grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest]
         if not hit.any() or len(r) == 0 or round_ == sm.max_repair_rounds:
             break
         # Corner k's control points A, P, B are ctrl[j-1..j+1]; together they influence

@@ -29,6 +29,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
@@ -49,7 +50,27 @@ def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     """
     density = gp.alpha + gp.beta * phi + gp.zeta / (fields.clearance_m + gp.epsilon_m)
     density = density + np.where(fields.clearance_m < gp.preferred_clearance_m, gp.margin_penalty, 0.0)
-    return np.where(fields.inflated, np.inf, density)
+    # The ring of cells touching the inflated obstacles costs extra: an edge sampled at
+    # half a cell can clip a cell corner between two samples, and the cells it can clip
+    # are exactly this ring, so paths through it are taken only when nothing else works.
+    ring = ndimage.binary_dilation(fields.inflated, structure=np.ones((3, 3), dtype=bool)) & ~fields.inflated
+    density = density + np.where(ring, gp.ring_penalty, 0.0)
+    return np.where(fields.inflated | border_band(fields.grid, fields.inflation_radius_m), np.inf, density)
+
+
+def border_band(grid, radius_m: float) -> np.ndarray:
+    """Cells whose centre is within ``radius_m`` of the map edge.
+
+    The map edge is a wall for the robot (the simulation and the fcl check have one),
+    but the inflated grid is built from obstacle cells only, so the planner adds it.
+    """
+    h, w = grid.shape
+    res = grid.resolution_m
+    col = (np.arange(w) + 0.5) * res
+    row = (np.arange(h) + 0.5) * res
+    near_x = (col <= radius_m) | (col >= w * res - radius_m)
+    near_y = (row <= radius_m) | (row >= h * res - radius_m)
+    return near_y[:, None] | near_x[None, :]
 
 
 class EdgeCost:
@@ -61,6 +82,24 @@ class EdgeCost:
     def __init__(self, grid, density: np.ndarray):
         self.sample = RasterSampler(grid, density, outside=np.inf)
         self.spacing_m = 0.5 * grid.resolution_m
+
+    def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The same for a batch of short edges inside the map, all with one sample count.
+
+        The inner loop of the tree search: every edge gets the sample count of the
+        longest one (shorter ones are oversampled), which needs fewer array operations
+        than per-edge counts. Points must lie on the map (tree nodes and free samples
+        do, and the map is convex), so the bounds clip is skipped.
+        """
+        d = b - a
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        n = max(int(np.ceil(length.max() / self.spacing_m)) + 1, 2)
+        t = np.linspace(0.0, 1.0, n)
+        pts = a[:, None, :] + t[None, :, None] * d[:, None, :]
+        ij = np.floor((pts - self.sample.origin) * self.sample.inv_res).astype(np.int64)
+        vals = self.sample.flat[(ij[..., 1] + 1) * self.sample.stride + ij[..., 0] + 1]
+        cost = vals.mean(axis=1) * length
+        return cost, np.isfinite(cost)
 
     def __call__(self, a_xy, b_xy) -> tuple[np.ndarray, np.ndarray]:
         a = np.asarray(a_xy, dtype=float).reshape(-1, 2)
@@ -79,7 +118,8 @@ def _wrap(angle):
 def turn_cost(gamma: float, heading_in, heading_out, length_m):
     """gamma*|kappa| with kappa = turn angle / edge length; no cost where heading_in is NaN."""
     turn = np.abs(_wrap(np.asarray(heading_out) - np.asarray(heading_in)))
-    return gamma * np.nan_to_num(turn, nan=0.0) / np.maximum(length_m, 1e-3)
+    turn = np.where(np.isnan(turn), 0.0, turn)
+    return gamma * turn / np.maximum(length_m, 1e-3)
 
 
 def path_cost(path_xy, edge_cost: EdgeCost, gamma: float, start_heading: float | None = None) -> float:
@@ -97,27 +137,38 @@ def path_cost(path_xy, edge_cost: EdgeCost, gamma: float, start_heading: float |
 # --- the coarse guide --------------------------------------------------------------------
 
 
-def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float) -> np.ndarray | None:
+def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, pooled: bool = False) -> np.ndarray | None:
     """Shortest path on a coarse 8-connected grid weighted by the cost density, or None.
 
-    A coarse cell takes the density at its centre (inf when that point is inflated); an
-    edge costs its length times the mean density of its two ends; diagonals need both
+    Coarse cells are blocks of whole grid cells (about ``cell_m`` wide). A coarse cell
+    takes the density at its centre (inf when that point is blocked), or with
+    ``pooled`` the smallest density in its block (optimistic: it finds passages narrower
+    than a coarse cell, at the price of some that do not exist; the tree search checks).
+    An edge costs its length times the mean density of its two ends; diagonals need both
     side cells passable. The coarse cells of start and goal take the density at start
     and goal, so the search can leave and enter them.
     """
     grid = fields.grid
+    res = grid.resolution_m
+    f = max(int(round(cell_m / res)), 1)
+    cell_m = f * res
+    h, w = grid.shape
+    ny, nx = -(-h // f), -(-w // f)
     sample = RasterSampler(grid, density, outside=np.inf)
-    xmin, ymin, xmax, ymax = grid.bounds_m
-    nx = max(int(np.ceil((xmax - xmin) / cell_m)), 1)
-    ny = max(int(np.ceil((ymax - ymin) / cell_m)), 1)
-    cx = xmin + (np.arange(nx) + 0.5) * cell_m
-    cy = ymin + (np.arange(ny) + 0.5) * cell_m
+    ox, oy = grid.origin_xy
+    cx = ox + (np.arange(nx) + 0.5) * cell_m
+    cy = oy + (np.arange(ny) + 0.5) * cell_m
     centres = np.stack(np.meshgrid(cx, cy), axis=-1)  # (ny, nx, 2)
-    value = sample(centres)
+    if pooled:
+        padded = np.full((ny * f, nx * f), np.inf)
+        padded[:h, :w] = density
+        value = padded.reshape(ny, f, nx, f).min(axis=(1, 3))
+    else:
+        value = sample(centres)
 
     def cell_of(xy):
-        ix = int(np.clip((xy[0] - xmin) // cell_m, 0, nx - 1))
-        iy = int(np.clip((xy[1] - ymin) // cell_m, 0, ny - 1))
+        ix = int(np.clip((xy[0] - ox) // cell_m, 0, nx - 1))
+        iy = int(np.clip((xy[1] - oy) // cell_m, 0, ny - 1))
         return iy, ix
 
     s_cell, g_cell = cell_of(start_xy), cell_of(goal_xy)
@@ -159,8 +210,9 @@ class GuidedSampler:
 
     def __init__(self, fields, goal_xy, gp, rng: np.random.Generator, batch: int = 128):
         self.grid = fields.grid
-        self.free_cells = np.flatnonzero(~fields.inflated.ravel())
-        self.is_free = RasterSampler(self.grid, ~fields.inflated, outside=False)
+        free = ~fields.inflated & ~border_band(self.grid, fields.inflation_radius_m)
+        self.free_cells = np.flatnonzero(free.ravel())
+        self.is_free = RasterSampler(self.grid, free, outside=False)
         self.goal = np.asarray(goal_xy, dtype=float)
         self.gp = gp
         self.rng = rng
@@ -345,6 +397,56 @@ def shortcut(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: int
     return p[keep]
 
 
+def relax_vertices(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, steps_m=(0.4, 0.2, 0.1, 0.05),
+                   start_heading: float | None = None) -> np.ndarray:
+    """Move interior vertices to lower the eq. 10 cost locally (the shortcut's corners
+    sit on tree nodes, not where the optimum turns).
+
+    For each step size, every other vertex (then the others, so neighbours stay fixed)
+    tries 8 moves of that size; each takes the move that most lowers the cost of its two
+    edges and the turns at it and its neighbours. All candidates of a half-round are
+    evaluated in one batched lookup. Blocked moves are never taken, so the path stays free.
+    """
+    p = np.asarray(path_xy, dtype=float).copy()
+    m = len(p)
+    if m < 3:
+        return p
+    ang8 = np.arange(8) * (np.pi / 4)
+    dirs = np.column_stack([np.cos(ang8), np.sin(ang8)])
+    h0 = np.nan if start_heading is None else start_heading
+
+    def local_cost(prev2, prev, cand, nxt, nxt2):
+        # edges prev->cand, cand->nxt and the turns at prev, cand and nxt
+        c1, _ = edge_cost(prev, cand)
+        c2, _ = edge_cost(cand, nxt)
+        d1, d2 = cand - prev, nxt - cand
+        a0 = np.where(np.isnan(prev2[:, 0]), h0, np.arctan2(prev[:, 1] - prev2[:, 1], prev[:, 0] - prev2[:, 0]))
+        a1 = np.arctan2(d1[:, 1], d1[:, 0])
+        a2 = np.arctan2(d2[:, 1], d2[:, 0])
+        l1, l2 = np.hypot(*d1.T), np.hypot(*d2.T)
+        a3 = np.arctan2(nxt2[:, 1] - nxt[:, 1], nxt2[:, 0] - nxt[:, 0])
+        l3 = np.hypot(*(nxt2 - nxt).T)
+        t3 = np.where(np.isnan(nxt2[:, 0]), 0.0, turn_cost(gamma, a2, a3, l3))
+        return c1 + c2 + turn_cost(gamma, a0, a1, l1) + turn_cost(gamma, a1, a2, l2) + t3
+
+    nanpt = np.array([[np.nan, np.nan]])
+    for step in steps_m:
+        for parity in (1, 2):
+            idx = np.arange(parity, m - 1, 2)
+            if len(idx) == 0:
+                continue
+            padded = np.vstack([nanpt, p, nanpt])  # padded[i + 1] == p[i]
+            k = len(idx)
+            cands = np.concatenate([p[idx][:, None, :], p[idx][:, None, :] + step * dirs[None]], axis=1)  # (k, 9, 2)
+            rep = lambda a: np.repeat(a, 9, axis=0)
+            cost = local_cost(rep(padded[idx - 1]), rep(p[idx - 1]), cands.reshape(-1, 2), rep(p[idx + 1]), rep(padded[idx + 3]))
+            cost = np.where(np.isfinite(cost), cost, np.inf).reshape(k, 9)
+            best = np.argmin(cost, axis=1)
+            move = (best > 0) & (cost[np.arange(k), best] < cost[:, 0] - _TINY)
+            p[idx[move]] = cands[np.arange(k), best][move]
+    return p
+
+
 def refine_path(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: int,
                 start_heading: float | None = None, rounds: int = 3) -> np.ndarray:
     """Alternate shortcuts and densification so corners can slide along the segments.
@@ -362,6 +464,9 @@ def refine_path(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: 
                 best, best_cost = cand, cand_cost
             break
         best, best_cost = cand, cand_cost
+    relaxed = shortcut(relax_vertices(best, edge_cost, gamma, start_heading=start_heading), edge_cost, gamma, window, start_heading)
+    if path_cost(relaxed, edge_cost, gamma, start_heading) <= best_cost:
+        best = relaxed
     return best
 
 
@@ -390,11 +495,10 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     density = cost_density(fields, phi, gp)
     edge_cost = EdgeCost(fields.grid, density)
     stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none"}
-    free_point = RasterSampler(fields.grid, ~fields.inflated, outside=False)
-    if not free_point(start):
-        return _fail("start is inside an inflated obstacle or off the map", t0, stats)
-    if not free_point(goal):
-        return _fail("goal is inside an inflated obstacle or off the map", t0, stats)
+    if not np.isfinite(edge_cost.sample(start)):
+        return _fail("start is inside an inflated obstacle, next to the map edge or off the map", t0, stats)
+    if not np.isfinite(edge_cost.sample(goal)):
+        return _fail("goal is inside an inflated obstacle, next to the map edge or off the map", t0, stats)
     heading0 = np.nan if problem.start_heading_rad is None else float(problem.start_heading_rad)
     sh = None if problem.start_heading_rad is None else float(problem.start_heading_rad)
 
@@ -407,9 +511,11 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
 
     sampler = GuidedSampler(fields, goal, gp, rng)
     guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
-    if guide is None and gp.guide_cell_m > 2 * fields.grid.resolution_m:
-        guide = coarse_guide(fields, density, start, goal, 0.5 * gp.guide_cell_m)
-    stats["guide"] = "coarse" if guide is not None else "none"
+    stats["guide"] = "coarse"
+    if guide is None:
+        # Only passages narrower than a coarse cell connect start and goal.
+        guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+        stats["guide"] = "pooled" if guide is not None else "none"
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)
@@ -437,7 +543,7 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
         if not np.any(nbrs == i_near):
             nbrs = np.append(nbrs, i_near)
         a = tree.xy[nbrs]
-        integ, free = edge_cost(a, np.broadcast_to(x_new, a.shape))
+        integ, free = edge_cost.short(a, np.broadcast_to(x_new, a.shape))
         if not free.any():
             continue
         dv = x_new - a
