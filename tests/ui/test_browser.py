@@ -29,14 +29,12 @@ playwright_sync = pytest.importorskip("playwright.sync_api", reason="Playwright'
 
 @pytest.fixture(scope="module")
 def app():
-    from fake_episode import FakeEpisode
-
     from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session
+    from workbench.ui.session import Session, default_episode_factory
 
-    # The fake episode (real grid, fields and commands) keeps this test about the UI and
-    # fast on two shared cores; the closed loop has its own tests.
-    session = Session(FakeEpisode, source="known-static")
+    # The real closed loop on the small built-in hall, paused: every edit goes through
+    # the episode's command queue exactly as in `workbench serve`.
+    session = Session(default_episode_factory, source="known-static")
     app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
     yield app
     app.stop()
@@ -106,13 +104,26 @@ def test_page_shows_the_map(app, page):
     from PIL import Image
 
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    # The wall of the fake map (x 3.8-4.2 m, y 2-4 m) is dark; open floor is near-white.
-    u, v = world_to_pixel(app, (4.0, 2.4))
-    wall = img[int(v) - 2 : int(v) + 3, int(u) - 1 : int(u) + 2].mean(axis=(0, 1))
-    u, v = world_to_pixel(app, (2.0, 4.5))
-    floor = img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].mean(axis=(0, 1))
-    assert wall.max() < 110, f"no obstacle drawn at the wall: {wall}"
-    assert floor.min() > 200, f"no free floor drawn: {floor}"
+    wall_xy, floor_xy = _deep_cells(app.current_grid())
+    # Deep inside an obstacle the page is dark; far from every obstacle it is near-white
+    # (medians of a patch, so a thin tree line crossing it does not matter).
+    u, v = world_to_pixel(app, wall_xy)
+    wall = np.median(img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].reshape(-1, 3), axis=0)
+    u, v = world_to_pixel(app, floor_xy)
+    floor = np.median(img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].reshape(-1, 3), axis=0)
+    assert wall.max() < 110, f"no obstacle drawn at {wall_xy}: {wall}"
+    assert floor.min() > 180, f"no free floor drawn at {floor_xy}: {floor}"
+
+
+def _deep_cells(grid):
+    """World points deepest inside an obstacle and farthest from any obstacle."""
+    from scipy import ndimage
+
+    inside = ndimage.distance_transform_edt(grid.occupied)
+    outside = ndimage.distance_transform_edt(~grid.occupied)
+    iy, ix = np.unravel_index(np.argmax(inside), grid.shape)
+    fy, fx = np.unravel_index(np.argmax(outside), grid.shape)
+    return tuple(grid.cell_to_world((ix, iy))), tuple(grid.cell_to_world((fx, fy)))
 
 
 def test_slider_text_box_changes_config_and_replans(app, page):
@@ -125,7 +136,7 @@ def test_slider_text_box_changes_config_and_replans(app, page):
     box.fill("2.5")
     box.press("Enter")
     assert _wait(lambda: session.config.risk.lambda1 == 2.5)
-    assert _wait(lambda: session.episode.config.risk.lambda1 == 2.5)
+    assert _wait(lambda: session.episode.base_config.risk.lambda1 == 2.5)
     assert _wait(lambda: session.latest()[1].plan_count > plans)
     page.screenshot(path=str(ARTIFACTS / "browser-slider.png"))
 
@@ -136,7 +147,7 @@ def test_click_on_the_map_paints_there(app, page):
     page.get_by_role("option", name="paint", exact=True).click()
     assert _wait(lambda: app.editing.mode.value == "paint")
     before = app.current_grid().occupied.copy()
-    target = (2.0, 4.5)
+    _, target = _deep_cells(app.current_grid())  # open floor: paint shows as new cells
     page.mouse.click(*world_to_pixel(app, target))
     assert _wait(lambda: (app.current_grid().occupied & ~before).any())
     new = np.argwhere(app.current_grid().occupied & ~before)  # (iy, ix)

@@ -180,10 +180,10 @@ class WorkbenchApp:
     def draw(self, frame, now_s: float) -> None:
         if self.replay.active:
             return  # the replay owns the scene while it is open
-        grid = self.current_grid()
+        episode = self.session.episode
         with self.server.atomic():
-            self.layers.draw(frame, grid, episode_fields(self.session.episode), self.session.config.risk, now_s)
-        if grid is not None and grid.bounds_m != self._camera_bounds:
+            self.layers.draw(frame, lambda: episode_grid(episode), episode_fields(episode), self.session.config.risk, now_s)
+        if self.layers.map_bounds is not None and self.layers.map_bounds != self._camera_bounds:
             self._place_camera()
 
     def broadcast_notice(self, title: str, body: str, error: bool = True) -> None:

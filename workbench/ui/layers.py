@@ -303,6 +303,11 @@ class SceneLayers:
         self._map_bounds = None
         self.images_sent = 0
 
+    @property
+    def map_bounds(self):
+        """(xmin, ymin, xmax, ymax) of the map drawn last, None before the first."""
+        return self._map_bounds
+
     # Each layer is a scene subtree "/<layer>/..."; switching one toggles its root.
     def set_visible(self, layer: str, on: bool) -> None:
         self.visible[layer] = bool(on)
@@ -358,10 +363,14 @@ class SceneLayers:
 
     # --- per-frame update ----------------------------------------------------------------
     def draw(self, frame, grid, fields, risk_cfg, now_s: float) -> None:
-        """Draw one frame. ``grid``/``fields`` are the episode's current map and fields."""
-        if grid is not None and (self._grid_key != (id(grid), frame.grid_version, self.view_3d)):
-            self._draw_grid(grid, fields)
-            self._grid_key = (id(grid), frame.grid_version, self.view_3d)
+        """Draw one frame. ``grid`` is the episode's map (or a function returning it, called
+        only when the frame says the map changed); ``fields`` its current StaticFields."""
+        grid_key = (frame.grid_version, frame.field_version, id(fields), self.view_3d)
+        if self._grid_key != grid_key:
+            grid = grid() if callable(grid) else grid
+            if grid is not None:
+                self._draw_grid(grid, fields)
+                self._grid_key = grid_key
         if fields is not None and self.visible["risk"]:
             self._draw_field(frame, fields, risk_cfg, now_s)
         plan_key = (frame.plan_count, id(frame.raw_path_xy), id(frame.reference), id(frame.tree_edges))

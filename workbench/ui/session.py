@@ -36,15 +36,17 @@ SPEED_MIN, SPEED_MAX = 0.25, 10.0
 METHODS = ("ipc", "rrtstar-pid", "hybrid-astar-mpc", "dwa-fixed", "ipc-no-adapt", "ipc-no-risk")
 BUILTIN_SCENARIOS = ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
 DEFAULT_SCENARIO = "known-static"
+# Settings only the page uses (the Run PSO button); the running episode never needs them,
+# so changing one must not disturb the run.
+UI_ONLY_SECTIONS = ("pso",)
 
 
 def default_episode_factory(source: str, method: str, config: Config, seed: int):
     """The real closed-loop episode for a scenario name or file (imported late on purpose:
     the UI tests run with a fake episode and must not need the sim stack)."""
     from workbench.sim.episode import Episode
-    from workbench.sim.scenario import load_scenario
 
-    return Episode(load_scenario(source), method, config, seed)
+    return Episode(source, method, config, seed)
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,7 @@ class Session:
         self._seq = 0
         self._frame: Frame = self.episode.frame()
         self._notices: deque[Notice] = deque(maxlen=50)
+        self._commands_pending = False
         self.tick_count = 0
         self.tick_errors = 0
 
@@ -146,7 +149,8 @@ class Session:
         """Validate one leaf change here (so a bad value changes nothing) and send it."""
         cfg = with_value(self._config, path, value)
         self._config = cfg
-        self.submit(SetParam(path, get_value(cfg, path)))
+        if path.split(".")[0] not in UI_ONLY_SECTIONS:
+            self.submit(SetParam(path, get_value(cfg, path)))
         return cfg
 
     def set_config(self, cfg: Config) -> None:
@@ -172,6 +176,7 @@ class Session:
 
     def _refresh_when_paused(self) -> None:
         # While paused the sim thread still applies commands, so edits show at once.
+        self._commands_pending = True
         self._wake.set()
 
     # --- frames and notices ----------------------------------------------------------
@@ -202,6 +207,8 @@ class Session:
     # --- the sim thread ------------------------------------------------------------------
     def _publish(self) -> None:
         frame = self.episode.frame()
+        if frame is self._frame:
+            return  # nothing new (a finished run keeps its last frame): no redraw
         with self._lock:
             self._frame = frame
             self._seq += 1
@@ -209,9 +216,13 @@ class Session:
     def _apply_while_paused(self) -> None:
         """Apply queued commands without advancing sim time, if the episode can."""
         apply = getattr(self.episode, "apply_commands", None)
-        if apply is not None:
+        if apply is None or not self._commands_pending:
+            return
+        self._commands_pending = False
+        try:
             apply()
-            self._publish()
+        finally:
+            self._publish()  # a refused edit still leaves the others applied
 
     def _run(self) -> None:
         next_tick = time.monotonic()
@@ -226,14 +237,21 @@ class Session:
                 self._guarded(self._apply_while_paused)
                 next_tick = time.monotonic()
                 continue
-            ok = self._guarded(self.episode.tick)
-            if ok:
+            self._commands_pending = False  # the tick applies them
+            try:
+                self.episode.tick()
                 self.tick_count += 1
-                self._guarded(self._publish)
-            else:
+            except InputError as exc:  # a refused edit: say so, the run goes on
+                self.notify("Edit refused", str(exc))
+            except Exception as exc:
                 # A failing tick would fail again at once: pause and let the user act.
+                self.tick_errors += 1
+                self.notify("Simulation error", _one_line(exc))
+                traceback.print_exc()
                 self._playing = False
+                self._guarded(self._publish)
                 continue
+            self._guarded(self._publish)
             if stepping:
                 continue
             # Hold sim time at `speed` times wall time; if a tick is slower, run flat out.
