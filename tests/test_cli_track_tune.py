@@ -1,0 +1,61 @@
+import argparse
+import json
+import tomllib
+
+import pytest
+
+from workbench.cli import track, tune
+from workbench.errors import WorkbenchError
+
+
+def _run(argv):
+    """Parse and run one of the control commands; WorkbenchError -> its exit code, as main() does."""
+    p = argparse.ArgumentParser(prog="workbench")
+    sub = p.add_subparsers(dest="command", required=True)
+    track.register(sub)
+    tune.register(sub)
+    args = p.parse_args(argv)
+    try:
+        return args.func(args)
+    except WorkbenchError as exc:
+        return exc.exit_code
+
+
+def test_track_json_prints_the_metrics(capsys):
+    assert _run(["track", "--reference", "straight", "--controller", "fixed", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in track.PRINTED_METRICS:
+        assert key in out
+    assert out["mean_tracking_error_m"] < 0.05 and out["collided"] is False
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["track", "--reference", "zigzag"],
+        ["track", "--reference", "missing.csv"],
+    ],
+)
+def test_track_bad_reference_exit_2(argv):
+    assert _run(argv) == 2
+
+
+def test_track_gain_outside_bounds_exit_2(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[tracker]\nk_y = 4.0\n")
+    assert _run(["track", "--reference", "straight", "--config", str(cfg)]) == 2
+    cfg.write_text("[pid]\nkp_psi = 0.1\n")
+    assert _run(["track", "--reference", "straight", "--controller", "pid", "--config", str(cfg)]) == 2
+
+
+def test_tune_writes_config_history_and_plot(tmp_path, capsys):
+    out = tmp_path / "tuned.toml"
+    rc = _run(["tune", "--controller", "pid", "--particles", "2", "--iterations", "1", "--out", str(out), "--json"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["tuned_J"] <= summary["default_J"]
+    cfg = tomllib.loads(out.read_text())
+    assert cfg["pid"]["kp_y"] == pytest.approx(summary["parameters"]["pid.kp_y"])
+    lines = (tmp_path / "tuned_history.csv").read_text().splitlines()
+    assert lines[0] == "iteration,best_J,mean_J" and len(lines) == 3
+    assert (tmp_path / "tuned_history.png").read_bytes()[:4] == b"\x89PNG"
