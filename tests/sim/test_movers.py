@@ -106,12 +106,30 @@ def test_bad_mover_specs_are_input_errors():
         MoverSpec(((0.0, 0.0), (1.0, 0.0)), 0.5, mode="teleport")
 
 
-def test_a_mover_pushes_the_robot_which_slides_instead_of_holding():
+def test_a_mover_backs_off_the_robot_instead_of_crushing_it_into_a_wall():
+    occ = np.zeros((60, 120), dtype=bool)
+    occ[:, 100:104] = True  # a wall at x = 5.0 m, the robot's front 0.6 m from it
+    world = World(OccupancyGrid(occ, RES), CFG)
+    robot = Robot(world.space, CFG.robot, 4.0, 1.5, 0.0)
+    world.add_mover(MoverSpec.bounce((2.0, 1.5), (5.5, 1.5), 0.5, radius_m=0.3))  # aims through the robot
+    front = []
+    for _ in range(1600):
+        robot.actuate(Command(0.0, 0.0), world.dt_s)
+        world.step()
+        front.append(robot.footprint_corners()[:, 0].max())
+    assert world.collision is not None and world.collision.kind == "mover"
+    assert max(front) < 5.0  # never squeezed into the wall
+    assert world.movers[0].position_xy[0] < 4.0 - 0.41 - 0.3 + 0.05  # it turned round at the robot
+
+
+def test_a_loop_mover_waits_while_it_touches_the_robot():
     world = _empty_world()
-    robot = Robot(world.space, CFG.robot, 3.0, 2.0, 0.0)
-    world.add_mover(MoverSpec.bounce((3.0, 0.3), (3.0, 3.6), 0.5, radius_m=0.25))  # from below
-    for _ in range(600):
+    robot = Robot(world.space, CFG.robot, 3.0, 1.0, 0.0)
+    world.add_mover(MoverSpec.loop([(1.0, 1.0), (6.0, 1.0), (6.0, 3.0), (1.0, 3.0)], 0.5, radius_m=0.25))
+    for _ in range(1000):
         robot.actuate(Command(0.0, 0.0), world.dt_s)
         world.step()
     assert world.collision is not None and world.collision.kind == "mover"
-    assert robot.pose()[1] > 2.2  # shoved sideways through its traction limit
+    assert world.movers[0].velocity_xy == (0.0, 0.0)
+    # Only the impact's nudge: 0.5 m/s taken out by the tyres' grip (mu g = 7.8 m/s^2) is 1.6 cm.
+    assert abs(robot.pose()[0] - 3.0) < 0.03

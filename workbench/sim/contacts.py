@@ -37,20 +37,31 @@ class Collision:
 class ContactMonitor:
     """Records robot contacts; physics still resolves them (nothing passes through)."""
 
-    def __init__(self, space: pymunk.Space, clock_s: Callable[[], float], mover_index: Callable[[pymunk.Body], int]):
+    def __init__(
+        self,
+        space: pymunk.Space,
+        clock_s: Callable[[], float],
+        mover_index: Callable[[pymunk.Body], int],
+        on_mover_contact: Callable[[int, pymunk.Shape], None] | None = None,
+    ):
         self._clock_s = clock_s
         self._mover_index = mover_index
+        self._on_mover_contact = on_mover_contact  # (mover index, the robot's shape) on touching
         self.collision: Collision | None = None
         self.contact_count = 0  # number of contact begin events (all of them, not only the first)
-        for other in _KIND:
+        for other in (STATIC_OBSTACLE, MAP_BORDER):
             space.on_collision(ROBOT, other, begin=self._begin)
+        space.on_collision(ROBOT, MOVER, begin=self._begin)
 
     def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         self.contact_count += 1
-        if self.collision is not None:
-            return
         a, b = arbiter.shapes
         other = b if a.collision_type == ROBOT else a
+        if other.collision_type == MOVER and self._on_mover_contact is not None:
+            robot = a if other is b else b
+            self._on_mover_contact(self._mover_index(other.body), robot)
+        if self.collision is not None:
+            return
         points = arbiter.contact_point_set.points
         if points:
             p = points[0].point_a

@@ -150,6 +150,7 @@ class MovingObstacle:
         self._dir = 1.0
         self._xy = self._pts[0]
         self._vxy = (0.0, 0.0)
+        self._waiting_for = None  # (robot body, distance) a loop mover waits for
 
         self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.body.position = self._xy
@@ -210,10 +211,37 @@ class MovingObstacle:
         self._s_m = s_new
         return x, y
 
+    # --- the robot -----------------------------------------------------------------
+    def robot_contact(self, robot_shape: pymunk.Shape) -> None:
+        """Back off from the robot instead of crushing it (called when they start to touch).
+
+        A kinematic body has infinite mass: pushing on, it would squeeze the robot into a
+        wall. So a mover heading into the robot turns round (straight, bounce) or, on a
+        loop that it must keep to, waits until the robot is clear of it.
+        """
+        body = robot_shape.body
+        rx, ry = body.position
+        x, y = self._xy
+        vx, vy = self._vxy
+        if vx * (rx - x) + vy * (ry - y) <= 0.0:
+            return  # moving away or sideways: the robot ran into it
+        if self.spec.mode == "loop":
+            reach = max(math.hypot(*v) for v in robot_shape.get_vertices())
+            self._waiting_for = (body, reach + self._radius_m + 0.05)
+        else:
+            self._dir = -self._dir
+
+    def _still_waiting(self) -> bool:
+        body, clear_m = self._waiting_for
+        rx, ry = body.position
+        if math.hypot(rx - self._xy[0], ry - self._xy[1]) > clear_m:
+            self._waiting_for = None
+        return self._waiting_for is not None
+
     # --- stepping --------------------------------------------------------------------
     def step(self, dt_s: float) -> None:
         """Set the body's velocity so that it reaches its next path point after ``dt_s``."""
-        dist = self.spec.speed_mps * dt_s
+        dist = 0.0 if self._waiting_for is not None and self._still_waiting() else self.spec.speed_mps * dt_s
         x, y = self._advance_loop(dist) if self.spec.mode == "loop" else self._advance_line(dist)
         x0, y0 = self._xy
         self._vxy = ((x - x0) / dt_s, (y - y0) / dt_s)

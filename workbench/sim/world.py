@@ -94,7 +94,9 @@ class World:
 
         self.movers: list[MovingObstacle] = []
         self._mover_of_body: dict[pymunk.Body, int] = {}
-        self.contacts = ContactMonitor(self.space, clock_s=lambda: self.time_s, mover_index=self._mover_index)
+        self.contacts = ContactMonitor(
+            self.space, clock_s=lambda: self.time_s, mover_index=self._mover_index, on_mover_contact=self._mover_contact
+        )
 
         self._tile_shapes: dict[tuple[int, int], list[pymunk.Shape]] = {}
         h, w = self._occupied.shape
@@ -229,6 +231,10 @@ class World:
 
     def _mover_index(self, body: pymunk.Body) -> int:
         return self._mover_of_body.get(body, -1)
+
+    def _mover_contact(self, index: int, robot_shape: pymunk.Shape) -> None:
+        if 0 <= index < len(self.movers):
+            self.movers[index].robot_contact(robot_shape)
 
     def mover_states(self) -> list[Mover]:
         """Movers as the planners see them (``workbench.core.fields.Mover``)."""
