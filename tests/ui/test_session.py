@@ -358,7 +358,7 @@ def test_guarded_turns_exceptions_into_notifications():
 def test_pso_tuner_reports_progress_and_result():
     seen, done = [], []
 
-    def tune(cfg, progress):
+    def tune(cfg, progress, method, cancel):
         for k in range(1, 4):
             progress(k / 3, 10.0 - k)
         return cfg, 7.0
@@ -373,10 +373,30 @@ def test_pso_tuner_reports_progress_and_result():
 def test_pso_tuner_failure_is_reported_not_raised():
     done = []
 
-    def tune(cfg, progress):
+    def tune(cfg, progress, method, cancel):
         raise RuntimeError("no references")
 
     tuner = panels.PsoTuner(tune)
     tuner.start(Config(), on_progress=lambda f, j: None, on_done=lambda c, j, e: done.append(e))
     tuner.join()
     assert isinstance(done[0], RuntimeError)
+
+
+def test_pso_worker_process_tunes_and_applies_bounds():
+    # A tiny real swarm in the worker process: 2 particles, 1 iteration.
+    from workbench.config import with_value
+    from workbench.ui.tuning_worker import controller_for_method, tune_in_worker
+
+    cfg = with_value(with_value(Config(), "pso.particles", 2), "pso.iterations", 1)
+    seen = []
+    tuned, best = tune_in_worker(cfg, controller_for_method("ipc"), lambda f, j: seen.append((f, j)))
+    assert seen and seen[-1][0] == 1.0 and np.isfinite(best)
+    lo, hi = tuned.tracker.k_y_range
+    assert lo <= tuned.tracker.k_y <= hi
+
+
+def test_pso_refuses_an_untunable_controller():
+    from workbench.ui.tuning_worker import tune_in_worker
+
+    with pytest.raises(InputError, match="cannot tune"):
+        tune_in_worker(Config(), "mpc", lambda f, j: None)

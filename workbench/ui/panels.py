@@ -254,9 +254,12 @@ class Panels:
 
         with gui.add_folder("PSO tuning", expand_by_default=False):
             self.pso_button = gui.add_button("Run PSO")
+            self.pso_stop = gui.add_button("Stop PSO", disabled=True)
             self.pso_progress = gui.add_progress_bar(0.0)
-            self.pso_text = gui.add_markdown("Idle.")
+            self.pso_text = gui.add_markdown("Tunes the gains of the current method's controller "
+                                             "with the PSO settings above; the sim keeps running.")
         self.pso_button.on_click(g(self._on_pso))
+        self.pso_stop.on_click(g(lambda e: self.tuner.cancel()))
 
         with gui.add_folder("Files", expand_by_default=False):
             self.export_config = gui.add_button("Download config (TOML)")
@@ -340,9 +343,12 @@ class Panels:
     def _on_pso(self, event) -> None:
         if self.tuner is None:
             raise WorkbenchError("PSO tuning is not available in this build")
-        self.tuner.start(self.session.config, on_progress=self._pso_progress, on_done=self._pso_done)
+        self.tuner.start(self.session.config, on_progress=self._pso_progress, on_done=self._pso_done,
+                         method=self.session.method)
         self.pso_button.disabled = True
-        self.pso_text.content = "Tuning in the background..."
+        self.pso_stop.disabled = False
+        self.pso_progress.value = 0.0
+        self.pso_text.content = f"Tuning the {self.session.method} controller in the background..."
 
     def _pso_progress(self, fraction: float, best_j: float) -> None:
         self.pso_progress.value = float(np.clip(fraction * 100.0, 0.0, 100.0))
@@ -350,6 +356,7 @@ class Panels:
 
     def _pso_done(self, cfg: Config | None, best_j: float, error: BaseException | None) -> None:
         self.pso_button.disabled = False
+        self.pso_stop.disabled = True
         if error is not None:
             self.pso_text.content = f"Failed: {error}"
             notify_error(self.server, None, error)
@@ -387,28 +394,34 @@ def _client(server, event):
 
 
 class PsoTuner:
-    """Runs the control engineer's PSO tuning in a background thread (the sim keeps running).
+    """Runs PSO tuning in the background (the sim keeps running) and reports back.
 
-    ``tune(config, progress)`` must return ``(tuned_config, best_j)`` and call
-    ``progress(fraction, best_j)`` as it goes.
+    ``tune(config, progress, method, cancel)`` returns ``(tuned_config, best_j)`` and
+    calls ``progress(fraction, best_j)`` as it goes; the default runs
+    :func:`workbench.ui.tuning_worker.tune_in_worker` in a worker process.
     """
 
     def __init__(self, tune=None):
-        self._tune = tune
+        self._tune = tune or _default_tune
         self._thread: threading.Thread | None = None
+        self._cancel = threading.Event()
 
     @property
     def running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    def start(self, cfg: Config, on_progress, on_done) -> None:
+    def cancel(self) -> None:
+        self._cancel.set()
+
+    def start(self, cfg: Config, on_progress, on_done, method: str = "ipc") -> None:
         if self.running:
             raise WorkbenchError("PSO tuning is already running")
-        tune = self._tune or _default_tune
+        self._cancel = threading.Event()
+        cancel, tune = self._cancel, self._tune
 
         def run():
             try:
-                tuned, best = tune(cfg, on_progress)
+                tuned, best = tune(cfg, on_progress, method, cancel)
             except Exception as exc:  # shown in the page; the thread ends cleanly
                 on_done(None, float("nan"), exc)
                 return
@@ -422,8 +435,7 @@ class PsoTuner:
             self._thread.join(timeout_s)
 
 
-def _default_tune(cfg: Config, progress):
-    """Adapter to workbench.bench.tuning (imported late: it is the control engineer's)."""
-    from workbench.bench import tuning
+def _default_tune(cfg: Config, progress, method: str, cancel: threading.Event):
+    from workbench.ui.tuning_worker import controller_for_method, tune_in_worker
 
-    return tuning.tune_for_ui(cfg, progress)
+    return tune_in_worker(cfg, controller_for_method(method), progress, cancel)
