@@ -337,11 +337,12 @@ def test_wrong_extension_for_save(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_yaw_is_ignored_with_a_warning(tmp_path):
+def test_yaw_is_ignored_with_a_one_line_warning(tmp_path, capsys):
     _pgm(tmp_path)
-    with pytest.warns(UserWarning, match="yaw"):
-        g = load_map(_yaml(tmp_path, origin="[1.0, 2.0, 0.5]"))
+    g = load_map(_yaml(tmp_path, origin="[1.0, 2.0, 0.5]"))
+    err = capsys.readouterr().err
     assert g.origin_xy == (1.0, 2.0)
+    assert "yaw" in err and err.count("\n") == 1
 
 
 # --- properties --------------------------------------------------------------------

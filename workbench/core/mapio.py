@@ -37,7 +37,7 @@ import io
 import json
 import math
 import re
-import warnings
+import sys
 import zipfile
 from pathlib import Path
 
@@ -167,7 +167,7 @@ def _ros_metadata(path: Path, data: dict) -> dict:
     if not all(math.isfinite(v) for v in origin):
         raise InputError(f"{path}: field 'origin' must be finite, got {origin}")
     if len(origin) == 3 and abs(origin[2]) > 1e-9:
-        warnings.warn(f"{path}: origin yaw {origin[2]:g} rad ignored (the grid is axis-aligned)", stacklevel=3)
+        print(f"warning: {path}: origin yaw {origin[2]:g} rad ignored (the grid is axis-aligned)", file=sys.stderr)
     occ = _number(path, data, "occupied_thresh")
     free = _number(path, data, "free_thresh")
     for key, value in (("occupied_thresh", occ), ("free_thresh", free)):
@@ -393,8 +393,9 @@ def ros_map_zip_bytes(grid: OccupancyGrid, name: str) -> bytes:
         raise InputError(f"map name must be letters, digits, '.', '_' or '-' without extension, got {name!r}")
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr(f"{name}.yaml", ros_yaml_text(grid, f"{name}.pgm"))
-        zf.writestr(f"{name}.pgm", encode_pgm(grid))
+        # A fixed timestamp keeps the archive byte-identical for the same map.
+        for member, data in ((f"{name}.yaml", ros_yaml_text(grid, f"{name}.pgm").encode()), (f"{name}.pgm", encode_pgm(grid))):
+            zf.writestr(zipfile.ZipInfo(member, date_time=(2000, 1, 1, 0, 0, 0)), data, compress_type=zipfile.ZIP_DEFLATED)
     return buf.getvalue()
 
 
