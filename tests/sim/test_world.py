@@ -1,6 +1,7 @@
 """The pymunk world: merged boxes, local rebuild, contacts, no wall penetration."""
 
 import numpy as np
+import pymunk
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -47,7 +48,7 @@ def test_rectangles_merge_into_few_boxes():
 
 
 def _static_shapes_at(world, xy):
-    hits = world.space.point_query(tuple(xy), 0.0, shape_filter=__import__("pymunk").ShapeFilter())
+    hits = world.space.point_query(tuple(xy), 0.0, shape_filter=pymunk.ShapeFilter())
     return [h.shape for h in hits if h.shape.collision_type == STATIC_OBSTACLE]
 
 
