@@ -11,8 +11,10 @@ Three kinds of motion (speeds of 0.2-0.8 m/s are typical; 0 parks a mover):
 ``MoverSpec.coerce(m)`` also takes a scenario mover (workbench.sim.scenario.MoverSpec:
 position + velocity, or position + waypoints + speed).
 
-Kinematic bodies have infinite mass: they push the robot (through its traction limit)
-and are never pushed back. The planners see them as ``workbench.core.fields.Mover``::
+Kinematic bodies have infinite mass and are never pushed back; so that one never crushes
+the robot into a wall, a mover heading into the robot turns round when they touch
+(straight, bounce) or waits until the robot is clear (loop). The contact itself is the
+episode's collision. The planners see movers as ``workbench.core.fields.Mover``::
 
     mover = MovingObstacle(space, MoverSpec.bounce((1, 1), (6, 1), 0.5), is_blocked)
     mover.step(0.005)
@@ -37,7 +39,7 @@ BlockedFn = Callable[[np.ndarray], bool]  # True if any of the (N, 2) world poin
 
 @dataclass(frozen=True)
 class MoverSpec:
-    """What a mover is and how it moves. Use the ``bounce`` / ``loop`` constructors."""
+    """What a mover is and how it moves. Use the ``straight`` / ``bounce`` / ``loop`` constructors."""
 
     waypoints_xy: tuple[tuple[float, float], ...]
     speed_mps: float
