@@ -175,3 +175,20 @@ def test_invalid_upload_shows_a_message_and_changes_nothing(app, page, tmp_path)
     assert config_to_dict(app.session.config) == before
     assert app.session.alive and app.pump._thread.is_alive()
     page.screenshot(path=str(ARTIFACTS / "browser-bad-upload.png"))
+
+
+def test_an_exception_in_a_callback_shows_in_the_page_and_nothing_stops(app, page):
+    def crash(event):
+        raise ZeroDivisionError("deliberate failure in a callback")
+
+    button = app.server.gui.add_button("Crash test")
+    button.on_click(app.guard(crash))
+    page.get_by_role("button", name="Crash test").click()
+    page.get_by_text("deliberate failure in a callback").first.wait_for(timeout=15_000)
+    t = app.session.latest()[1].t_s
+    app.session.step(2)
+    assert _wait(lambda: app.session.latest()[1].t_s > t)  # the sim still runs
+    assert app.pump._thread.is_alive() and app.session.alive
+    page.get_by_role("button", name="Play").wait_for(timeout=5_000)  # the page still serves
+    page.screenshot(path=str(ARTIFACTS / "browser-callback-error.png"))
+    button.remove()

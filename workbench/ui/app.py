@@ -98,21 +98,26 @@ class FramePump:
     def _run(self) -> None:
         period = 1.0 / PUMP_HZ
         next_plots = next_readout = 0.0
+        was_replaying = False
         while not self._stop.is_set():
             t0 = time.monotonic()
             c0 = time.thread_time()
             try:
                 now = time.monotonic()
                 seq, frame = self.app.session.latest()
-                if seq != self._last_seq:
+                replaying = self.app.replay.active
+                if was_replaying and not replaying:
+                    self._last_seq = -1  # a replay was closed: redraw the live run at once
+                was_replaying = replaying
+                if seq != self._last_seq and not replaying:
                     self._last_seq = seq
                     self.app.draw(frame, now)
                     self.drawn += 1
                     self.app.panels.update_plots(frame)
-                if now >= next_plots:
+                if now >= next_plots and not replaying:
                     self.app.panels.redraw_plots()
                     next_plots = now + 1.0 / PLOTS_HZ
-                if now >= next_readout:
+                if now >= next_readout and not replaying:
                     self.app.panels.update_readouts(frame)
                     next_readout = now + 1.0 / READOUT_HZ
                 for notice in self.app.session.pop_notices():
@@ -158,7 +163,7 @@ class WorkbenchApp:
             self.server, self.session, self.layers, self.maps_dir, self.current_grid, tuner=self.tuner
         )
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
-        self.replay = attach_replay(self.server, self.session, self.layers, self.guard)
+        self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
         self._place_camera()
         self.server.on_client_connect(self._on_connect)
         self.session.start()

@@ -308,6 +308,10 @@ class SceneLayers:
         """(xmin, ymin, xmax, ymax) of the map drawn last, None before the first."""
         return self._map_bounds
 
+    def invalidate(self) -> None:
+        """Forget what was sent: the next draw re-sends every layer (after a replay)."""
+        self._grid_key = self._field_key = self._plan_key = None
+
     # Each layer is a scene subtree "/<layer>/..."; switching one toggles its root.
     def set_visible(self, layer: str, on: bool) -> None:
         self.visible[layer] = bool(on)

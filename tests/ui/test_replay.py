@@ -1,0 +1,75 @@
+"""Replay: a recorded run becomes the frames the scene layers draw. Headless."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.config import Config
+from workbench.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    from workbench.sim.episode import Episode
+    from workbench.sim.record import write_recording
+
+    ep = Episode("known-static", "ipc", Config(), 0, display=False)
+    result = ep.run_to_end()
+    path = tmp_path_factory.mktemp("rec") / "run.mcap"
+    write_recording(path, result, ep.scenario, ep.config)
+    return path, result, ep.scenario
+
+
+def test_frames_follow_the_recorded_poses(recording):
+    from workbench.ui.replay import load_replay
+
+    path, result, scenario = recording
+    data = load_replay(path)
+    assert data.grid.shape == scenario.grid.shape
+    assert (data.grid.occupied == scenario.grid.occupied).all()
+    assert data.duration_s == pytest.approx(result.log["t"][-1])
+    mid = result.log["t"][len(result.log["t"]) // 2]
+    frame = data.frame_at(mid)
+    i = int(np.searchsorted(result.log["t"], mid))
+    assert frame.pose_xyp[:2] == pytest.approx((result.log["x"][i], result.log["y"][i]), abs=1e-6)
+    assert frame.footprint_xy.shape == (4, 2)
+    assert len(frame.reference) > 1 and frame.reference.shape[1] == 6
+    assert np.isfinite(frame.telemetry["e_y"])
+    assert result.success and data.frame_at(1e9).status == "goal"
+    assert data.frame_at(0.0).status == "replay"
+
+
+def test_plot_window_is_the_last_30_s(recording):
+    from workbench.ui.replay import load_replay
+
+    data = load_replay(recording[0])
+    t, e_y, v = data.plot_window(data.duration_s, ("e_y", "V"))
+    assert len(t) == len(e_y) == len(v) > 10
+    assert t[-1] - t[0] <= 30.0 + 1e-9
+
+
+def test_scene_draws_a_replay_frame(recording):
+    viser = pytest.importorskip("viser")
+    from workbench.ui.layers import SceneLayers
+    from workbench.ui.replay import load_replay
+
+    data = load_replay(recording[0])
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        layers = SceneLayers(server.scene)
+        layers.draw(data.frame_at(2.0), data.grid, data.fields, data.config.risk, now_s=0.0)
+        assert layers.images_sent == 1 and "/trajectory/spline" in layers._handles
+    finally:
+        server.stop()
+
+
+def test_a_bad_file_is_refused(tmp_path):
+    from workbench.ui.replay import load_replay
+
+    bad = tmp_path / "x.mcap"
+    bad.write_bytes(b"not an mcap file")
+    with pytest.raises(InputError):
+        load_replay(bad)
+    with pytest.raises(InputError):
+        load_replay(tmp_path / "missing.mcap")
