@@ -16,13 +16,19 @@ def random_grid(seed=0, n=200, boxes=120):
 
 
 def test_clearance_and_inflation():
-    occ = np.zeros((50, 50), bool)
-    occ[25, 25] = True
+    occ = np.zeros((100, 100), bool)
+    occ[50, 50] = True
     f = static_fields(OccupancyGrid(occ, 0.1), Config())
-    assert f.clearance_m[25, 25] == 0
-    assert np.isclose(f.clearance_m[25, 30], 0.5)
-    assert f.inflated[25, 28] and not f.inflated[25, 29]  # 0.3 m inside, 0.4 m outside 0.35 m
-    assert f.occupancy_risk[25, 25] == 1.0 and f.occupancy_risk[0, 0] < 0.01
+    assert f.clearance_m[50, 50] == 0
+    assert np.isclose(f.clearance_m[50, 55], 0.5)
+    assert f.inflated[50, 53] and not f.inflated[50, 54]  # 0.3 m inside, 0.4 m outside 0.35 m
+    assert f.occupancy_risk[50, 50] == 1.0 and f.occupancy_risk[50, 25] < 0.05
+
+
+def test_map_edge_counts_as_a_wall():
+    f = static_fields(OccupancyGrid(np.zeros((50, 60), bool), 0.1), Config())
+    assert np.isclose(f.clearance_m[0, 30], 0.1) and np.isclose(f.clearance_m[25, 59], 0.1)
+    assert f.inflated[2, 30] and not f.inflated[25, 30]
 
 
 def test_narrow_passage_costs_more_than_open_space():
@@ -31,15 +37,15 @@ def test_narrow_passage_costs_more_than_open_space():
     occ[40:60, 56:] = True  # a 1.1 m gap between x = 4.5 m and 5.6 m
     f = static_fields(OccupancyGrid(occ, 0.1), Config())
     assert f.passage_risk[50, 50] > 0.1
-    assert f.passage_risk[10, 50] == 0.0
+    assert f.passage_risk[22, 50] == 0.0
 
 
 def test_local_update_equals_full_recompute():
     grid, cfg = random_grid(), Config()
     before = static_fields(grid, cfg)
-    rows, cols = np.mgrid[90:96, 120:124]
-    rows, cols = rows.ravel(), cols.ravel()
-    for value in (True, False):
+    for rows, cols, value in ((*np.mgrid[90:96, 120:124], True), (*np.mgrid[90:96, 120:124], False),
+                              (*np.mgrid[0:4, 190:200], True)):  # the last one touches two map edges
+        rows, cols = rows.ravel(), cols.ravel()
         painted = grid.with_cells(rows, cols, value)
         local = before.updated(painted, rows, cols, cfg)
         full = static_fields(painted, cfg)

@@ -78,7 +78,8 @@ class StaticFields:
         ctx = pad
         R0, R1 = max(r0 - ctx, 0), min(r1 + ctx, grid.height)
         C0, C1 = max(c0 - ctx, 0), min(c1 + ctx, grid.width)
-        sub = _compute(grid.occupied[R0:R1, C0:C1], grid.resolution_m, config)
+        at_border = (R0 == 0, R1 == grid.height, C0 == 0, C1 == grid.width)
+        sub = _compute(grid.occupied[R0:R1, C0:C1], grid.resolution_m, config, at_border)
         win = (slice(r0 - R0, r1 - R0), slice(c0 - C0, c1 - C0))
         arrays = {}
         for name, value in sub.items():
@@ -103,13 +104,28 @@ def _clearance_cap_m(config: Config) -> float:
     return config.map.inflation_radius_m + max(r.narrow_passage_width_m, r.boundary_band_m, 5 * r.occupancy_decay_m)
 
 
-def _compute(occupied: np.ndarray, resolution_m: float, config: Config) -> dict[str, np.ndarray]:
+def _clearance(occupied: np.ndarray, resolution_m: float, at_border: tuple[bool, bool, bool, bool]) -> np.ndarray:
+    """EDT to the nearest occupied cell, the map's edge counting as a wall.
+
+    ``at_border`` says which sides (bottom row, top row, left col, right col) of this
+    array are the map's edge; the others border more map (a window of a local update).
+    """
+    bottom, top, left, right = at_border
+    walled = np.pad(occupied, 1, constant_values=False)
+    walled[0, :] |= bottom
+    walled[-1, :] |= top
+    walled[:, 0] |= left
+    walled[:, -1] |= right
+    if not walled.any():
+        return np.full(occupied.shape, np.inf)
+    return ndimage.distance_transform_edt(~walled)[1:-1, 1:-1] * resolution_m
+
+
+def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
+             at_border: tuple[bool, bool, bool, bool] = (True, True, True, True)) -> dict[str, np.ndarray]:
     r = config.risk
     inflation = config.map.inflation_radius_m
-    if occupied.any():
-        clearance = ndimage.distance_transform_edt(~occupied) * resolution_m
-    else:
-        clearance = np.full(occupied.shape, np.inf)
+    clearance = _clearance(occupied, resolution_m, at_border)
     # Cap so that local updates are exact (fields saturate beyond the cap anyway).
     clearance = np.minimum(clearance, _clearance_cap_m(config))
     inflated = clearance <= inflation + 1e-9
