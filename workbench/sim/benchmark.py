@@ -63,14 +63,20 @@ def cluttered_grid(reference: Trajectory, boxes: int, seed: int = 0) -> Occupanc
     return OccupancyGrid(occ, RES_M, (float(lo[0]), float(lo[1])))
 
 
-def physics_step_us(grid: OccupancyGrid, reference: Trajectory, steps: int = 4000) -> float:
+def physics_step_us(grid: OccupancyGrid, steps: int = 4000) -> tuple[float, float]:
+    """(whole plant step, pymunk's space.step alone) in microseconds per step."""
     plant = Plant(grid, Config(), start=(0.0, 0.0, 0.0), seed=0,
                   movers=[MoverSpec.bounce((5.0, 0.0), (20.0, 0.0), 0.5)])
     command = Command(0.8, 0.1)
     t = time.perf_counter()
     for _ in range(steps):
         plant.physics_step(command)
-    return (time.perf_counter() - t) / steps * 1e6
+    whole = (time.perf_counter() - t) / steps * 1e6
+    space, dt = plant.world.space, plant.clock.physics_dt_s
+    t = time.perf_counter()
+    for _ in range(steps):
+        space.step(dt)
+    return whole, (time.perf_counter() - t) / steps * 1e6
 
 
 def main(argv=None) -> int:
@@ -88,9 +94,13 @@ def main(argv=None) -> int:
     plant = Plant(grid, cfg, start=(0.0, 0.0, 0.0), seed=0)
     print(f"map {grid.width} x {grid.height} cells, {plant.world.static_box_count} static boxes")
 
-    step_us = [physics_step_us(grid, reference) for _ in range(args.repeats)]
+    step_us = [physics_step_us(grid) for _ in range(args.repeats)]
+    whole = [w for w, _ in step_us]
+    bare = [b for _, b in step_us]
     print(f"physics step (plant with {plant.world.static_box_count} boxes, 1 mover): "
-          f"median {statistics.median(step_us):.1f} us  (runs: {', '.join(f'{v:.1f}' for v in step_us)})")
+          f"median {statistics.median(whole):.1f} us  (runs: {', '.join(f'{v:.1f}' for v in whole)})")
+    print(f"  of which pymunk space.step alone: median {statistics.median(bare):.1f} us  "
+          f"(runs: {', '.join(f'{v:.1f}' for v in bare)})")
 
     walls = []
     for r in range(args.repeats):

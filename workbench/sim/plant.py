@@ -56,6 +56,9 @@ class Plant:
         self._record_history = self.disturbances.max_age_steps > 0
         self.delay_line.push(self.true_state())
         self._half_length_m = 0.5 * config.robot.length_m
+        # Without regions the grip is the same everywhere: set it once, look nothing up.
+        self._adhesion_varies = self.disturbances.enabled and len(self.disturbances.regions) > 0
+        self.robot.set_adhesion(self.disturbances.adhesion_at(x, y))
 
     # --- state --------------------------------------------------------------------------
     @property
@@ -84,11 +87,12 @@ class Plant:
         robot, dist = self.robot, self.disturbances
         dt = self.clock.physics_dt_s
         robot.actuate(command, dt)
-        if dist.enabled:
+        if self._adhesion_varies:
             x, y = robot.body.position
             adhesion = dist.adhesion_at(x, y)
             if adhesion != robot.adhesion:
                 robot.set_adhesion(adhesion)
+        if dist.enabled:
             force_n, offset_m = dist.pulse_at(self.time_s, self._half_length_m)
             if force_n:
                 robot.apply_lateral_force(force_n, offset_m)
