@@ -144,6 +144,8 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     takes the density at its centre (inf when that point is blocked), or with
     ``pooled`` the smallest density in its block (optimistic: it finds passages narrower
     than a coarse cell, at the price of some that do not exist; the tree search checks).
+    The pooled graph connects every pair of coarse cells that an 8-connected chain of
+    finite fine cells connects, so when it has no path, no path exists at all.
     An edge costs its length times the mean density of its two ends; diagonals need both
     side cells passable. The coarse cells of start and goal take the density at start
     and goal, so the search can leave and enter them.
@@ -182,7 +184,7 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
         src = (slice(0, ny - dy), slice(x0, x1))
         dst = (slice(dy, ny), slice(x0 + dx, x1 + dx))
         good = ok[src] & ok[dst]
-        if dy and dx:
+        if dy and dx and not pooled:
             good &= ok[(slice(0, ny - dy), slice(x0 + dx, x1 + dx))] & ok[(slice(dy, ny), slice(x0, x1))]
         w = 0.5 * (value[src] + value[dst]) * cell_m * np.hypot(dx, dy)
         rows.append(ids[src][good])
@@ -515,7 +517,9 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     if guide is None:
         # Only passages narrower than a coarse cell connect start and goal.
         guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
-        stats["guide"] = "pooled" if guide is not None else "none"
+        if guide is None:
+            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+        stats["guide"] = "pooled"
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)

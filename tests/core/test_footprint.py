@@ -1,0 +1,59 @@
+"""Exact footprint validation: merged boxes and oriented-rectangle queries with fcl."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from workbench.config import RobotConfig
+from workbench.core.footprint import FootprintChecker, checker_for, merged_boxes
+from workbench.core.grid import OccupancyGrid
+
+
+def _wall_grid():
+    occ = np.zeros((60, 60), dtype=bool)
+    occ[:, 30:] = True  # everything at x >= 3.0 m is a wall
+    return OccupancyGrid(occ, 0.1)
+
+
+@given(st.integers(0, 2**31 - 1), st.floats(0.05, 0.6))
+@settings(max_examples=40, deadline=None)
+def test_merged_boxes_cover_exactly_the_occupied_cells(seed, density):
+    occ = np.random.default_rng(seed).random((23, 31)) < density
+    boxes = merged_boxes(occ)
+    cover = np.zeros(occ.shape, dtype=int)
+    for r0, r1, c0, c1 in boxes:
+        cover[r0:r1, c0:c1] += 1
+    assert np.array_equal(cover, occ.astype(int))  # every cell once, nothing else
+
+
+def test_a_solid_rectangle_is_one_box():
+    occ = np.zeros((20, 20), dtype=bool)
+    occ[3:12, 5:9] = True
+    assert merged_boxes(occ).tolist() == [[3, 12, 5, 9]]
+
+
+def test_heading_decides_whether_the_rectangle_touches_a_wall():
+    checker = FootprintChecker(_wall_grid(), RobotConfig(length_m=0.82, width_m=0.58))
+    # Centre 0.35 m from the wall: half-width 0.29 clears it, half-length 0.41 does not.
+    xy = [[2.65, 3.0], [2.65, 3.0]]
+    hits = checker.collides(xy, [np.pi / 2, 0.0])
+    assert hits.tolist() == [False, True]
+
+
+def test_far_poses_skip_fcl_and_off_map_poses_collide():
+    checker = FootprintChecker(_wall_grid())
+    assert checker.collides([[1.0, 3.0]], [0.3]).tolist() == [False]
+    assert checker.collides([[0.1, 3.0]], [0.0]).tolist() == [True]  # sticks out over the map edge
+
+
+def test_min_distance_to_a_wall():
+    checker = FootprintChecker(_wall_grid())
+    # Heading along the wall, centre 0.5 m from it: the side is 0.5 - 0.29 = 0.21 m away.
+    d = checker.min_distance([[2.5, 3.0], [2.0, 3.0]], [np.pi / 2, np.pi / 2])
+    assert d == pytest.approx(0.21, abs=1e-6)
+    assert checker.min_distance([[2.65, 3.0]], [0.0]) == 0.0
+
+
+def test_checker_is_built_once_per_grid():
+    grid = _wall_grid()
+    assert checker_for(grid, RobotConfig()) is checker_for(grid, RobotConfig())

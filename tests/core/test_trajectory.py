@@ -1,0 +1,79 @@
+"""B-spline smoothing, corner repair and the velocity profile."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from workbench.config import Config
+from workbench.core.fields import static_fields
+from workbench.core.grid import OccupancyGrid
+from workbench.core.plan_metrics import min_clearance_m, points_free, polyline_free
+from workbench.core.trajectory import Trajectory, smooth_path, velocity_profile
+
+CFG = Config()
+
+
+def _fields(occ):
+    return static_fields(OccupancyGrid(occ, 0.1), CFG)
+
+
+def _check_limits(traj: Trajectory, cfg=CFG):
+    r, sm = cfg.robot, cfg.smoothing
+    ds = np.hypot(np.diff(traj.x_m), np.diff(traj.y_m))
+    assert np.all(ds <= sm.sample_spacing_m * 1.01)
+    assert np.all(np.diff(traj.t_s) > 0)
+    assert np.all(traj.v_mps <= r.v_max_mps + 1e-9)
+    assert np.all(np.abs(traj.v_mps * traj.kappa_1pm) <= r.w_max_radps + 1e-6)
+    assert np.all(traj.v_mps**2 * np.abs(traj.kappa_1pm) <= sm.a_lat_max_mps2 + 1e-6)
+    accel = np.abs(np.diff(traj.v_mps)) / np.diff(traj.t_s)
+    assert np.all(accel <= r.a_max_mps2 * (1 + 1e-6))
+
+
+def test_straight_line_starts_and_stops_exactly_at_the_ends():
+    f = _fields(np.zeros((60, 100), dtype=bool))
+    traj = smooth_path([[1, 1], [9, 5]], f, CFG)
+    assert np.allclose(traj.xy[0], [1, 1]) and np.allclose(traj.xy[-1], [9, 5])
+    assert traj.v_mps[0] == 0 and traj.v_mps[-1] == 0
+    assert np.allclose(traj.kappa_1pm, 0, atol=1e-9)
+    assert traj.length_m == pytest.approx(np.hypot(8, 4), rel=1e-6)
+    assert traj.v_mps.max() == pytest.approx(CFG.robot.v_max_mps)
+    _check_limits(traj)
+
+
+@given(st.lists(st.tuples(st.floats(0.5, 9.5), st.floats(0.5, 9.5)), min_size=2, max_size=7))
+@settings(max_examples=40, deadline=None)
+def test_any_polyline_on_an_empty_map_gives_a_limited_reference(points):
+    f = _fields(np.zeros((100, 100), dtype=bool))
+    traj = smooth_path(points, f, CFG)
+    p = np.array(points)
+    assert np.allclose(traj.xy[0], p[0]) and np.allclose(traj.xy[-1], p[-1])
+    _check_limits(traj)
+
+
+def test_corner_around_an_obstacle_is_repaired():
+    occ = np.zeros((100, 100), dtype=bool)
+    occ[:60, 40:] = True  # a block to the lower right; the path turns around its corner
+    f = _fields(occ)
+    # The corner vertex (3.45, 6.45) clears the block corner (4.0, 6.0) by ~0.71 m.
+    path = [[1.0, 1.0], [3.45, 6.45], [9.0, 8.0]]
+    assert polyline_free(f.inflated, f.grid, path)
+    traj = smooth_path(path, f, CFG)
+    assert points_free(f.inflated, f.grid, traj.xy).all()
+    assert min_clearance_m(traj.xy, f) >= min(CFG.smoothing.keep_clearance_m, min_clearance_m(path, f)) - 0.15
+    _check_limits(traj)
+
+
+def test_velocity_profile_respects_curvature_and_both_ends():
+    s = np.linspace(0, 10, 201)
+    kappa = np.where((s > 4) & (s < 6), 2.0, 0.0)
+    v = velocity_profile(s, kappa, CFG.robot, 0.8, v_start_mps=0.5)
+    assert v[0] == pytest.approx(0.5) and v[-1] == 0
+    turn = (s > 4) & (s < 6)
+    assert np.all(v[turn] <= min(CFG.robot.w_max_radps / 2.0, np.sqrt(0.8 / 2.0)) + 1e-9)
+    assert v.max() == pytest.approx(CFG.robot.v_max_mps)
+
+
+def test_start_equal_to_goal_gives_a_standstill():
+    f = _fields(np.zeros((20, 20), dtype=bool))
+    traj = smooth_path([[1, 1], [1, 1]], f, CFG)
+    assert len(traj) == 2 and np.all(traj.v_mps == 0)
