@@ -157,6 +157,10 @@ class WorkbenchApp:
 
         self.server = viser.ViserServer(host=self.host, port=self.requested_port, verbose=False)
         self.server.gui.configure_theme(control_width="large", show_share_button=False)
+        # No HDRI environment map and no shadows: under software WebGL the map lighting
+        # delayed the first drawn frame by ~10 s here; the top-down scene needs neither.
+        self.server.scene.configure_environment_map(None)
+        self.server.scene.configure_default_lights(True, cast_shadow=False)
         cfg = self.session.config
         self.layers = SceneLayers(self.server.scene, v_max_mps=cfg.robot.v_max_mps)
         self.panels = Panels(
