@@ -44,12 +44,16 @@ _TINY = 1e-9
 def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     """alpha + beta*Phi + zeta/(d + eps) per cell, +inf on inflated cells (eq. 10 per metre).
 
-    Cells that are free but closer than ``preferred_clearance_m`` to an obstacle add
-    ``margin_penalty``: a soft safety margin that the path keeps wherever a route with
+    Cells that are free but closer than ``preferred_clearance_m`` to an obstacle add up
+    to ``margin_penalty`` (rising linearly to the inflation radius): a soft safety margin that the path keeps wherever a route with
     that margin exists, and gives up only through passages narrower than it.
     """
     density = gp.alpha + gp.beta * phi + gp.zeta / (fields.clearance_m + gp.epsilon_m)
-    density = density + np.where(fields.clearance_m < gp.preferred_clearance_m, gp.margin_penalty, 0.0)
+    # A ramp, not a step: inside a passage narrower than the margin, the cost still
+    # falls toward its middle, which keeps the path (and the footprint) centred there.
+    span = max(gp.preferred_clearance_m - fields.inflation_radius_m, 1e-6)
+    ramp = np.clip((gp.preferred_clearance_m - fields.clearance_m) / span, 0.0, 1.0)
+    density = density + gp.margin_penalty * ramp
     # The ring of cells touching the inflated obstacles costs extra: an edge sampled at
     # half a cell can clip a cell corner between two samples, and the cells it can clip
     # are exactly this ring, so paths through it are taken only when nothing else works.
@@ -82,6 +86,13 @@ class EdgeCost:
     def __init__(self, grid, density: np.ndarray):
         self.sample = RasterSampler(grid, density, outside=np.inf)
         self.spacing_m = 0.5 * grid.resolution_m
+
+    def point_finite(self, xy) -> bool:
+        """Whether one on-map point is off the inflated obstacles (scalar fast path)."""
+        smp = self.sample
+        ix = int((xy[0] - smp.ox) * smp.inv_res)
+        iy = int((xy[1] - smp.oy) * smp.inv_res)
+        return bool(np.isfinite(smp.flat[(iy + 1) * smp.stride + ix + 1]))
 
     def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The same for a batch of short edges inside the map, all with one sample count.
@@ -530,6 +541,7 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     best_cost, best_node = np.inf, -1
     last_progress_cost, last_progress_it = np.inf, 0
     deadline = t0 + gp.time_budget_s
+    failed_goal_parent = -1
     it = 0
     while tree.n < gp.max_nodes:
         it += 1
@@ -542,13 +554,22 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
         dist = float(np.hypot(d[0], d[1]))
         if dist < 1e-6:
             continue
+        is_goal_sample = x_rand[0] == goal[0] and x_rand[1] == goal[1]
+        if is_goal_sample and i_near == failed_goal_parent:
+            continue  # the same extension toward the goal failed before; it would again
         x_new = tree.xy[i_near] + d * min(1.0, step / dist)
+        if not edge_cost.point_finite(x_new):
+            if is_goal_sample:
+                failed_goal_parent = i_near
+            continue
         nbrs = tree.near(x_new, radius)
         if not np.any(nbrs == i_near):
             nbrs = np.append(nbrs, i_near)
         a = tree.xy[nbrs]
         integ, free = edge_cost.short(a, np.broadcast_to(x_new, a.shape))
         if not free.any():
+            if is_goal_sample:
+                failed_goal_parent = i_near
             continue
         dv = x_new - a
         length = np.hypot(dv[:, 0], dv[:, 1])
