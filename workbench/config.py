@@ -311,6 +311,11 @@ class DwaConfig:
     stuck_window_s: float = bounded(10.0, 0.1, 1000.0, "fail when the goal distance did not shrink ...")
     stuck_progress_m: float = bounded(0.5, 0.0, 100.0, "... by this much within the window")
     max_sim_time_s: float = bounded(600.0, 1.0, 1e5, "sim-time cap of one run")
+    a: float = bounded(0.3, 0.0, 100.0, "eq. 11 heading weight used by the DWA baseline")
+    b: float = bounded(0.4, 0.0, 100.0, "eq. 11 velocity weight used by the DWA baseline")
+    c: float = bounded(0.2, 0.0, 100.0, "eq. 11 clearance weight used by the DWA baseline")
+    d: float = bounded(0.1, 0.0, 100.0, "eq. 11 weight of consistency with the straight guide")
+    safety_margin_m: float = bounded(0.05, 0.0, 10.0, "rollouts keep inflation radius + this from obstacles")
 
 
 @dataclass(frozen=True)
