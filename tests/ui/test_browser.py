@@ -36,6 +36,7 @@ def app():
     # the episode's command queue exactly as in `workbench serve`.
     session = Session(default_episode_factory, source="known-static")
     app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    assert session.wait_ready(60.0), session.build_error
     yield app
     app.stop()
 

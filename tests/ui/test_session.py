@@ -20,6 +20,7 @@ from workbench.ui.session import Session
 @pytest.fixture
 def session():
     s = Session(FakeEpisode, source="fake").start()
+    assert s.wait_ready(10.0)
     yield s
     s.close()
 
@@ -400,3 +401,41 @@ def test_pso_refuses_an_untunable_controller():
 
     with pytest.raises(InputError, match="cannot tune"):
         tune_in_worker(Config(), "mpc", lambda f, j: None)
+
+
+def test_commands_before_the_episode_exists_are_kept():
+    import threading as th
+
+    gate = th.Event()
+
+    def slow_factory(*args):
+        gate.wait(5.0)
+        return FakeEpisode(*args)
+
+    s = Session(slow_factory, source="fake").start()
+    try:
+        assert s.latest()[1] is None and s.episode is None
+        s.submit(PaintCells((12,), (7,)))
+        gate.set()
+        assert s.wait_ready(10.0)
+        assert _wait(lambda: episode_grid(s.episode).occupied[12, 7])
+    finally:
+        s.close()
+
+
+def test_a_failed_build_is_reported_and_another_scenario_loads():
+    def factory(source, *args):
+        if source == "broken":
+            raise InputError("scenario broken.toml: missing [goal]")
+        return FakeEpisode(source, *args)
+
+    s = Session(factory, source="broken").start()
+    try:
+        assert not s.wait_ready(10.0)
+        assert "missing [goal]" in s.build_error and s.alive
+        assert any("missing [goal]" in n.body for n in s.pop_notices())
+        s.load_scenario("fake")
+        assert _wait(lambda: s.episode is not None)
+        assert s.wait_for(lambda f: f.status == "running") is not None
+    finally:
+        s.close()

@@ -41,17 +41,22 @@ def run(args) -> int:
         raise InputError(f"--port must be in 0..65535, got {args.port}")
     if args.map is not None and not Path(args.map).is_file():
         raise InputError(f"map file not found: {args.map}")
+    t0 = time.monotonic()
     config = load_config(args.config)
     source = args.map or args.scenario or DEFAULT_SCENARIO
-    t0 = time.monotonic()
+    _check_source(source)
     session = Session(default_episode_factory, source=source, method=args.method, config=config, seed=args.seed,
                       speed=args.speed)
+    # The server and the page come up first; the episode builds meanwhile in the sim thread.
     app = WorkbenchApp(session, host=args.host, port=args.port).start()
-    if not args.paused:
-        session.play()
     moved = args.port not in (0, app.port)
     note = f" (port {args.port} was busy)" if moved else ""
     print(f"workbench: {source} with {args.method} at {app.url}{note}", flush=True)
+    if not session.wait_ready():
+        app.stop()
+        raise InputError(session.build_error or f"cannot load {source}")
+    if not args.paused:
+        session.play()
     print(f"workbench: ready in {time.monotonic() - t0:.1f} s; Ctrl-C stops", file=sys.stderr, flush=True)
     try:
         while True:
@@ -61,3 +66,16 @@ def run(args) -> int:
     finally:
         app.stop()
     return 0
+
+
+def _check_source(source: str) -> None:
+    """Refuse an unknown scenario name or a broken file before any server starts."""
+    from workbench.sim.scenario import load_scenario, scenario_names
+
+    path = Path(source)
+    if path.suffix.lower() in (".toml", ".yaml", ".yml", ".map"):
+        if not path.is_file():
+            raise InputError(f"scenario or map file not found: {source}")
+        load_scenario(path)  # parse errors name the file and field
+    elif source not in scenario_names():
+        raise InputError(f"unknown scenario '{source}' (valid: {', '.join(scenario_names())}, or a file)")

@@ -70,6 +70,8 @@ class FramePump:
         self._thread: threading.Thread | None = None
         self.drawn = 0
         self.draw_errors = 0
+        self.drawn_plan_count = -1  # plan_count of the newest plan sent to the browser
+        self.plan_drawn_at = 0.0  # and when (time.monotonic())
         self._last_seq = -1
         self._cpu_s = 0.0
         self._started_wall = time.monotonic()
@@ -109,15 +111,18 @@ class FramePump:
                 if was_replaying and not replaying:
                     self._last_seq = -1  # a replay was closed: redraw the live run at once
                 was_replaying = replaying
-                if seq != self._last_seq and not replaying:
+                if seq != self._last_seq and frame is not None and not replaying:
                     self._last_seq = seq
                     self.app.draw(frame, now)
                     self.drawn += 1
+                    if frame.plan_count != self.drawn_plan_count:
+                        self.drawn_plan_count = frame.plan_count
+                        self.plan_drawn_at = time.monotonic()
                     self.app.panels.update_plots(frame)
                 if now >= next_plots and not replaying:
                     self.app.panels.redraw_plots()
                     next_plots = now + 1.0 / PLOTS_HZ
-                if now >= next_readout and not replaying:
+                if now >= next_readout and frame is not None and not replaying:
                     self.app.panels.update_readouts(frame)
                     next_readout = now + 1.0 / READOUT_HZ
                 for notice in self.app.session.pop_notices():
@@ -168,7 +173,6 @@ class WorkbenchApp:
         )
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
         self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
-        self._place_camera()
         self.server.on_client_connect(self._on_connect)
         self.session.start()
         self.pump.start()
@@ -200,18 +204,21 @@ class WorkbenchApp:
             client.add_notification(title, body, color="red" if error else "blue", auto_close_seconds=8.0)
 
     def _place_camera(self) -> None:
-        grid = self.current_grid()
-        if grid is None:
+        """Top-down on the map drawn last: for new tabs, "reset view", and open tabs."""
+        bounds = self.layers.map_bounds
+        if bounds is None:
             return
-        self._camera_bounds = grid.bounds_m
-        position, look_at = top_down_camera(grid.bounds_m)
+        self._camera_bounds = bounds
+        position, look_at = top_down_camera(bounds)
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         self.server.initial_camera.far = 10.0 * position[2] + 100.0
+        for client in self.server.get_clients().values():
+            client.camera.position = position
+            client.camera.look_at = look_at
 
     def _on_connect(self, client) -> None:
-        grid = self.current_grid()
-        if grid is not None:
-            position, look_at = top_down_camera(grid.bounds_m)
+        if self.layers.map_bounds is not None:
+            position, look_at = top_down_camera(self.layers.map_bounds)
             client.camera.position = position
             client.camera.look_at = look_at

@@ -86,6 +86,8 @@ class EditControls:
         if xy is None:
             return None
         grid = self.current_grid()
+        if grid is None:
+            return None  # the scenario is still loading
         command = click_command(
             self.mode.value,
             grid,

@@ -75,7 +75,11 @@ class Session:
         self.method = method
         self.seed = seed
         self._config = config or Config()
-        self.episode = make_episode(source, method, self._config, seed)
+        # Built by the sim thread on start(), so the page can load while it builds.
+        self.episode = None
+        self.build_error: str | None = None
+        self._ready = threading.Event()
+        self._early: list = []  # commands submitted before the episode exists
         self._speed = _clamp_speed(speed)
         self._playing = False
         self._pending_steps = 0
@@ -84,11 +88,12 @@ class Session:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._seq = 0
-        self._frame: Frame = self.episode.frame()
+        self._frame: Frame | None = None
         self._notices: deque[Notice] = deque(maxlen=50)
         self._commands_pending = False
         self.tick_count = 0
         self.tick_errors = 0
+        self.sim_cpu_s = 0.0  # CPU time of the sim thread (to tell UI work from sim work)
 
     # --- lifecycle -------------------------------------------------------------------
     def start(self) -> "Session":
@@ -103,6 +108,11 @@ class Session:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
+
+    def wait_ready(self, timeout_s: float = 60.0) -> bool:
+        """Block until the episode is built (True) or building failed / timed out (False)."""
+        self._ready.wait(timeout_s)
+        return self.episode is not None
 
     @property
     def alive(self) -> bool:
@@ -171,7 +181,12 @@ class Session:
 
     def submit(self, command) -> None:
         """Queue a command for the episode (thread-safe; applied between ticks)."""
-        self.episode.submit(command)
+        with self._lock:
+            episode = self.episode
+            if episode is None:
+                self._early.append(command)
+        if episode is not None:
+            episode.submit(command)
         self._refresh_when_paused()
 
     def _refresh_when_paused(self) -> None:
@@ -180,8 +195,9 @@ class Session:
         self._wake.set()
 
     # --- frames and notices ----------------------------------------------------------
-    def latest(self) -> tuple[int, Frame]:
-        """(sequence number, newest frame). The number grows by one per published frame."""
+    def latest(self) -> tuple[int, Frame | None]:
+        """(sequence number, newest frame; None until the episode is built). The number
+        grows by one per published frame."""
         with self._lock:
             return self._seq, self._frame
 
@@ -199,7 +215,7 @@ class Session:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             _, frame = self.latest()
-            if predicate(frame):
+            if frame is not None and predicate(frame):
                 return frame
             time.sleep(0.01)
         return None
@@ -224,9 +240,45 @@ class Session:
         finally:
             self._publish()  # a refused edit still leaves the others applied
 
+    def _build(self) -> None:
+        """Build the episode (first start, or a LoadScenario after a failed build)."""
+        with self._lock:
+            early, self._early = self._early, []
+        for c in early:  # a scenario chosen before the first one was built wins
+            if isinstance(c, LoadScenario):
+                self.source = c.source
+        rest = [c for c in early if not isinstance(c, LoadScenario)]
+        try:
+            episode = self._make_episode(self.source, self.method, self._config, self.seed)
+        except Exception as exc:
+            self.build_error = _one_line(exc) if not isinstance(exc, InputError) else str(exc)
+            self.notify("Cannot load scenario", self.build_error)
+            self._ready.set()
+            return
+        for c in rest:
+            episode.submit(c)
+        with self._lock:
+            self.episode = episode
+            self.build_error = None
+            late, self._early = self._early, []
+        for c in late:
+            episode.submit(c)
+        self._commands_pending = bool(rest or late)
+        self._publish()
+        self._ready.set()
+
     def _run(self) -> None:
+        cpu0 = time.thread_time()
+        self._build()
         next_tick = time.monotonic()
         while not self._stop.is_set():
+            self.sim_cpu_s = time.thread_time() - cpu0
+            if self.episode is None:  # building failed: wait for another scenario
+                self._wake.wait(timeout=0.1)
+                self._wake.clear()
+                if any(isinstance(c, LoadScenario) for c in list(self._early)):
+                    self._build()
+                continue
             with self._lock:
                 stepping = self._pending_steps > 0
                 if stepping:

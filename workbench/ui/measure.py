@@ -1,0 +1,171 @@
+"""Measure the browser workbench's targets once, in real headless Chromium (not a test).
+
+    python -m workbench.ui.measure startup              # `workbench serve` -> usable page
+    python -m workbench.ui.measure throughput --seconds 20   # random-nav 60 x 60 m, all layers on
+    python -m workbench.ui.measure replan --density 0.25     # slider change -> new plan drawn
+
+Each prints one JSON object. Needs /usr/bin/chromium and Playwright's Python package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--no-first-run"]
+
+
+@contextmanager
+def browser_page():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True, args=ARGS,
+                                                   viewport={"width": 1280, "height": 800})
+        try:
+            yield ctx.new_page()
+        finally:
+            ctx.close()
+
+
+def measure_startup(extra: list[str]) -> dict:
+    with browser_page() as page:
+        page.goto("about:blank")
+        t0 = time.monotonic()
+        proc = subprocess.Popen(["workbench", "serve", "--port", "0", *extra],
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        try:
+            url = None
+            for line in proc.stdout:
+                m = re.search(r"(http://\S+)", line)
+                if m and line.startswith("workbench:"):
+                    url = m.group(1)
+                    break
+            t_url = time.monotonic() - t0
+            page.goto(url)
+            page.get_by_role("button", name="Play").wait_for(timeout=60_000)
+            t_gui = time.monotonic() - t0
+            page.screenshot(path="/dev/null" if os.name != "nt" else "NUL", type="png")
+            t_frame = time.monotonic() - t0
+        finally:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=10)
+    return {"url_printed_s": round(t_url, 2), "usable_page_s": round(t_gui, 2), "first_frame_s": round(t_frame, 2)}
+
+
+def _app(factory, source: str):
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session
+
+    session = Session(factory, source=source)
+    return WorkbenchApp(session, host="127.0.0.1", port=0).start()
+
+
+def measure_throughput(seconds: float) -> dict:
+    from workbench.ui.session import default_episode_factory
+
+    app = _app(default_episode_factory, "random-nav")
+    try:
+        for name in app.layers.visible:
+            app.layers.set_visible(name, True)
+        app.layers.set_field_choice("Phi")
+        with browser_page() as page:
+            page.goto(app.url)
+            page.get_by_role("button", name="Play").wait_for(timeout=60_000)
+            app.session.play()
+            time.sleep(2.0)  # past the first plan
+            app.pump.reset_stats()
+            sim0, ticks0, proc0, t0 = app.session.sim_cpu_s, app.session.tick_count, time.process_time(), time.monotonic()
+            frame0 = app.session.latest()[1]
+            time.sleep(seconds)
+            wall = time.monotonic() - t0
+            stats = app.pump.stats()
+            sim_cpu = app.session.sim_cpu_s - sim0
+            proc_cpu = time.process_time() - proc0
+            frame1 = app.session.latest()[1]
+    finally:
+        app.stop()
+    return {
+        "scenario": "random-nav (60 x 60 m)",
+        "wall_s": round(wall, 1),
+        "state_updates_per_s": round(stats["updates_per_s"], 1),
+        "sim_ticks_per_s": round((app.session.tick_count - ticks0) / wall, 1),
+        "sim_time_per_wall_s": round((frame1.t_s - frame0.t_s) / wall, 2),
+        "frame_pump_cpu_fraction": round(stats["ui_cpu_fraction"], 3),
+        "ui_cpu_fraction_excluding_sim": round((proc_cpu - sim_cpu) / wall, 3),
+        "sim_cpu_fraction": round(sim_cpu / wall, 3),
+        "images_sent": app.layers.images_sent,
+        "status": frame1.status,
+    }
+
+
+def measure_replan(density: float, repeats: int) -> dict:
+    from workbench.sim.episode import Episode
+    from workbench.sim.scenario import load_scenario
+
+    def factory(source, method, cfg, seed):
+        return Episode(load_scenario("random-nav", density=density, seed=seed), method, cfg, seed)
+
+    app = _app(factory, "random-nav")
+    latencies, plan_times = [], []
+    try:
+        with browser_page() as page:
+            page.goto(app.url)
+            page.get_by_role("button", name="Play").wait_for(timeout=60_000)
+            page.get_by_text("Parameters", exact=True).first.click()
+            page.get_by_text("Global planner (eq. 9-10)", exact=True).first.click()
+            label = page.locator("label", has_text="goal_bias").first
+            box = label.locator("xpath=ancestor::div[.//*[@role='slider']][1]").get_by_role("textbox")
+            for k in range(repeats):
+                value = 0.2 + 0.05 * k
+                before = app.pump.drawn_plan_count
+                box.fill(f"{value:.2f}")
+                t0 = time.monotonic()
+                box.press("Enter")
+                deadline = t0 + 30.0
+                while app.pump.drawn_plan_count == before and time.monotonic() < deadline:
+                    time.sleep(0.002)
+                latencies.append(round(app.pump.plan_drawn_at - t0, 3))
+                plan_times.append(round(app.session.latest()[1].planning_time_s, 3))
+                time.sleep(0.5)
+    finally:
+        app.stop()
+    return {"density": density, "slider_to_new_plan_drawn_s": latencies, "planning_time_s": plan_times}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m workbench.ui.measure")
+    sub = p.add_subparsers(dest="what", required=True)
+    s = sub.add_parser("startup")
+    s.add_argument("serve_args", nargs="*", help="extra `workbench serve` arguments")
+    t = sub.add_parser("throughput")
+    t.add_argument("--seconds", type=float, default=20.0)
+    r = sub.add_parser("replan")
+    r.add_argument("--density", type=float, default=0.25)
+    r.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args(argv)
+    if not os.path.exists(CHROMIUM):
+        print(f"error: {CHROMIUM} is missing", file=sys.stderr)
+        return 2
+    if args.what == "startup":
+        out = measure_startup(args.serve_args)
+    elif args.what == "throughput":
+        out = measure_throughput(args.seconds)
+    else:
+        out = measure_replan(args.density, args.repeats)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
