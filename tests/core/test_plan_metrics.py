@@ -45,8 +45,9 @@ def test_densify_keeps_vertices_length_and_spacing(points, spacing):
 def test_min_clearance_is_distance_to_real_obstacle_cells():
     grid = _grid_with_block()
     fields = static_fields(grid, Config())
-    # A horizontal line at y = 1.05 (cell row 10) runs 1.0 m below the block's first row (row 20).
-    c = min_clearance_m([[0.5, 1.05], [4.5, 1.05]], fields)
+    # A horizontal line at y = 1.05 (cell row 10) runs 1.0 m below the block's first row
+    # (row 20) and 1.1 m from the map's bottom edge (which counts as a wall).
+    c = min_clearance_m([[1.5, 1.05], [3.5, 1.05]], fields)
     assert c == pytest.approx(1.0, abs=1e-9)
     assert min_clearance_m([[2.5, 2.5], [4.5, 4.5]], fields) == 0.0  # starts inside the block
 

@@ -80,7 +80,8 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     if not raw.success or len(raw.path_xy) == 0:
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
-    traj = smooth_path(raw.path_xy, problem.fields, config)
+    checker = checker_for(problem.fields.grid, config.robot, problem.fields.clearance_m)
+    traj = smooth_path(raw.path_xy, problem.fields, config, footprint=checker)
     reason = validate(traj, problem, config)
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))

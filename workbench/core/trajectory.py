@@ -186,7 +186,7 @@ def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
 
 
-def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0) -> Trajectory:
+def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
     """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
 
         traj = smooth_path(result.path_xy, problem.fields, config)
@@ -196,7 +196,9 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0) -> Trajectory
     ``smoothing.max_corner_radius_m`` and by 45% of the adjacent segments; a corner whose
     curve touches an inflated cell is tightened by ``repair_shrink`` per round, at most
     ``max_repair_rounds`` rounds (the last round falls back to nearly the polyline).
-    The velocity profile starts at ``v_start_mps`` and stops at the goal.
+    The velocity profile starts at ``v_start_mps`` and stops at the goal. With a
+    ``footprint`` checker (:class:`workbench.core.footprint.FootprintChecker`), corners
+    where the oriented robot rectangle touches an obstacle are tightened the same way.
     """
     sm, robot = config.smoothing, config.robot
     p = _clean_polyline(path_xy)
@@ -230,6 +232,8 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0) -> Trajectory
         if len(r):
             _, nearest = poly_tree.query(xy)
             hit |= grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest]
+            if footprint is not None and not hit.any():
+                hit = footprint.collides(xy, psi)
         if not hit.any() or len(r) == 0 or round_ == sm.max_repair_rounds:
             break
         # Corner k's control points A, P, B are ctrl[j-1..j+1]; together they influence

@@ -59,22 +59,7 @@ def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     # are exactly this ring, so paths through it are taken only when nothing else works.
     ring = ndimage.binary_dilation(fields.inflated, structure=np.ones((3, 3), dtype=bool)) & ~fields.inflated
     density = density + np.where(ring, gp.ring_penalty, 0.0)
-    return np.where(fields.inflated | border_band(fields.grid, fields.inflation_radius_m), np.inf, density)
-
-
-def border_band(grid, radius_m: float) -> np.ndarray:
-    """Cells whose centre is within ``radius_m`` of the map edge.
-
-    The map edge is a wall for the robot (the simulation and the fcl check have one),
-    but the inflated grid is built from obstacle cells only, so the planner adds it.
-    """
-    h, w = grid.shape
-    res = grid.resolution_m
-    col = (np.arange(w) + 0.5) * res
-    row = (np.arange(h) + 0.5) * res
-    near_x = (col <= radius_m) | (col >= w * res - radius_m)
-    near_y = (row <= radius_m) | (row >= h * res - radius_m)
-    return near_y[:, None] | near_x[None, :]
+    return np.where(fields.inflated, np.inf, density)
 
 
 class EdgeCost:
@@ -223,7 +208,7 @@ class GuidedSampler:
 
     def __init__(self, fields, goal_xy, gp, rng: np.random.Generator, batch: int = 128):
         self.grid = fields.grid
-        free = ~fields.inflated & ~border_band(self.grid, fields.inflation_radius_m)
+        free = ~fields.inflated
         self.free_cells = np.flatnonzero(free.ravel())
         self.is_free = RasterSampler(self.grid, free, outside=False)
         self.goal = np.asarray(goal_xy, dtype=float)
@@ -399,7 +384,7 @@ def shortcut(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: int
         js = np.arange(i + 2, min(m, i + 1 + window))
         nxt = i + 1
         if len(js):
-            cost_ij, free = edge_cost(np.broadcast_to(p[i], (len(js), 2)), p[js])
+            cost_ij, free = edge_cost.short(np.broadcast_to(p[i], (len(js), 2)), p[js])
             with np.errstate(invalid="ignore"):  # a (rare) blocked old segment makes inf - inf
                 old = cum_edges[js] - cum_edges[i] + (cum_turns[js] - cum_turns[i + 1])
                 good = free & (cost_ij <= np.nan_to_num(old, nan=np.inf) + _TINY)
@@ -509,9 +494,9 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     edge_cost = EdgeCost(fields.grid, density)
     stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none"}
     if not np.isfinite(edge_cost.sample(start)):
-        return _fail("start is inside an inflated obstacle, next to the map edge or off the map", t0, stats)
+        return _fail("start is inside an inflated obstacle or off the map", t0, stats)
     if not np.isfinite(edge_cost.sample(goal)):
-        return _fail("goal is inside an inflated obstacle, next to the map edge or off the map", t0, stats)
+        return _fail("goal is inside an inflated obstacle or off the map", t0, stats)
     heading0 = np.nan if problem.start_heading_rad is None else float(problem.start_heading_rad)
     sh = None if problem.start_heading_rad is None else float(problem.start_heading_rad)
 
