@@ -19,7 +19,9 @@
 - Analytic expansion: every ``1 + h / analytic_every_m`` expansions the search tries a
   Dubins path from the node to the goal, over ``goal_headings`` candidate final headings
   (the problem leaves the goal heading free); the three shortest are collision-checked
-  in one look-up and the first free one ends the search.
+  in one look-up and the first free one ends the search. Within ``goal_tolerance_m +
+  2 step_m`` of the goal every expansion tries a shot; the path always ends with one, so
+  it never turns sharper than radius r (no straight hop from a nearby node).
 - Start heading: the problem's, or, when free, ``start_headings`` headings seeded at cost 0
   (the robot can turn on the spot before it leaves).
 """
@@ -206,10 +208,10 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
             reason = f"time budget of {budget_s:g} s exceeded"
             break
         h_here = (f - g) / w_h
-        if math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= tol and free.segments(pose[None, :2], goal[None])[0]:
-            end_node = node
-            break
-        interval = 1 + int(h_here / cfg.analytic_every_m)
+        # The path always ends with a Dubins shot (a straight hop from a nearby node could
+        # turn sharper than the robot can); near the goal every expansion tries one.
+        near_goal = math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= tol + 2.0 * cfg.step_m
+        interval = 1 if near_goal else 1 + int(h_here / cfg.analytic_every_m)
         if expansions % interval == 0:
             shot = _dubins_shot(free, pose, goal, radius_m, goal_headings, free.spacing_m)
             if shot is not None:
@@ -256,12 +258,8 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     for n in chain[1:]:
         arc = _to_world(poses[parents[n]], prims.samples[prim_of[n]])[:, :2]
         pieces.append(arc[np.unique(np.r_[np.arange(stride - 1, len(arc), stride), len(arc) - 1])])
-    if shot is not None:
-        pieces.append(shot.sample(0.25)[1:, :2])
-    else:
-        pieces.append(goal[None])
+    pieces.append(shot.sample(0.25)[1:, :2])
     xy = np.vstack(pieces)
     xy[-1] = goal
-    stats.update(path_length_m=path_length_m(xy), analytic_expansion=shot is not None,
-                 dubins_word=shot.word if shot is not None else "")
+    stats.update(path_length_m=path_length_m(xy), dubins_word=shot.word)
     return PlanResult(True, xy, time.perf_counter() - t0, tree_edges=tree, stats=stats)
