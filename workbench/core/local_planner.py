@@ -32,9 +32,10 @@ One call, all candidates at once (no Python loop over rollouts):
    clearance difference up to the full [0, 1] range (the robot then refused to start).
    H = 1 - |heading error at the rollout end w.r.t. the bearing to the target| / pi;
    V = v / v_max; D = min(clearance, ``clearance_cap_m``) (far obstacles do not matter);
-   T = mean of the normalised closeness 1 / (1 + mean distance of the rollout to the
-   reference polyline, m) and the normalised alignment 1 - |heading error at the end
-   w.r.t. the reference direction there| / pi; d = 0 when there is no reference.
+   T = mean of the normalised closeness 1 / (1 + e / 0.25 m), e the distance from the
+   rollout's end to the reference polyline, and the normalised alignment
+   1 - |heading error at the end w.r.t. the reference direction there| / pi;
+   d = 0 when there is no reference.
 6. Fallback when nothing is valid: ``best = -1`` and the command brakes as hard as the
    window allows (v = lowest v of the window) and turns with the w of the window whose
    braking rollout keeps the largest clearance (stop / rotate away).
@@ -57,6 +58,8 @@ from workbench.core.types import Command
 
 # Reference segments kept for the T term (the reference window is decimated to this).
 _MAX_REF_SEGMENTS = 24
+# Distance at which the closeness of T has halved (a tracking-error scale).
+_REFERENCE_SCALE_M = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,12 +225,14 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
     terms = {"H": H, "V": V, "D": D}
     if window is not None and lp.d > 0:
         pts, psi, _ = window
-        dist, seg_k = _distance_to_polyline(rollouts[:, 1:, :2], pts)  # (K, steps)
-        mean_dist = dist.mean(axis=1)
-        ref_dir = psi[seg_k[:, -1]]
+        dist, seg_k = _distance_to_polyline(end[:, :2], pts)  # (K,)
+        ref_dir = psi[seg_k]
         align_err = np.abs(_wrap(end[:, 2] - ref_dir))
-        # Closeness 1 / (1 + distance in m) and alignment 1 - |error| / pi, both in (0, 1].
-        T = 0.5 * _normalise(1.0 / (1.0 + mean_dist), valid) + 0.5 * _normalise(1.0 - align_err / np.pi, valid)
+        # Closeness 1 / (1 + d_end / scale) and alignment 1 - |error| / pi, both in (0, 1].
+        # The end distance (not the mean) pulls a robot that is off the reference back:
+        # over 2 s the mean barely moves inside a 0.05 s window, the end point does.
+        closeness = 1.0 / (1.0 + dist / _REFERENCE_SCALE_M)
+        T = 0.5 * _normalise(closeness, valid) + 0.5 * _normalise(1.0 - align_err / np.pi, valid)
         score = score + lp.d * T
         terms["T"] = T
     scores = np.where(valid, score, -np.inf)
