@@ -25,9 +25,10 @@ from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
 from workbench.ui.replay import attach_replay
 from workbench.ui.session import Session
 
-PUMP_HZ = 30.0
+PUMP_HZ = 60.0
 PLOTS_HZ = 5.0
 READOUT_HZ = 2.0
+RASTER_HZ = 10.0
 
 
 def episode_grid(episode):
@@ -132,9 +133,48 @@ class FramePump:
                 if self.draw_errors <= 5:
                     notify_error(self.app.server, None, exc)
             self._cpu_s += time.thread_time() - c0
-            delay = period - (time.monotonic() - t0)
-            if delay > 0:
-                self._stop.wait(delay)
+            # Draw each new frame as soon as it is published, but no more often than
+            # PUMP_HZ; wake anyway for the plots, readouts and notices.
+            rest = period - (time.monotonic() - t0)
+            if rest > 0:
+                self._stop.wait(rest)
+            self.app.session.wait_frame(0.1)
+
+
+class RasterPump:
+    """Sends the large images (grid, heatmap) from their own thread, so encoding a PNG
+    never makes the frame pump miss a pose update. Polls at ``RASTER_HZ``; an unchanged
+    map costs a version comparison."""
+
+    def __init__(self, app: "WorkbenchApp"):
+        self.app = app
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.cpu_s = 0.0
+        self.errors = 0
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="workbench-rasters", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            c0 = time.thread_time()
+            try:
+                _, frame = self.app.session.latest()
+                if frame is not None:
+                    self.app.draw_rasters(frame, time.monotonic())
+            except Exception as exc:
+                self.errors += 1
+                if self.errors <= 5:
+                    notify_error(self.app.server, None, exc)
+            self.cpu_s += time.thread_time() - c0
+            self._stop.wait(1.0 / RASTER_HZ)
 
 
 class WorkbenchApp:
@@ -146,6 +186,7 @@ class WorkbenchApp:
         self.tuner = tuner if tuner is not None else PsoTuner()
         self.server = None
         self.pump = FramePump(self)
+        self.rasters = RasterPump(self)
         self._camera_bounds = None
 
     @property
@@ -176,10 +217,12 @@ class WorkbenchApp:
         self.server.on_client_connect(self._on_connect)
         self.session.start()
         self.pump.start()
+        self.rasters.start()
         return self
 
     def stop(self) -> None:
         self.pump.stop()
+        self.rasters.stop()
         self.session.close()
         if self.server is not None:
             self.server.stop()
@@ -191,11 +234,19 @@ class WorkbenchApp:
         return episode_grid(self.session.episode)
 
     def draw(self, frame, now_s: float) -> None:
+        """The per-frame vector layers (the frame pump); rasters go in draw_rasters."""
         if self.replay.active:
             return  # the replay owns the scene while it is open
-        episode = self.session.episode
         with self.server.atomic():
-            self.layers.draw(frame, lambda: episode_grid(episode), episode_fields(episode), self.session.config.risk, now_s)
+            self.layers.draw_vectors(frame)
+
+    def draw_rasters(self, frame, now_s: float) -> None:
+        """Grid image, 3D mesh and risk heatmap (the raster pump; only when changed)."""
+        if self.replay.active:
+            return
+        episode = self.session.episode
+        self.layers.draw_rasters(frame, lambda: episode_grid(episode), episode_fields(episode),
+                                 self.session.config.risk, now_s)
         if self.layers.map_bounds is not None and self.layers.map_bounds != self._camera_bounds:
             self._place_camera()
 

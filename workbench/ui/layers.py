@@ -22,7 +22,7 @@ FIELD_CHOICES = ("Phi", "O", "D", "S")
 
 Z_GRID, Z_FIELD, Z_TREE, Z_PATH, Z_TRAJ, Z_ROLLOUT, Z_ROBOT = 0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06
 # Largest side of a heatmap image sent to the browser (fields are downsampled to it).
-HEATMAP_MAX_PX = 200
+HEATMAP_MAX_PX = 128
 
 # --- colours ------------------------------------------------------------------------
 
@@ -315,7 +315,7 @@ class SceneLayers:
     # Each layer is a scene subtree "/<layer>/..."; switching one toggles its root.
     def set_visible(self, layer: str, on: bool) -> None:
         self.visible[layer] = bool(on)
-        for name, handle in self._handles.items():
+        for name, handle in list(self._handles.items()):
             if name.split("/")[1] == layer:
                 handle.visible = bool(on) and self._shown_in_mode(name)
         if layer in ("risk",) and on:
@@ -330,7 +330,7 @@ class SceneLayers:
     def set_3d(self, on: bool) -> None:
         self.view_3d = bool(on)
         self._grid_key = None  # rebuild meshes or image
-        for name, handle in self._handles.items():
+        for name, handle in list(self._handles.items()):
             handle.visible = self.visible[name.split("/")[1]] and self._shown_in_mode(name)
 
     def _shown_in_mode(self, name: str) -> bool:
@@ -367,8 +367,16 @@ class SceneLayers:
 
     # --- per-frame update ----------------------------------------------------------------
     def draw(self, frame, grid, fields, risk_cfg, now_s: float) -> None:
-        """Draw one frame. ``grid`` is the episode's map (or a function returning it, called
-        only when the frame says the map changed); ``fields`` its current StaticFields."""
+        """Draw one frame: the rasters (when changed), then the vector layers."""
+        self.draw_rasters(frame, grid, fields, risk_cfg, now_s)
+        self.draw_vectors(frame)
+
+    def draw_rasters(self, frame, grid, fields, risk_cfg, now_s: float) -> None:
+        """The grid image (and 3D mesh) and the risk heatmap, only when they changed.
+
+        ``grid`` is the episode's map, or a function returning it (called only when the
+        frame's versions say the map changed); ``fields`` its current StaticFields.
+        """
         grid_key = (frame.grid_version, frame.field_version, id(fields), self.view_3d)
         if self._grid_key != grid_key:
             grid = grid() if callable(grid) else grid
@@ -377,6 +385,9 @@ class SceneLayers:
                 self._grid_key = grid_key
         if fields is not None and self.visible["risk"]:
             self._draw_field(frame, fields, risk_cfg, now_s)
+
+    def draw_vectors(self, frame) -> None:
+        """Tree, paths, rollouts, robot, movers and markers (cheap: every frame)."""
         plan_key = (frame.plan_count, id(frame.raw_path_xy), id(frame.reference), id(frame.tree_edges))
         if plan_key != self._plan_key:
             self._draw_plan(frame)

@@ -91,6 +91,7 @@ class Session:
         self._frame: Frame | None = None
         self._notices: deque[Notice] = deque(maxlen=50)
         self._commands_pending = False
+        self._new_frame = threading.Event()
         self.tick_count = 0
         self.tick_errors = 0
         self.sim_cpu_s = 0.0  # CPU time of the sim thread (to tell UI work from sim work)
@@ -201,6 +202,12 @@ class Session:
         with self._lock:
             return self._seq, self._frame
 
+    def wait_frame(self, timeout_s: float) -> bool:
+        """Wait until a frame newer than the last call's is published (True) or timeout."""
+        got = self._new_frame.wait(timeout_s)
+        self._new_frame.clear()
+        return got
+
     def notify(self, title: str, body: str, error: bool = True) -> None:
         self._notices.append(Notice(title, body, error))
 
@@ -228,6 +235,7 @@ class Session:
         with self._lock:
             self._frame = frame
             self._seq += 1
+        self._new_frame.set()
 
     def _apply_while_paused(self) -> None:
         """Apply queued commands without advancing sim time, if the episode can."""
