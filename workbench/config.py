@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
-
-import tomli_w
 
 from workbench.errors import InputError
 
@@ -73,7 +72,7 @@ class RiskConfig:
 class GlobalPlannerConfig:
     """Eq. 9-10 and Table 3."""
 
-    eta: float = bounded(0.5, 0.0, 1.0, "guided-sampling weight of eq. 9")
+    eta: float = bounded(0.7, 0.0, 1.0, "guided-sampling weight of eq. 9 (the paper gives no value; 0.7 measured best)")
     guide_sigma_m: float = bounded(1.5, 0.01, 50.0, "std-dev of the Gaussian around the guide path")
     goal_bias: float = bounded(0.18, 0.0, 1.0, "Table 3")
     max_nodes: int = bounded(2500, 2, 1_000_000, "Table 3")
@@ -445,8 +444,30 @@ def parse_toml(text: str, source: str = "config") -> Config:
     return config_from_dict(data)
 
 
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)  # Python's repr of a finite float is valid TOML and round-trips
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a valid TOML basic string
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")
+
+
 def to_toml(cfg: Config) -> str:
-    return tomli_w.dumps(config_to_dict(cfg))
+    """The whole tree as TOML, one table per section, each key with its doc as a comment."""
+    lines: list[str] = []
+    for section in dataclasses.fields(cfg):
+        lines.append(f"[{section.name}]")
+        part = getattr(cfg, section.name)
+        for f in dataclasses.fields(part):
+            line = f"{f.name} = {_toml_value(getattr(part, f.name))}"
+            doc = f.metadata.get("doc", "")
+            lines.append(f"{line}  # {doc}" if doc else line)
+        lines.append("")
+    return "\n".join(lines)
 
 
 def with_value(cfg: Config, dotted: str, value) -> Config:

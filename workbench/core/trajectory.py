@@ -12,7 +12,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from workbench.core.plan_metrics import densify
+from workbench.core.plan_metrics import densify, polyline_free
 from workbench.errors import InputError
 
 
@@ -186,27 +186,9 @@ def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
 
 
-def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
-    """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
-
-        traj = smooth_path(result.path_xy, problem.fields, config)
-
-    The curve starts exactly at the first waypoint and ends exactly at the last. Corner
-    offsets aim at curvature w_max/v_max (full speed through the turn), capped by
-    ``smoothing.max_corner_radius_m`` and by 45% of the adjacent segments; a corner whose
-    curve touches an inflated cell is tightened by ``repair_shrink`` per round, at most
-    ``max_repair_rounds`` rounds (the last round falls back to nearly the polyline).
-    The velocity profile starts at ``v_start_mps`` and stops at the goal. With a
-    ``footprint`` checker (:class:`workbench.core.footprint.FootprintChecker`), corners
-    where the oriented robot rectangle touches an obstacle are tightened the same way.
-    """
+def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ...]:
+    """The repaired B-spline of one cleaned polyline, sampled: (s, xy, psi, kappa)."""
     sm, robot = config.smoothing, config.robot
-    p = _clean_polyline(path_xy)
-    if len(p) == 1:
-        # Start equals goal: a two-sample standstill reference.
-        x = np.full(2, p[0, 0])
-        y = np.full(2, p[0, 1])
-        return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
     blocked = fields.inflated
     grid = fields.grid
     if len(p) > 2:
@@ -245,6 +227,70 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
             touched[:] = True
         factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
         r = np.where(touched, r * factor, r)
+    return s, xy, psi, kappa
+
+
+def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: float) -> np.ndarray | None:
+    """The polyline with the points nearest to ``touch_xy`` moved up the clearance gradient.
+
+    The polyline is densified (0.2 m) so a touch in the middle of a segment moves a point
+    there, not a far vertex. None when no move keeps the polyline off inflated cells.
+    """
+    dense = densify(p, 0.2)
+    _, idx = cKDTree(dense).query(touch_xy)
+    idx = np.unique(idx)
+    idx = idx[(idx > 0) & (idx < len(dense) - 1)]
+    if len(idx) == 0:
+        return None
+    h = fields.grid.resolution_m
+    pts = dense[idx]
+    look = lambda q: fields.grid.lookup(fields.clearance_m, q, outside=0.0)
+    grad = np.column_stack([look(pts + [h, 0]) - look(pts - [h, 0]), look(pts + [0, h]) - look(pts - [0, h])])
+    norm = np.hypot(grad[:, 0], grad[:, 1])
+    ok = norm > 1e-9
+    if not ok.any():
+        return None
+    moved = dense.copy()
+    moved[idx[ok]] += step_m * grad[ok] / norm[ok, None]
+    if not polyline_free(fields.inflated, fields.grid, moved):
+        return None
+    return moved
+
+
+def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
+    """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
+
+        traj = smooth_path(result.path_xy, problem.fields, config)
+
+    The curve starts exactly at the first waypoint and ends exactly at the last. Corner
+    offsets aim at curvature w_max/v_max (full speed through the turn), capped by
+    ``smoothing.max_corner_radius_m`` and by 45% of the adjacent segments; a corner whose
+    curve touches an inflated cell is tightened by ``repair_shrink`` per round, at most
+    ``max_repair_rounds`` rounds (the last round falls back to nearly the polyline).
+    The velocity profile starts at ``v_start_mps`` and stops at the goal. With a
+    ``footprint`` checker (:class:`workbench.core.footprint.FootprintChecker`), corners
+    where the oriented robot rectangle touches an obstacle are tightened the same way,
+    and where the waypoints themselves bring it into contact, the polyline is pushed
+    away from the obstacle (up the clearance gradient, 5 cm per round) and refitted.
+    """
+    sm, robot = config.smoothing, config.robot
+    p = _clean_polyline(path_xy)
+    if len(p) == 1:
+        # Start equals goal: a two-sample standstill reference.
+        x = np.full(2, p[0, 0])
+        y = np.full(2, p[0, 1])
+        return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
+    s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
+    if footprint is not None:
+        for _ in range(min(sm.max_repair_rounds, 4)):
+            hits = footprint.collides(xy, psi)
+            if not hits.any():
+                break
+            pushed = _push_from_obstacles(p, xy[hits], fields, 0.05)
+            if pushed is None:
+                break
+            p = _clean_polyline(pushed)
+            s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
     v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps)
     t = _times(s, v)
     return Trajectory(t, xy[:, 0].copy(), xy[:, 1].copy(), psi, v, kappa)
