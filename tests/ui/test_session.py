@@ -439,3 +439,15 @@ def test_a_failed_build_is_reported_and_another_scenario_loads():
         assert s.wait_for(lambda f: f.status == "running") is not None
     finally:
         s.close()
+
+
+def test_scenario_choices_list_builtins_then_map_files(tmp_path):
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "scenarios" / "known-static.toml").write_text("")
+    (tmp_path / "scenarios" / "corridor.toml").write_text("")
+    (tmp_path / "office.yaml").write_text("")
+    (tmp_path / "office.pgm").write_text("")
+    choices = panels.scenario_choices(tmp_path)
+    assert choices[:4] == ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
+    assert str(tmp_path / "office.yaml") in choices and str(tmp_path / "scenarios" / "corridor.toml") in choices
+    assert not any(c.endswith(("known-static.toml", ".pgm")) for c in choices)

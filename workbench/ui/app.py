@@ -50,6 +50,16 @@ def episode_fields(episode):
     return None
 
 
+def _default_maps_dir() -> Path:
+    """./maps if the server runs in a project folder, else the checkout's own maps/."""
+    here = Path("maps")
+    if here.is_dir():
+        return here
+    from workbench.sim.scenario import SCENARIO_DIR
+
+    return SCENARIO_DIR.parent
+
+
 def top_down_camera(bounds_m, fov_rad: float = np.deg2rad(75.0)):
     """(position, look_at) of a camera straight above the map centre that sees all of it."""
     xmin, ymin, xmax, ymax = bounds_m
@@ -182,7 +192,7 @@ class WorkbenchApp:
         self.session = session
         self.host = host
         self.requested_port = port
-        self.maps_dir = maps_dir if maps_dir is not None else Path("maps")
+        self.maps_dir = maps_dir if maps_dir is not None else _default_maps_dir()
         self.tuner = tuner if tuner is not None else PsoTuner()
         self.server = None
         self.pump = FramePump(self)

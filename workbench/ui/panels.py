@@ -128,8 +128,11 @@ def scenario_choices(maps_dir: Path | None) -> tuple[str, ...]:
     out = list(BUILTIN_SCENARIOS)
     if maps_dir is not None and maps_dir.is_dir():
         for f in sorted(maps_dir.rglob("*")):
-            if f.suffix in (".yaml", ".yml", ".toml", ".json") and f.is_file():
-                out.append(str(f))
+            if not f.is_file() or f.suffix not in (".yaml", ".yml", ".map", ".toml"):
+                continue
+            if f.suffix == ".toml" and f.stem in BUILTIN_SCENARIOS:
+                continue  # the built-in scenario files are listed by name already
+            out.append(str(f))
     return tuple(dict.fromkeys(out))
 
 
