@@ -34,7 +34,9 @@ def test_paths_are_collision_free_and_respect_the_turning_radius(seed):
     r = plan_hybrid_astar(problem, cfg, None)
     _check(problem, r)
     radius = cfg.robot.v_max_mps / cfg.robot.w_max_radps
-    assert _max_turn_rate(r.path_xy) <= 1.0 / radius * 1.02
+    # Waypoints are chords of arcs of radius >= r: a chord turns by its arc angle over a
+    # slightly shorter length (0.6 m arcs at r = 0.8 m: 2.4 % more).
+    assert _max_turn_rate(r.path_xy) <= 1.0 / radius * 1.05
 
 
 def test_given_start_heading_is_the_first_direction():
@@ -42,7 +44,12 @@ def test_given_start_heading_is_the_first_direction():
     r = plan_hybrid_astar(problem, make_config(), None)
     _check(problem, r)
     d = r.path_xy[1] - r.path_xy[0]
-    assert abs(((math.atan2(d[1], d[0]) - math.pi) + math.pi) % (2 * math.pi) - math.pi) < 0.3
+    # The first chord (about one primitive, 0.6 m, long) turns by about half its arc angle
+    # (0.375 rad at full curvature) away from the start heading; the goal lies behind.
+    chord = float(np.hypot(*d))
+    radius = 0.8
+    assert chord <= 0.7
+    assert abs(((math.atan2(d[1], d[0]) - math.pi) + math.pi) % (2 * math.pi) - math.pi) <= 0.5 * 0.7 / radius
 
 
 def test_deterministic():

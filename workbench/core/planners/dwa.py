@@ -30,15 +30,9 @@ import numpy as np
 from workbench.core.fields import Mover
 from workbench.core.local_planner import plan_local, unicycle_rollouts
 from workbench.core.planners.base import PlanProblem, PlanResult
-from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m
+from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
 
-
-def _thin(xy: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Keep points at least ``spacing_m`` apart along the track (first and last kept)."""
-    step = np.hypot(*np.diff(xy, axis=0).T)
-    arc = np.concatenate([[0.0], np.cumsum(step)])
-    keep = np.unique(np.searchsorted(arc, np.arange(0.0, arc[-1], spacing_m)))
-    return np.vstack([xy[keep], xy[-1:]]) if keep[-1] != len(xy) - 1 else xy[keep]
+_WAYPOINT_SPACING_M = 0.5
 
 
 def dwa_config(config):
@@ -117,9 +111,11 @@ def plan_dwa(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResu
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason=outcome, stats=stats)
     if not free.segments(xy[-1:], goal[None])[0]:
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason="last step to the goal is blocked", stats=stats)
-    xy = np.vstack([_thin(xy, 0.1), goal])
-    if not free.polyline(xy):
+    dense = np.vstack([xy, goal])
+    if not free.polyline(dense):
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason="executed track crosses an inflated obstacle",
                           stats=stats)
+    # One waypoint per half metre driven: the shared smoother wants corners, not a trace.
+    xy = sparse_waypoints(free, dense, _WAYPOINT_SPACING_M)
     stats["path_length_m"] = path_length_m(xy)
     return PlanResult(True, xy, time.perf_counter() - t0, stats=stats)

@@ -67,3 +67,26 @@ def endpoint_problem(free: FreeSpace, start_xy, goal_xy) -> str:
     if not ok[1]:
         return "goal is off the map or inside an inflated obstacle"
     return ""
+
+
+def sparse_waypoints(free: FreeSpace, dense_xy, spacing_m: float) -> np.ndarray:
+    """Every ``spacing_m`` of arc length along a free dense polyline, kept collision-free.
+
+    The shared B-spline smoother expects waypoints with real corners between them, not a
+    dense trace (hundreds of tiny corners make its corner pieces very short and sharp).
+    Where a chord between kept points would cut into the inflated obstacles, the dense
+    points in between are kept instead, so the result is free whenever the input is.
+    """
+    p = np.asarray(dense_xy, dtype=float).reshape(-1, 2)
+    if len(p) <= 2:
+        return p
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    marks = np.arange(0.0, arc[-1], spacing_m)
+    keep = np.unique(np.append(np.searchsorted(arc, marks), len(p) - 1))
+    ok = free.segments(p[keep[:-1]], p[keep[1:]])
+    pieces = [keep[:1]]
+    for j in range(len(ok)):
+        if not ok[j]:
+            pieces.append(np.arange(keep[j] + 1, keep[j + 1]))
+        pieces.append(keep[j + 1 : j + 2])
+    return p[np.concatenate(pieces)]

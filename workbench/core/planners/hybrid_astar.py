@@ -37,7 +37,7 @@ import numpy as np
 from workbench.core.dubins import advance, word_segments, WORDS, DubinsPath
 from workbench.core.planners.astar import distances_from
 from workbench.core.planners.base import PlanProblem, PlanResult
-from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m
+from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
 
 TWO_PI = 2.0 * math.pi
 
@@ -246,7 +246,8 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     if end_node < 0:
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason, tree_edges=tree, stats=stats)
 
-    # Walk back, emitting the samples of each primitive (arcs stay arcs for the smoother).
+    # Walk back, tracing every primitive and the Dubins shot densely, then keep one
+    # waypoint per primitive length (chords that would cut an obstacle stay dense).
     chain = []
     n = end_node
     while n != -1:
@@ -254,12 +255,11 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
         n = parents[n]
     chain.reverse()
     pieces = [poses[chain[0]][None, :2]]
-    stride = max(len(prims.samples[0]) // 4, 1)
     for n in chain[1:]:
-        arc = _to_world(poses[parents[n]], prims.samples[prim_of[n]])[:, :2]
-        pieces.append(arc[np.unique(np.r_[np.arange(stride - 1, len(arc), stride), len(arc) - 1])])
-    pieces.append(shot.sample(0.25)[1:, :2])
-    xy = np.vstack(pieces)
-    xy[-1] = goal
+        pieces.append(_to_world(poses[parents[n]], prims.samples[prim_of[n]])[:, :2])
+    pieces.append(shot.sample(free.spacing_m)[1:, :2])
+    dense = np.vstack(pieces)
+    dense[-1] = goal
+    xy = sparse_waypoints(free, dense, cfg.step_m)
     stats.update(path_length_m=path_length_m(xy), dubins_word=shot.word)
     return PlanResult(True, xy, time.perf_counter() - t0, tree_edges=tree, stats=stats)
