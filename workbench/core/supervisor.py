@@ -555,7 +555,7 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
         if len(pos):
             mp = pos + vel * (k * dt)
             dist = np.hypot(*(mp - p).T)
-            if np.any(dist - rad - r_robot < sv.stop_margin_m):
+            if np.any(dist - rad - r_robot < sv.mover_stop_margin_m):
                 return math.inf
             sigma = rad + rk.mover_sigma_m + rk.mover_sigma_growth_mps * k * dt
             phi += rk.lambda2 * float(np.max(np.exp(-dist**2 / (2 * sigma**2))))
@@ -587,7 +587,7 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
 
     Predicts the footprint along the command's arc over the distance the robot still
     covers when it brakes now (actuator lag + full deceleration); too close is
-    ``stop_margin_m`` to a wall (clearance field) or to a mover's predicted disc, and
+    ``stop_margin_m`` to a wall (clearance field) or ``mover_stop_margin_m`` to a mover's predicted disc, and
     only motion that gets closer than the robot is now counts (so it can leave a tight
     spot). Rotation on the spot stays allowed where it is safe, so a stopped robot can
     still turn onto a new reference. Returns (command, stopped).
@@ -653,7 +653,7 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         t_s = np.linspace(0.0, max(1.0, reaction + t_stop), 11)[1:]
         go = poses(v, command.w_radps, v * t_s, t_s)
         gap_go = mover_gap(*footprint_clearance(*go)[:2], t_s)
-        if gap_go < sv.stop_margin_m:
+        if gap_go < sv.mover_stop_margin_m:
             s_b = np.interp(t_s, np.concatenate([[0.0], tau]), np.concatenate([[0.0], dist]))
             br = poses(v, command.w_radps, s_b, np.where(s_b > 0, s_b / v, 0.0))
             gap_brake = mover_gap(*footprint_clearance(*br)[:2], t_s)

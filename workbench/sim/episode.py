@@ -136,6 +136,7 @@ class Episode:
         self._trigger = None
         self._planning_time_s = float("nan")
         self._v_cap = math.inf
+        self._held_since = None
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
         t0 = time.perf_counter()
@@ -309,6 +310,11 @@ class Episode:
         if out.trigger is not None:
             self.recovery.on_trigger(t)
         self._take(out)
+        if self._held_since is not None and t - self._held_since >= self.config.supervisor.stall_replan_s:
+            # Held by the collision monitor too long: the standard recovery is a new global plan.
+            self._held_since = t
+            ok = self.supervisor._global_replan(t, sensed, self.fields, movers, "stalled")
+            self._take(self.supervisor._output(changed=ok))
         if self.spec.dwa_follow:
             self._dwa_step(sensed, movers)
         elif self.display and self.spec.local_reconstruction and self.reference is not None:
@@ -420,6 +426,10 @@ class Episode:
         command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
                                              movers, self.config, self.outline)
         self.command = Command(float(command.v_mps), float(command.w_radps))
+        if not self.stopped:
+            self._held_since = None
+        elif self._held_since is None:
+            self._held_since = true.t_s
         err, lat = self._tracking_error(true)
         clear = self._clearance(true)
         L = self.log
