@@ -75,7 +75,9 @@ def sparse_waypoints(free: FreeSpace, dense_xy, spacing_m: float) -> np.ndarray:
     The shared B-spline smoother expects waypoints with real corners between them, not a
     dense trace (hundreds of tiny corners make its corner pieces very short and sharp).
     Where a chord between kept points would cut into the inflated obstacles, the dense
-    points in between are kept instead, so the result is free whenever the input is.
+    point halfway between them is kept as well, until every chord is free (adjacent
+    dense points are free by assumption, so this ends), so the result is free whenever
+    the input is.
     """
     p = np.asarray(dense_xy, dtype=float).reshape(-1, 2)
     if len(p) <= 2:
@@ -83,10 +85,9 @@ def sparse_waypoints(free: FreeSpace, dense_xy, spacing_m: float) -> np.ndarray:
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     marks = np.arange(0.0, arc[-1], spacing_m)
     keep = np.unique(np.append(np.searchsorted(arc, marks), len(p) - 1))
-    ok = free.segments(p[keep[:-1]], p[keep[1:]])
-    pieces = [keep[:1]]
-    for j in range(len(ok)):
-        if not ok[j]:
-            pieces.append(np.arange(keep[j] + 1, keep[j + 1]))
-        pieces.append(keep[j + 1 : j + 2])
-    return p[np.concatenate(pieces)]
+    while True:
+        ok = free.segments(p[keep[:-1]], p[keep[1:]]) | (np.diff(keep) <= 1)
+        if ok.all():
+            return p[keep]
+        bad = np.flatnonzero(~ok)
+        keep = np.union1d(keep, (keep[bad] + keep[bad + 1]) // 2)
