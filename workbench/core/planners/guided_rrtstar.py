@@ -3,11 +3,15 @@
     result = plan(problem, config, rng)      # PlanResult with path, tree edges and stats
 
 Sampling (eq. 9): p(x) = eta*N(mu_g, Sigma_g) + (1 - eta)*U(free), plus the goal with
-probability ``goal_bias``. mu_g is a point drawn uniformly along the guide path and
-Sigma_g = guide_sigma_m^2 * I. The guide is the current best path once there is one;
-before that it is a cheap *coarse guide*: a shortest path on a coarse 8-connected grid
+probability ``goal_bias``. mu_g is a point of the guide path and Sigma_g =
+guide_sigma_m^2 * I. The guide is the current best path once there is one; before
+that it is a cheap *coarse guide*: a shortest path on a coarse 8-connected grid
 (``guide_cell_m`` cells) whose edge weights are the eq. 10 cost density, so the first
-corridor already avoids risky, narrow and cluttered regions.
+corridor already avoids risky, narrow and cluttered regions. While following the coarse
+guide, mu_g is drawn just ahead of the furthest guide point the tree has reached, so
+the tree grows along the corridor. When the coarse grid finds no path (only passages
+narrower than its cells), the guide is searched on the full-resolution grid; when that
+finds none either, the goal is unreachable and the planner says so at once.
 
 Cost (eq. 10), accumulated along tree edges a->b of length L:
 
@@ -511,11 +515,13 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
     stats["guide"] = "coarse"
     if guide is None:
-        # Only passages narrower than a coarse cell connect start and goal.
-        guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+        # Only passages narrower than a coarse cell connect start and goal: search the
+        # full-resolution grid (slower, exact). Its cells connect exactly as the
+        # 4-connected free space does, so no path there means no path at all.
+        guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
         if guide is None:
             return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-        stats["guide"] = "pooled"
+        stats["guide"] = "fine"
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)
