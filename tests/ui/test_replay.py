@@ -73,3 +73,39 @@ def test_a_bad_file_is_refused(tmp_path):
         load_replay(bad)
     with pytest.raises(InputError):
         load_replay(tmp_path / "missing.mcap")
+
+
+def test_replay_controls_take_over_the_scene_and_give_it_back(recording):
+    pytest.importorskip("viser")
+    from fake_episode import FakeEpisode
+
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session
+
+    app = WorkbenchApp(Session(FakeEpisode, source="fake"), host="127.0.0.1", port=0).start()
+    try:
+        assert app.session.wait_ready(10.0)
+        app.replay.load(recording[0])
+        assert app.replay.active and app.replay.time.max == pytest.approx(app.replay.data.duration_s)
+        app.replay.show(3.0)
+        x, y, _ = app.replay.data.frame_at(3.0).pose_xyp
+        pts = app.layers._handles["/robot/outline"].points
+        assert np.allclose(pts[:4, 0, :2].mean(axis=0), (x, y), atol=1e-3)  # the recorded robot
+        app.replay.stop()
+        assert not app.replay.active
+        live = app.session.latest()[1]
+        assert _wait_for(lambda: np.allclose(
+            app.layers._handles["/robot/outline"].points[:4, 0, :2].mean(axis=0), live.pose_xyp[:2], atol=1e-3))
+    finally:
+        app.stop()
+
+
+def _wait_for(pred, timeout=5.0):
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return False

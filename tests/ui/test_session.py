@@ -451,3 +451,39 @@ def test_scenario_choices_list_builtins_then_map_files(tmp_path):
     assert choices[:4] == ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
     assert str(tmp_path / "office.yaml") in choices and str(tmp_path / "scenarios" / "corridor.toml") in choices
     assert not any(c.endswith(("known-static.toml", ".pgm")) for c in choices)
+
+
+def test_map_export_is_a_ros_zip_of_the_edited_grid(tmp_path):
+    import io
+    import zipfile
+
+    from workbench.core.mapio import load_map
+    from workbench.ui.app import WorkbenchApp
+
+    class Event:
+        def __init__(self):
+            self.client = self
+            self.files = []
+
+        def send_file_download(self, name, data, save_immediately=False):
+            self.files.append((name, data))
+
+    app = WorkbenchApp(Session(FakeEpisode, source="fake"), host="127.0.0.1", port=0).start()
+    try:
+        assert app.session.wait_ready(10.0)
+        app.session.submit(PaintCells((15,), (15,)))
+        assert _wait(lambda: app.current_grid().occupied[15, 15])
+        event = Event()
+        app.panels._on_export_map(event)
+        name, data = event.files[0]
+        assert name.endswith(".zip")
+        zipfile.ZipFile(io.BytesIO(data)).extractall(tmp_path)
+        grid = load_map(next(tmp_path.glob("*.yaml")))
+        assert (grid.occupied == app.current_grid().occupied).all()
+        assert grid.resolution_m == app.current_grid().resolution_m
+        app.panels._on_export_config(event)
+        from workbench.config import config_to_dict, parse_toml
+
+        assert config_to_dict(parse_toml(event.files[1][1].decode())) == config_to_dict(app.session.config)
+    finally:
+        app.stop()

@@ -111,7 +111,7 @@ class FramePump:
     def _run(self) -> None:
         period = 1.0 / PUMP_HZ
         next_plots = next_readout = 0.0
-        was_replaying = False
+        replay_generation = 0
         while not self._stop.is_set():
             t0 = time.monotonic()
             c0 = time.thread_time()
@@ -119,9 +119,10 @@ class FramePump:
                 now = time.monotonic()
                 seq, frame = self.app.session.latest()
                 replaying = self.app.replay.active
-                if was_replaying and not replaying:
-                    self._last_seq = -1  # a replay was closed: redraw the live run at once
-                was_replaying = replaying
+                if self.app.replay.generation != replay_generation:
+                    replay_generation = self.app.replay.generation
+                    self._last_seq = -1  # a replay opened or closed: redraw the live run when it shows
+                    self.app.layers.invalidate()
                 if seq != self._last_seq and frame is not None and not replaying:
                     self._last_seq = seq
                     self.app.draw(frame, now)
@@ -148,7 +149,7 @@ class FramePump:
             rest = period - (time.monotonic() - t0)
             if rest > 0:
                 self._stop.wait(rest)
-            self.app.session.wait_frame(0.1)
+            self.app.session.wait_frame(0.05)  # reads the latest frame at >= 20 Hz
 
 
 class RasterPump:

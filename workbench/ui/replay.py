@@ -142,6 +142,7 @@ class ReplayControls:
         self.layers = layers
         self.panels = panels
         self.data: ReplayData | None = None
+        self.generation = 0  # +1 on every open and close, so the live pump knows to redraw
         gui = server.gui
         with gui.add_folder("Replay", expand_by_default=False):
             self.path = gui.add_text("Recording (.mcap)", initial_value="run.mcap")
@@ -169,6 +170,7 @@ class ReplayControls:
     def load(self, path: Path, label: str | None = None) -> None:
         data = load_replay(path)  # raises InputError on a bad file: nothing changes
         self.data = data
+        self.generation += 1
         self.time.max = max(data.duration_s, 0.05)
         self.time.disabled = False
         self.close.disabled = False
@@ -197,6 +199,7 @@ class ReplayControls:
 
     def stop(self) -> None:
         self.data = None
+        self.generation += 1
         self.time.disabled = True
         self.close.disabled = True
         self.info.content = "No recording open."
