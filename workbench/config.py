@@ -145,6 +145,7 @@ class TrackerConfig:
     observer_limit: float = bounded(0.5, 0.0, 10.0, "cap on |d_hat| per channel as a fraction of what the robot's limits change in one period")
     jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
     jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
+    jump_blend_s_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 60.0, "PSO range of jump_blend_s (adaptive law only)")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
 
 
@@ -159,6 +160,7 @@ class FuzzyConfig:
     lambda_v: float = bounded(0.02, 0.0, 10.0)
     gain_leak: float = bounded(0.02, 0.0, 1.0, "fraction of K - K_nominal removed per period (keeps K_tilde of eq. 7 bounded)")
     rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
+    per_channel: bool = bounded(False, doc="false: one Delta lambda from the lateral error, scaled per gain by Lambda (eq. 6); true: one inference per error channel")
 
 
 @dataclass(frozen=True)
@@ -232,7 +234,7 @@ class SupervisorConfig:
     prediction_dt_s: float = bounded(0.1, 0.01, 1.0, "eq. 12 prediction step length")
     sensor_range_m: float = bounded(20.0, 0.5, 1000.0, "range at which movers and new obstacles are perceived (LiDAR, Table 5)")
     goal_tolerance_m: float = bounded(0.3, 0.01, 10.0, "the goal counts as reached within this distance")
-    stop_margin_m: float = bounded(0.05, 0.0, 5.0, "collision monitor: stop when braking now would still bring the footprint this close to a wall")
+    stop_margin_m: float = bounded(0.1, 0.0, 5.0, "collision monitor: stop when braking now would still bring the footprint this close to a wall")
     mover_stop_margin_m: float = bounded(0.2, 0.0, 5.0, "collision monitor: the same for movers' predicted discs")
     stall_replan_s: float = bounded(2.0, 0.1, 600.0, "a robot held by the collision monitor this long replans globally")
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")

@@ -47,7 +47,9 @@ PARAMETER_SPACES: dict[str, tuple[tuple[str, str], ...]] = {
         ("pid.ki_v", "pid.ki_v_range"),
     ),
 }
+# the fixed-gain law has no observer, hence no jump absorption to tune
 PARAMETER_SPACES["fixed"] = PARAMETER_SPACES["adaptive"]
+PARAMETER_SPACES["adaptive"] = PARAMETER_SPACES["adaptive"] + (("tracker.jump_blend_s", "tracker.jump_blend_s_range"),)
 TUNABLE_CONTROLLERS = ("adaptive", "fixed", "pid")
 
 

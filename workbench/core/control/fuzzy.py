@@ -16,9 +16,13 @@ therefore feeds each channel (y, psi, v) with
     e_n  = -|e| / e_scale            (in [-1, 0]: NB = large error, ZO = no error)
     ec_n = -(d|e|/dt) / ec_scale     (NB = error magnitude growing fast, PB = shrinking fast)
 
-and uses the output as Delta lambda > 0 = "increase this channel's gain". Read through
-that mapping, Table 2 says: large or growing error -> increase (PB/PM), small and steady
--> hold (ZO), small and shrinking -> relax (NM). See :func:`gain_scheduler_inputs`.
+and uses the output as Delta lambda > 0 = "increase the gain". Read through that
+mapping, Table 2 says: large or growing error -> increase (PB/PM), small and steady ->
+hold (ZO), small and shrinking -> relax (NM). See :func:`gain_scheduler_inputs`.
+
+By default (``fuzzy.per_channel = false``) the tracker draws ONE correction factor from
+the lateral error e_y and lets the diagonal Lambda of eq. 6 scale it per gain; with
+``per_channel = true`` each gain gets its own inference from its own error channel.
 """
 
 from __future__ import annotations

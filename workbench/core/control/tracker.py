@@ -30,8 +30,9 @@ that decays with ``jump_blend_s``; while it decays, its lateral motion is fed fo
 a heading. The steering does not spike, and the robot moves onto the new reference.
 
 Gain scheduling (eq. 6): K_{k+1} = Proj_Omega(K_k + Lambda*Delta lambda_k - leak*(K_k -
-K_nom)), Delta lambda from the Table 2 scheduler per channel (see fuzzy.py for the sign
-convention), Omega the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
+K_nom)), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
+or one per channel with fuzzy.per_channel; see fuzzy.py for the sign convention), Omega
+the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
 is a sigma-modification: without it the gains would ratchet up on sensor noise, and it
 keeps K_tilde = K - K_nom (eq. 7) bounded.
 
@@ -175,6 +176,7 @@ class AdaptiveTracker:
         self.leak = fz.gain_leak
         self.rate_alpha = 1.0 - math.exp(-self.T / fz.rate_filter_s) if fz.rate_filter_s > 0 else 1.0
         self.e_scale, self.ec_scale = fz.e_scale, fz.ec_scale
+        self.per_channel = fz.per_channel
         # du_weight rho: the feedback increment is cut to 1/(1+rho) of what the raw law asks
         self.rho = tr.du_weight
         self.obs_gain = (tr.observer_gain_y, tr.observer_gain, tr.observer_gain)
@@ -264,9 +266,15 @@ class AdaptiveTracker:
             if state.started:
                 a = self.rate_alpha
                 rate = tuple(rate[i] + a * ((abs_fb[i] - state.abs_e_fb[i]) / T - rate[i]) for i in range(3))
-            e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array(abs_fb), np.array(rate), self.e_scale, self.ec_scale)
-            dl_arr = fuzzy.infer(e_n, ec_n)
-            dl = (float(dl_arr[0]), float(dl_arr[1]), float(dl_arr[2]))
+            if self.per_channel:
+                e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array(abs_fb), np.array(rate), self.e_scale, self.ec_scale)
+                dl_arr = fuzzy.infer(e_n, ec_n)
+                dl = (float(dl_arr[0]), float(dl_arr[1]), float(dl_arr[2]))
+            else:
+                # one correction factor from the lateral error, distributed by Lambda (eq. 6)
+                e_n, ec_n = fuzzy.gain_scheduler_inputs(abs_fb[0], rate[0], self.e_scale, self.ec_scale)
+                d = float(fuzzy.infer(np.array([e_n]), np.array([ec_n]))[0])
+                dl = (d, d, d)
             gains = tuple(
                 clip(
                     gains[i] + self.lam[i] * dl[i] - self.leak * (gains[i] - self.k_nom[i]),
