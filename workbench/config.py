@@ -289,6 +289,7 @@ class RrtStarConfig:
 
     continue_after_solution: bool = bounded(True, doc="keep refining until the node cap or budget (anytime RRT*)")
     kdtree_batch: int = bounded(64, 1, 100000, "nodes added between KD-tree rebuilds (newer ones are scanned)")
+    footprint_aware: bool = bounded(True, doc="edges keep the robot rectangle (heading along the edge) off obstacles, as the validation does")
 
 
 @dataclass(frozen=True)
@@ -304,6 +305,7 @@ class HybridAStarConfig:
     analytic_every_m: float = bounded(1.0, 0.1, 1000.0, "try the Dubins shot every 1 + h/this expansions")
     goal_headings: int = bounded(16, 1, 360, "candidate final headings (the goal heading is free)")
     start_headings: int = bounded(16, 1, 360, "start headings seeded when the problem leaves it free")
+    footprint_aware: bool = bounded(True, doc="check the oriented robot rectangle at every primitive sample (Dolgov et al.)")
 
 
 @dataclass(frozen=True)

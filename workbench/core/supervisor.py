@@ -572,17 +572,23 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
 # --- collision monitor (shared by every method) ---------------------------------------------
 
 
-def footprint_points(config: Config, n_side: int = 3) -> np.ndarray:
-    """Points on the footprint's outline in the body frame (corners and edge points)."""
+def footprint_points(config: Config, spacing_m: float = 0.05) -> np.ndarray:
+    """Points on the footprint's outline in the body frame, at most ``spacing_m`` apart.
+
+    Dense enough that an obstacle corner cannot slip between two points unseen.
+    """
     hl, hw = 0.5 * config.robot.length_m, 0.5 * config.robot.width_m
-    t = np.linspace(-1.0, 1.0, n_side + 2)
-    edges = [np.column_stack([hl * t, np.full_like(t, hw)]), np.column_stack([hl * t, np.full_like(t, -hw)]),
-             np.column_stack([np.full_like(t, hl), hw * t]), np.column_stack([np.full_like(t, -hl), hw * t])]
+    nl = max(int(math.ceil(2 * hl / spacing_m)), 1) + 1
+    nw = max(int(math.ceil(2 * hw / spacing_m)), 1) + 1
+    along = np.linspace(-hl, hl, nl)
+    across = np.linspace(-hw, hw, nw)
+    edges = [np.column_stack([along, np.full(nl, hw)]), np.column_stack([along, np.full(nl, -hw)]),
+             np.column_stack([np.full(nw, hl), across]), np.column_stack([np.full(nw, -hl), across])]
     return np.unique(np.vstack(edges).round(6), axis=0)
 
 
 def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, config: Config,
-                 outline: np.ndarray | None = None) -> tuple[Command, bool]:
+                 outline: np.ndarray | None = None, checker=None) -> tuple[Command, bool]:
     """The command, or a stop if driving on with it would bring the footprint too close.
 
     Predicts the footprint along the command's arc over the distance the robot still
@@ -590,7 +596,10 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     ``stop_margin_m`` to a wall (clearance field) or ``mover_stop_margin_m`` to a mover's predicted disc, and
     only motion that gets closer than the robot is now counts (so it can leave a tight
     spot). Rotation on the spot stays allowed where it is safe, so a stopped robot can
-    still turn onto a new reference. Returns (command, stopped).
+    still turn onto a new reference. With ``checker`` (a workbench.core.footprint
+    FootprintChecker of the fields' grid) wall gaps are the exact footprint distances;
+    without it they come from the clearance field (about a cell of error).
+    Returns (command, stopped).
     """
     sv, rb = config.supervisor, config.robot
     outline = footprint_points(config) if outline is None else outline
@@ -606,13 +615,16 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         c, s = np.cos(psi), np.sin(psi)
         px = xs[:, None] + c[:, None] * outline[None, :, 0] - s[:, None] * outline[None, :, 1]
         py = ys[:, None] + s[:, None] * outline[None, :, 0] + c[:, None] * outline[None, :, 1]
+        if checker is not None:
+            gap = checker.min_distance(np.column_stack([xs, ys]), psi)
+            return px, py, np.full(len(xs), gap)
         # Clearance counts from cell centres; subtract half a cell for the obstacle's surface.
         clear = fields.clearance_at(np.stack([px, py], axis=-1)) - 0.5 * fields.grid.resolution_m
         return px, py, clear.min(axis=1)
 
     x_now, y_now, p_now = robot_xyp
     _, _, clear_now = footprint_clearance(np.array([x_now]), np.array([y_now]), np.array([p_now]))
-    limit = min(sv.stop_margin_m, float(clear_now[0]) - 0.01)
+    limit = min(sv.stop_margin_m, float(clear_now[0]) - (0.005 if checker is not None else 0.01))
 
     def poses(v_mps: float, w_radps: float, s_m: np.ndarray, t_s: np.ndarray):
         """Centre and heading after arc length s_m reached at times t_s along the command's arc."""
@@ -642,6 +654,13 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         px, py, clear = footprint_clearance(xs, ys, psi)
         return bool(np.any(clear < limit))
 
+    if v <= 1e-6 and abs(command.w_radps) > 1e-6:
+        # Turning on the spot sweeps the corners (half the diagonal) around the centre.
+        t_s = np.linspace(0.0, 0.3, 4)[1:]
+        _, _, clear = footprint_clearance(np.full(3, x_now), np.full(3, y_now), p_now + command.w_radps * t_s)
+        if np.any(clear < limit):
+            return Command(0.0, 0.0), True
+        return command, False
     if v > 1e-6 and braking_hits(v, command.w_radps):
         if abs(command.w_radps) > 1e-6 and not braking_hits(0.0, command.w_radps):
             return Command(0.0, command.w_radps), True

@@ -30,6 +30,7 @@ import numpy as np
 from workbench.config import Config, config_to_dict, get_value, with_value
 from workbench.core.control.base import closest_index, make_controller
 from workbench.core.fields import Mover, StaticFields, static_fields
+from workbench.core.footprint import checker_for
 from workbench.core.grid import OccupancyGrid
 from workbench.core.supervisor import Supervisor, footprint_points, robot_radius_m, safe_command
 from workbench.core.trajectory import Trajectory
@@ -119,6 +120,7 @@ class Episode:
         self.reference: Trajectory | None = None
         self.guide: Trajectory | None = None  # dwa-fixed: the global path the DWA follows
         self._ref_index = None
+        self._guide_index = None
         self.command = Command(0.0, 0.0)
         self.stopped = False
         self.status = "running"
@@ -354,7 +356,10 @@ class Episode:
         if out.local is not None:
             self._last_local = out.local
         if self.spec.dwa_follow:
-            self.guide = out.reference
+            if out.reference is not None and out.reference is not self.guide:
+                self.guide = out.reference
+                self._guide_index = None
+                self.references.append((round(self.plant.time_s, 4), out.reference.as_array()))
             return
         if out.reference is not None and out.reference is not self.reference:
             self._set_reference(out.reference)
@@ -366,7 +371,7 @@ class Episode:
         self._ref_index = None
         self._ref_array = ref.as_array()
         self._ref_array.setflags(write=False)
-        if not self.spec.dwa_follow or len(self.references) == 0 or self.display:
+        if not self.spec.dwa_follow:  # dwa-fixed records its guide path (see _take)
             self.references.append((round(self.plant.time_s, 4), self._ref_array))
 
     def _dwa_step(self, sensed: RobotState, movers) -> None:
@@ -377,12 +382,12 @@ class Episode:
         if plan_local is None:
             return
         lp = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps, self.fields,
-                        self.config, target_xy=self.scenario.goal_xy, reference_xy=self.guide.xy,
+                        self.config, target_xy=None, reference_xy=self.guide.xy,
                         reference_psi=self.guide.psi_rad, movers=movers)
         self._last_local = lp
         best = int(lp.best)
-        if best < 0:
-            self._dwa_direct = Command(0.0, 0.0)
+        if best < 0:  # nothing safe: the planner's own fallback (brake, turn away)
+            self._dwa_direct = lp.command
             return
         v, w = float(lp.command.v_mps), float(lp.command.w_radps)
         roll = np.asarray(lp.rollouts[best], float)
@@ -404,7 +409,7 @@ class Episode:
             return
         try:
             self._last_local = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps,
-                                          self.fields, self.config, target_xy=self.scenario.goal_xy,
+                                          self.fields, self.config, target_xy=None,
                                           reference_xy=ref.xy, reference_psi=ref.psi_rad, movers=movers)
         except Exception:
             self._last_local = None
@@ -424,7 +429,8 @@ class Episode:
         if command.v_mps > self._v_cap:  # yielding to a mover
             command = Command(self._v_cap, command.w_radps)
         command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
-                                             movers, self.config, self.outline)
+                                             movers, self.config, self.outline,
+                                             checker_for(self.fields.grid, self.config.robot, self.fields.clearance_m))
         self.command = Command(float(command.v_mps), float(command.w_radps))
         if not self.stopped:
             self._held_since = None
@@ -446,12 +452,20 @@ class Episode:
         self.events.extend(self.recovery.pop_events())
 
     def _tracking_error(self, true: RobotState) -> tuple[float, float]:
-        """Distance from the true position to the reference polyline near its closest sample."""
-        ref = self.reference
+        """Distance from the true position to the reference polyline near its closest sample.
+
+        dwa-fixed re-chooses its 2 s rollout every 50 ms, so the error to that rollout
+        says nothing; it is measured against the global path the DWA follows instead.
+        """
+        ref = self.guide if self.spec.dwa_follow else self.reference
         if ref is None:
             return math.nan, math.nan
-        i = closest_index(ref, true.x_m, true.y_m, self._ref_index)
-        self._ref_index = i
+        prev = self._guide_index if self.spec.dwa_follow else self._ref_index
+        i = closest_index(ref, true.x_m, true.y_m, prev)
+        if self.spec.dwa_follow:
+            self._guide_index = i
+        else:
+            self._ref_index = i
         lo, hi = max(i - 3, 0), min(i + 4, len(ref))
         proj = project_on_polyline(np.array([[true.x_m, true.y_m]]), ref.xy[lo:hi])
         return float(proj.distance_m[0]), float(proj.lateral_m[0])

@@ -36,6 +36,9 @@ class MethodSpec:
     local_reconstruction: bool  # Fig. 4 local replans (True) or global replan on every trigger
     mover_block_horizon_s: float  # how much of a mover's prediction replans treat as obstacle
     dwa_follow: bool = False  # track the DWA local planner's chosen rollout instead of the path
+    # Plan on obstacles grown this much (None: the shared inflation). move_base's navfn runs
+    # on an inflated costmap that keeps its path as far out as the local planner needs.
+    guide_inflation_m: float | None = None
     description: str = ""
 
 
@@ -43,7 +46,7 @@ METHODS: dict[str, MethodSpec] = {
     "ipc": MethodSpec("ipc", "ipc", "adaptive", True, 1.0, description="guided RRT* + risk field + supervisor + adaptive tracker"),
     "rrtstar-pid": MethodSpec("rrtstar-pid", "rrtstar", "pid", False, 0.0, description="RRT* + PID, replan on blockage"),
     "hybrid-astar-mpc": MethodSpec("hybrid-astar-mpc", "hybrid-astar", "mpc", False, 0.0, description="Hybrid A* + MPC, replan on blockage"),
-    "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True,
+    "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True, guide_inflation_m=0.55,
                             description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
     "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "fixed", True, 1.0, description="ipc with online gain adjustment off"),
     "ipc-no-risk": MethodSpec("ipc-no-risk", "ipc", "adaptive", True, 1.0, description="ipc without the risk cost term"),
@@ -70,10 +73,17 @@ def method_config(name: str, config: Config) -> Config:
 
 def make_plan_fn(spec: MethodSpec, config: Config):
     """``plan(problem, rng, config) -> PlanResult`` with a smoothed, validated trajectory."""
+    from dataclasses import replace
+
+    from workbench.core.fields import static_fields
     from workbench.core.planning import solve
 
     def plan(problem, rng, cfg=None):
-        return solve(problem, spec.planner, cfg or config, rng)
+        cfg = cfg or config
+        if spec.guide_inflation_m is not None:
+            cfg = with_value(cfg, "map.inflation_radius_m", max(spec.guide_inflation_m, cfg.map.inflation_radius_m))
+            problem = replace(problem, fields=static_fields(problem.fields.grid, cfg))
+        return solve(problem, spec.planner, cfg, rng)
 
     return plan
 
