@@ -358,7 +358,7 @@ class BuiltinMap:
 
 # Seeds of the shipped random maps, fixed once and chosen so that start and goal are
 # connected (the benchmark draws its own seeds and reports solvable and unsolvable maps).
-BUILTIN_RANDOM_SEEDS = {15: 15, 25: 27, 35: 35}
+BUILTIN_RANDOM_SEEDS = {15: 15, 25: 29, 35: 35}
 
 
 def _random_builtin(percent: int) -> BuiltinMap:
