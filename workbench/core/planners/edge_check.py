@@ -48,6 +48,57 @@ class FreeSpace:
         return bool(self.segments(p[:-1], p[1:]).all())
 
 
+class FootprintSpace(FreeSpace):
+    """FreeSpace that also keeps the robot's rectangle, heading along the motion, off the real obstacles.
+
+    The shared validation checks the oriented footprint (length x width, python-fcl), so a
+    baseline that only kept its centre outside the 0.35 m inflation would hug obstacles
+    and fail there; the usual remedy (Dolgov et al. check the vehicle's footprint in
+    Hybrid A*) is to check the body. The rectangle is covered by ``n`` discs along its
+    axis; a disc is clear when the EDT at its centre exceeds its radius plus half a cell
+    diagonal (the EDT is measured between cell centres)::
+
+        space = FootprintSpace(fields, config.robot)
+        ok = space.poses(xy, psi)              # (N,) oriented rectangles clear
+        ok = space.segments(a_xy, b_xy)        # driven along a -> b, heading = direction
+    """
+
+    def __init__(self, fields: StaticFields, robot, discs: int = 3):
+        super().__init__(fields)
+        piece = robot.length_m / discs
+        self.offsets_m = (np.arange(discs) - 0.5 * (discs - 1)) * piece
+        self.disc_radius_m = float(np.hypot(0.5 * piece, 0.5 * robot.width_m))
+        self.need_m = self.disc_radius_m + 0.5 * np.sqrt(2.0) * fields.grid.resolution_m
+        self._clear = RasterSampler(fields.grid, fields.clearance_m, outside=0.0)
+
+    def poses(self, xy, psi) -> np.ndarray:
+        """(...) bool: the oriented footprint at poses (xy (..., 2), psi (...)) is clear."""
+        xy = np.asarray(xy, dtype=float)
+        psi = np.asarray(psi, dtype=float)
+        u = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+        centres = xy[..., None, :] + self.offsets_m[:, None] * u[..., None, :]
+        ok = (self._clear(centres) >= self.need_m).all(axis=-1)
+        return ok & self.points(xy)
+
+    def segments(self, a_xy, b_xy) -> np.ndarray:
+        """(N,) bool: centre path free and footprint clear while driving each segment.
+
+        With the heading along the segment every disc centre lies on the segment's line,
+        so the disc centres sweep the segment extended by the outer offset at both ends.
+        """
+        a = np.asarray(a_xy, dtype=float).reshape(-1, 2)
+        b = np.broadcast_to(np.asarray(b_xy, dtype=float).reshape(-1, 2), a.shape)
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / np.maximum(length, 1e-12)[:, None]
+        ext = self.offsets_m.max()
+        pts, _, offsets, _ = edge_samples(a - ext * u, b + ext * u, self.spacing_m)
+        short = self._clear(pts) < self.need_m
+        return (np.add.reduceat(short.astype(np.int64), offsets) == 0) & super().segments(a, b)
+
+
 def path_length_m(xy) -> float:
     """Sum of segment lengths of an (N, 2) polyline."""
     p = np.asarray(xy, dtype=float).reshape(-1, 2)

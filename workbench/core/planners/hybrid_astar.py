@@ -22,6 +22,10 @@
   in one look-up and the first free one ends the search. Within ``goal_tolerance_m +
   2 step_m`` of the goal every expansion tries a shot; the path always ends with one, so
   it never turns sharper than radius r (no straight hop from a nearby node).
+- Validity (Dolgov et al. check the vehicle's footprint): with ``footprint_aware``
+  (default) every sample pose keeps the robot's rectangle, oriented along its heading, off
+  the real obstacles (:class:`~workbench.core.planners.edge_check.FootprintSpace`, the
+  shape the shared validation checks) besides the centre's inflated-grid check.
 - Start heading: the problem's, or, when free, ``start_headings`` headings seeded at cost 0
   (the robot can turn on the spot before it leaves).
 """
@@ -37,7 +41,7 @@ import numpy as np
 from workbench.core.dubins import advance, word_segments, WORDS, DubinsPath
 from workbench.core.planners.astar import distances_from
 from workbench.core.planners.base import PlanProblem, PlanResult
-from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
+from workbench.core.planners.edge_check import FootprintSpace, FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
 
 TWO_PI = 2.0 * math.pi
 
@@ -91,7 +95,7 @@ def _to_world(pose: np.ndarray, local: np.ndarray) -> np.ndarray:
     return out
 
 
-def _dubins_shot(free: FreeSpace, pose, goal_xy, radius_m: float, headings: np.ndarray, spacing_m: float):
+def _dubins_shot(valid_poses, pose, goal_xy, radius_m: float, headings: np.ndarray, spacing_m: float):
     """The shortest collision-free Dubins path to the goal among candidate final headings, or None."""
     goals = np.column_stack([np.full(len(headings), goal_xy[0]), np.full(len(headings), goal_xy[1]), headings])
     segs = word_segments(np.asarray(pose)[None, :], goals, radius_m)  # (H, 6, 3)
@@ -108,7 +112,7 @@ def _dubins_shot(free: FreeSpace, pose, goal_xy, radius_m: float, headings: np.n
         return None
     samples = [p.sample(spacing_m) for p in paths]
     counts = np.array([len(x) for x in samples])
-    ok = free.points(np.concatenate(samples)[:, :2])
+    ok = valid_poses(np.concatenate(samples))
     offsets = np.cumsum(counts) - counts
     blocked = np.add.reduceat((~ok).astype(np.int64), offsets)
     for p, b in zip(paths, blocked):
@@ -124,7 +128,13 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     budget_s = config.global_planner.time_budget_s
     fields = problem.fields
     grid = fields.grid
-    free = FreeSpace(fields)
+    free = FootprintSpace(fields, config.robot) if cfg.footprint_aware else FreeSpace(fields)
+
+    def valid_poses(xyp: np.ndarray) -> np.ndarray:
+        """(...) bool for poses (..., 3): the oriented rectangle (or the centre only)."""
+        if cfg.footprint_aware:
+            return free.poses(xyp[..., :2], xyp[..., 2])
+        return free.points(xyp[..., :2])
 
     def fail(reason, **stats):
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason, stats=stats)
@@ -182,6 +192,9 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
         start_psi = np.linspace(0.0, TWO_PI, cfg.start_headings, endpoint=False)
     roots = np.column_stack([np.full(len(start_psi), start[0]), np.full(len(start_psi), start[1]), start_psi])
     roots[:, 2] = np.mod(roots[:, 2], TWO_PI)
+    roots = roots[valid_poses(roots)]
+    if len(roots) == 0:
+        return fail("the robot footprint at the start touches an obstacle for every start heading")
     h0 = heuristic(roots)
     for pose, h, kk in zip(roots, h0, keys(roots)):
         node_key.append(int(kk))
@@ -213,13 +226,13 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
         near_goal = math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= tol + 2.0 * cfg.step_m
         interval = 1 if near_goal else 1 + int(h_here / cfg.analytic_every_m)
         if expansions % interval == 0:
-            shot = _dubins_shot(free, pose, goal, radius_m, goal_headings, free.spacing_m)
+            shot = _dubins_shot(valid_poses, pose, goal, radius_m, goal_headings, free.spacing_m)
             if shot is not None:
                 end_node = node
                 break
         # All successors at once: transform the primitive samples, one look-up.
         world = _to_world(pose, prims.samples)  # (K, n, 3)
-        ok = free.points(world[..., :2]).all(axis=1)
+        ok = valid_poses(world).all(axis=1)
         if not ok.any():
             continue
         idx = np.flatnonzero(ok)

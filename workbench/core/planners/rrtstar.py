@@ -19,6 +19,12 @@ The usual algorithm, with the ipc planner's limits from ``[global_planner]``:
   of ``converge_tolerance`` for ``converge_iterations`` iterations, same parameters);
   otherwise it returns the first solution.
 
+Edge validity: the inflated grid at half-cell samples, and with ``[rrtstar]
+footprint_aware`` (default) also the robot's rectangle with its heading along the edge
+(:class:`~workbench.core.planners.edge_check.FootprintSpace`), because the shared
+validation checks that footprint; a length-optimal tree otherwise hugs the inflation
+boundary and fails there.
+
 Nearest-neighbour and radius queries use a scipy cKDTree rebuilt every
 ``kdtree_batch`` nodes; the nodes added since the last rebuild are scanned with numpy.
 """
@@ -31,7 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from workbench.core.planners.base import PlanProblem, PlanResult
-from workbench.core.planners.edge_check import FreeSpace, endpoint_problem, path_length_m
+from workbench.core.planners.edge_check import FootprintSpace, FreeSpace, endpoint_problem, path_length_m
 
 
 class _NodeIndex:
@@ -108,7 +114,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator) -> Plan
     gp = config.global_planner
     rc = config.rrtstar
     fields = problem.fields
-    free = FreeSpace(fields)
+    free = FootprintSpace(fields, config.robot) if rc.footprint_aware else FreeSpace(fields)
     reason = endpoint_problem(free, problem.start_xy, problem.goal_xy)
     if reason:
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason)
