@@ -50,6 +50,16 @@ def available_planners() -> list[str]:
     return list(planner_names())
 
 
+def reference_length_m(problem, config) -> float:
+    """Length of the any-angle shortest path on the inflated grid (raw, not smoothed:
+    a reference for length, not a trajectory the robot must follow)."""
+    from workbench.core.plan_metrics import path_length_m
+    from workbench.core.planners import get_planner
+
+    ref = get_planner(REFERENCE_PLANNER)(problem, config, np.random.default_rng(0))
+    return path_length_m(ref.path_xy) if ref.success else float("nan")
+
+
 def plan_trial(spec: dict) -> list[dict]:
     """Run every planner of ``spec`` on one random map; one row per planner."""
     from workbench.config import config_from_dict
@@ -66,8 +76,7 @@ def plan_trial(spec: dict) -> list[dict]:
     start, goal = tuple(spec["start"]), tuple(spec["goal"])
     solvable = bool(reachable(fields, start, goal))
     problem = PlanProblem(fields=fields, start_xy=start, goal_xy=goal)
-    ref = solve(problem, REFERENCE_PLANNER, config, np.random.default_rng(map_seed)) if solvable else None
-    ref_length = ref.stats.get("path_length_m", float("nan")) if ref is not None and ref.success else float("nan")
+    ref_length = reference_length_m(problem, config) if solvable else float("nan")
     rows = []
     for k, name in enumerate(spec["planners"]):
         rng = np.random.default_rng([spec["seed"], map_seed, k])
