@@ -64,9 +64,10 @@ def page(app, tmp_path_factory):
 
 def world_to_pixel(app, xy):
     """Where the opening top-down camera shows world point xy (perspective, straight down)."""
-    from workbench.ui.app import top_down_camera
+    from workbench.ui.app import PANEL_PX, top_down_camera
 
-    position, look_at = top_down_camera(app.current_grid().bounds_m)
+    w, h = VIEWPORT["width"], VIEWPORT["height"]
+    position, look_at = top_down_camera(app.current_grid().bounds_m, aspect=w / h, usable_fraction=1 - PANEL_PX / w)
     height = position[2]
     m_per_px = 2.0 * height * np.tan(np.deg2rad(75.0) / 2) / VIEWPORT["height"]
     u = VIEWPORT["width"] / 2 + (xy[0] - look_at[0]) / m_per_px

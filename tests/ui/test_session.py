@@ -312,10 +312,15 @@ def test_plot_history_keeps_the_last_window():
     for k in range(1000):
         h.add(k * 0.05, {"e_y": k, "V": None})
     t, ey, v = h.arrays()
+    assert len(t) == 0  # V never known: no plottable row (uPlot draws nothing given a NaN)
+    h2 = panels.PlotHistory(("e_y",), window_s=30.0)
+    for k in range(1000):
+        h2.add(k * 0.05, {"e_y": k if k > 3 else float("nan")})
+    t, ey = h2.arrays()
     assert t[-1] - t[0] <= 30.0 and t[-1] == pytest.approx(49.95)
-    assert ey[-1] == 999 and np.isnan(v).all()
-    h.add(0.0, {"e_y": 1.0})  # reset: time went back
-    assert len(h.arrays()[0]) == 1
+    assert ey[-1] == 999 and np.isfinite(ey).all()
+    h2.add(0.0, {"e_y": 1.0})  # reset: time went back
+    assert len(h2.arrays()[0]) == 1
 
 
 def test_metrics_markdown_lists_the_readouts():

@@ -29,6 +29,7 @@ PUMP_HZ = 60.0
 PLOTS_HZ = 5.0
 READOUT_HZ = 2.0
 RASTER_HZ = 10.0
+PANEL_PX = 420  # width of viser's "large" control panel plus its margin
 
 
 def episode_grid(episode):
@@ -60,16 +61,29 @@ def _default_maps_dir() -> Path:
     return SCENARIO_DIR.parent
 
 
-def top_down_camera(bounds_m, fov_rad: float = np.deg2rad(75.0)):
-    """(position, look_at) of a camera straight above the map centre that sees all of it."""
+def top_down_camera(bounds_m, fov_rad: float = np.deg2rad(75.0), aspect: float = 1.6, usable_fraction: float = 0.66):
+    """(position, look_at) of a camera straight above the map that shows all of it in
+    the part of the page left of the control panel (``usable_fraction`` of the width)."""
     xmin, ymin, xmax, ymax = bounds_m
-    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    half = max(xmax - xmin, ymax - ymin) / 2
-    height = 1.2 * half / np.tan(fov_rad / 2)
-    # Aim a little right of the centre: the control panel covers the right of the page.
-    cx += 0.18 * (xmax - xmin)
+    w, h = xmax - xmin, ymax - ymin
+    tan = np.tan(fov_rad / 2)
+    margin = 1.08
+    height = margin * max(h / (2 * tan), w / (2 * tan * aspect * usable_fraction))
+    view_w = 2 * height * tan * aspect
+    # Aim right of the map centre so the map sits in the middle of the free part.
+    cx = (xmin + xmax) / 2 + (0.5 - usable_fraction / 2) * view_w
+    cy = (ymin + ymax) / 2
     # A hair south of the centre: exactly overhead the orbit controls have no "up".
     return (cx, cy - 1e-3 * height, height), (cx, cy, 0.0)
+
+
+def client_camera_fit(client) -> dict:
+    """The aspect and usable width of a tab's canvas (defaults until the tab reports them)."""
+    try:
+        width, aspect = client.camera.image_width, client.camera.aspect
+    except (AssertionError, ZeroDivisionError):
+        return {}
+    return {"aspect": aspect, "usable_fraction": float(np.clip(1.0 - PANEL_PX / max(width, 1), 0.3, 1.0))}
 
 
 class FramePump:
@@ -276,11 +290,22 @@ class WorkbenchApp:
         self.server.initial_camera.look_at = look_at
         self.server.initial_camera.far = 10.0 * position[2] + 100.0
         for client in self.server.get_clients().values():
-            client.camera.position = position
-            client.camera.look_at = look_at
+            self._aim(client)
 
     def _on_connect(self, client) -> None:
-        if self.layers.map_bounds is not None:
-            position, look_at = top_down_camera(self.layers.map_bounds)
-            client.camera.position = position
-            client.camera.look_at = look_at
+        self._aim(client)
+        fitted = []
+
+        @client.camera.on_update
+        def _(camera) -> None:
+            # The first camera report tells the canvas size: fit the map to it once.
+            if not fitted and self.layers.map_bounds is not None:
+                fitted.append(True)
+                self._aim(client)
+
+    def _aim(self, client) -> None:
+        if self.layers.map_bounds is None:
+            return
+        position, look_at = top_down_camera(self.layers.map_bounds, **client_camera_fit(client))
+        client.camera.position = position
+        client.camera.look_at = look_at

@@ -479,9 +479,9 @@ class SceneLayers:
         handle.position = (x, y, 0.2)
         handle.wxyz = yaw_wxyz(psi)
 
-    def _marker_radius_m(self) -> float:
+    def _marker_radius_m(self) -> float | None:
         if self._map_bounds is None:
-            return 0.3
+            return None  # sized to the map: wait until the map is drawn
         xmin, ymin, xmax, ymax = self._map_bounds
         return float(np.clip(0.012 * max(xmax - xmin, ymax - ymin), 0.12, 0.6))
 
@@ -491,6 +491,8 @@ class SceneLayers:
             handle = self._handles.get(key)
             if handle is None:
                 radius = self._marker_radius_m()
+                if radius is None:
+                    continue
                 handle = self._put(
                     key, lambda vis, c=color, k=key: self.scene.add_icosphere(k, radius=radius, color=c, visible=vis)
                 )

@@ -108,8 +108,12 @@ class PlotHistory:
             self._v.popleft()
 
     def arrays(self) -> tuple[np.ndarray, ...]:
+        """(t, series...) with only the rows where every series is a number: uPlot's
+        auto-range turns to NaN on a single NaN and then draws nothing."""
         t = np.fromiter(self._t, dtype=float, count=len(self._t))
         v = np.array(self._v, dtype=float).reshape(len(self._t), len(self.keys))
+        keep = np.isfinite(v).all(axis=1)
+        t, v = t[keep], v[keep]
         return (t,) + tuple(v[:, i] for i in range(len(self.keys)))
 
 
@@ -242,7 +246,8 @@ class Panels:
                 )
                 self.histories[title] = hist
                 self.plots[title] = gui.add_uplot(
-                    data=tuple(np.zeros(1) for _ in range(len(keys) + 1)), series=series, title=title, aspect=2.0
+                    data=tuple(np.zeros(1) for _ in range(len(keys) + 1)), series=series, title=title, aspect=2.0,
+                    scales={"x": {"time": False}},  # sim seconds, not a wall-clock date
                 )
 
         with gui.add_folder("Metrics"):
