@@ -492,3 +492,17 @@ def test_map_export_is_a_ros_zip_of_the_edited_grid(tmp_path):
         assert config_to_dict(parse_toml(event.files[1][1].decode())) == config_to_dict(app.session.config)
     finally:
         app.stop()
+
+
+def test_set_config_as_edits_sends_only_changed_leaves(session):
+    from workbench.config import with_value
+    from workbench.sim.commands import SetConfig, SetParam
+    from workbench.ui.session import changed_leaves
+
+    tuned = with_value(with_value(session.config, "tracker.k_y", 2.2), "tracker.k_v", 0.7)
+    assert changed_leaves(session.config, tuned) == ["tracker.k_y", "tracker.k_v"]
+    session.set_config(tuned, as_edits=True)
+    assert _wait(lambda: session.episode.config.tracker.k_y == 2.2 and session.episode.config.tracker.k_v == 0.7)
+    sent = [c for c in session.episode.applied if isinstance(c, (SetParam, SetConfig))]
+    assert [type(c) for c in sent] == [SetParam, SetParam]
+    assert session.config.tracker.k_y == 2.2

@@ -369,7 +369,7 @@ class Panels:
             self.pso_text.content = f"Failed: {error}"
             notify_error(self.server, None, error)
             return
-        self.session.set_config(cfg)
+        self.session.set_config(cfg, as_edits=True)  # only the tuned gains change: the run goes on
         self.sync_sliders(cfg)
         self.pso_progress.value = 100.0
         self.pso_text.content = f"Done. Best J = **{best_j:.4g}**; applied."

@@ -25,7 +25,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable
 
-from workbench.config import Config, get_value, with_value
+from workbench.config import Config, config_to_dict, get_value, with_value
 from workbench.errors import InputError
 from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMethod, SetParam
 
@@ -164,11 +164,17 @@ class Session:
             self.submit(SetParam(path, get_value(cfg, path)))
         return cfg
 
-    def set_config(self, cfg: Config) -> None:
+    def set_config(self, cfg: Config, as_edits: bool = False) -> None:
+        """Replace the whole config (SetConfig: the episode restarts its run), or with
+        ``as_edits`` send only the changed leaves as SetParam (tuned gains apply live)."""
         if not isinstance(cfg, Config):
             raise InputError("set_config needs a workbench.config.Config")
-        self._config = cfg
-        self.submit(SetConfig(cfg))
+        if not as_edits:
+            self._config = cfg
+            self.submit(SetConfig(cfg))
+            return
+        for path in changed_leaves(self._config, cfg):
+            self.set_param(path, get_value(cfg, path))
 
     def set_method(self, name: str) -> None:
         if name not in METHODS:
@@ -330,6 +336,12 @@ class Session:
             self.notify("Simulation error", _one_line(exc))
             traceback.print_exc()
             return False
+
+
+def changed_leaves(old: Config, new: Config) -> list[str]:
+    """Dotted paths of the leaves that differ between two configs."""
+    a, b = config_to_dict(old), config_to_dict(new)
+    return [f"{section}.{key}" for section in b for key in b[section] if a[section][key] != b[section][key]]
 
 
 def _clamp_speed(speed: float) -> float:
