@@ -1,0 +1,103 @@
+"""The Fig. 4 supervisor: triggers, eq. 12, the collision monitor, and recovery in unknown-intrusion."""
+
+import math
+
+import numpy as np
+
+from workbench.config import Config
+from workbench.core.fields import Mover, static_fields
+from workbench.core.grid import OccupancyGrid
+from workbench.core.supervisor import _arc, detect_trigger, joint_cost, safe_command
+from workbench.core.trajectory import Trajectory
+from workbench.core.types import Command, RobotState
+from workbench.sim.episode import Episode
+
+CFG = Config()
+
+
+def _line(x0=1.0, x1=9.0, y=2.5, v=1.0, n=161):
+    x = np.linspace(x0, x1, n)
+    t = (x - x0) / v
+    return Trajectory(t, x, np.full(n, y), np.zeros(n), np.full(n, v), np.zeros(n))
+
+
+def _fields(occupied=None):
+    occ = np.zeros((50, 100), bool) if occupied is None else occupied
+    return static_fields(OccupancyGrid(occ, 0.1), CFG)
+
+
+def _robot(x=1.0, y=2.5, v=1.0):
+    return RobotState(0.0, x, y, 0.0, v, 0.0)
+
+
+def _trigger(fields, movers=(), e_y=0.0, ref=None):
+    ref = ref or _line()
+    planned = _fields().clearance_at(ref.xy)
+    return detect_trigger(ref, _arc(ref), 0, planned, _robot(), fields, movers, e_y, 0.0, CFG)
+
+
+def test_no_trigger_on_a_clear_path():
+    assert _trigger(_fields()) is None
+
+
+def test_obstacle_ahead_within_the_lookahead_triggers_and_beyond_does_not():
+    near = np.zeros((50, 100), bool)
+    near[23:27, 40:44] = True  # x = 4.0 .. 4.4, on the line, 3 m ahead
+    trig = _trigger(_fields(near))
+    assert trig.kind == "obstacle_ahead" and trig.first_index > 0
+    far = np.zeros((50, 100), bool)
+    far[23:27, 80:84] = True  # 7 m ahead: beyond the 4 m lookahead
+    assert _trigger(_fields(far)) is None
+
+
+def test_a_narrowing_gap_triggers():
+    occ = np.zeros((50, 100), bool)
+    occ[29:31, 40:44] = True  # 0.4 m beside the line: passable but narrower than planned
+    assert _trigger(_fields(occ)).kind == "gap_narrowing"
+
+
+def test_a_crossing_mover_triggers_and_one_moving_away_does_not():
+    crossing = Mover((3.0, 1.0), (0.0, 0.75), 0.3)  # meets the robot's predicted position at t ~ 2 s
+    assert _trigger(_fields(), (crossing,)).kind == "mover_ahead"
+    leaving = Mover((3.0, 1.0), (0.0, -0.75), 0.3)
+    assert _trigger(_fields(), (leaving,)) is None
+
+
+def test_a_large_predicted_tracking_error_triggers():
+    assert _trigger(_fields(), e_y=0.5).kind == "tracking_error"
+
+
+def test_joint_cost_prefers_the_smooth_candidate_and_rejects_a_colliding_one():
+    fields = _fields()
+    straight = _line()
+    x = np.linspace(1.0, 9.0, 161)
+    y = 2.5 + 0.4 * np.sin(x * 2.0)
+    psi = np.arctan2(np.gradient(y), np.gradient(x))
+    wavy = Trajectory(straight.t_s, x, y, psi, straight.v_mps, np.gradient(psi) / np.hypot(np.gradient(x), np.gradient(y)))
+    j_straight = joint_cost(straight, _robot(), fields, (), CFG)
+    assert math.isfinite(j_straight)
+    assert j_straight < joint_cost(wavy, _robot(), fields, (), CFG)
+    blocker = Mover((2.0, 2.5), (0.0, 0.0), 0.3)
+    assert joint_cost(straight, _robot(), fields, (blocker,), CFG) == math.inf
+
+
+def test_collision_monitor_stops_before_a_wall_and_lets_the_robot_go_elsewhere():
+    occ = np.zeros((50, 100), bool)
+    occ[:, 30:] = True  # wall at x = 3.0
+    fields = _fields(occ)
+    cmd, held = safe_command(Command(1.0, 0.0), (2.3, 2.5, 0.0), fields, (), CFG)
+    assert held and cmd.v_mps == 0.0
+    cmd, held = safe_command(Command(1.0, 0.0), (2.3, 2.5, math.pi), fields, (), CFG)
+    assert not held and cmd.v_mps == 1.0
+
+
+def test_supervisor_triggers_and_recovers_in_unknown_intrusion():
+    result = Episode("unknown-intrusion", "ipc", CFG, seed=0, display=False).run_to_end()
+    kinds = [e[1] for e in result.events]
+    assert "world" in kinds and "trigger" in kinds and "recovery" in kinds
+    t_world = next(e[0] for e in result.events if e[1] == "world")
+    trigger = next(e for e in result.events if e[1] == "trigger")
+    assert trigger[2].startswith(("obstacle_ahead", "gap_narrowing")) and trigger[0] >= t_world
+    assert any(e[1] == "replan_end" and "ok" in e[2] for e in result.events if e[0] >= t_world)
+    assert result.success and not result.collided
+    assert result.metrics["recoveries"] >= 1 and result.metrics["recovery_time_s"] < 5.0
