@@ -12,6 +12,8 @@ loops pay only the index arithmetic::
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from workbench.core.fields import StaticFields
@@ -25,6 +27,15 @@ class FreeSpace:
         self.fields = fields
         self.spacing_m = 0.5 * fields.grid.resolution_m
         self._blocked = RasterSampler(fields.grid, fields.inflated, outside=True)
+
+    def point(self, x: float, y: float) -> bool:
+        """One point, without array overhead (the per-sample pre-check of tree planners)."""
+        grid = self.fields.grid
+        ix = math.floor((x - grid.origin_xy[0]) / grid.resolution_m)
+        iy = math.floor((y - grid.origin_xy[1]) / grid.resolution_m)
+        if ix < 0 or iy < 0 or ix >= grid.width or iy >= grid.height:
+            return False
+        return not self.fields.inflated[iy, ix]
 
     def points(self, xy) -> np.ndarray:
         """(...) bool: points (..., 2) on the map and off the inflated obstacles."""
@@ -65,6 +76,7 @@ class FootprintSpace(FreeSpace):
 
     def __init__(self, fields: StaticFields, robot, discs: int = 3):
         super().__init__(fields)
+        discs = discs | 1  # odd: one disc sits on the centre, which makes the centre check implicit
         piece = robot.length_m / discs
         self.offsets_m = (np.arange(discs) - 0.5 * (discs - 1)) * piece
         self.disc_radius_m = float(np.hypot(0.5 * piece, 0.5 * robot.width_m))
@@ -77,8 +89,8 @@ class FootprintSpace(FreeSpace):
         psi = np.asarray(psi, dtype=float)
         u = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
         centres = xy[..., None, :] + self.offsets_m[:, None] * u[..., None, :]
-        ok = (self._clear(centres) >= self.need_m).all(axis=-1)
-        return ok & self.points(xy)
+        # EDT >= need_m > inflation radius at the centre disc already implies "not inflated".
+        return (self._clear(centres) >= self.need_m).all(axis=-1)
 
     def segments(self, a_xy, b_xy) -> np.ndarray:
         """(N,) bool: centre path free and footprint clear while driving each segment.
@@ -96,7 +108,9 @@ class FootprintSpace(FreeSpace):
         ext = self.offsets_m.max()
         pts, _, offsets, _ = edge_samples(a - ext * u, b + ext * u, self.spacing_m)
         short = self._clear(pts) < self.need_m
-        return (np.add.reduceat(short.astype(np.int64), offsets) == 0) & super().segments(a, b)
+        # The swept line contains the segment, and EDT >= need_m > inflation radius there
+        # implies the inflated-grid check (off-map reads 0, so it fails as well).
+        return np.add.reduceat(short.astype(np.int64), offsets) == 0
 
 
 def path_length_m(xy) -> float:

@@ -151,7 +151,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator) -> Plan
         if d < 1e-9:
             continue
         new = target if d <= step else p_near + (target - p_near) * (step / d)
-        if not free.points(new):  # cheap early reject before the neighbour query
+        if not free.point(new[0], new[1]):  # cheap early reject before the neighbour query
             continue
         # Candidate parents: every node within the rewire radius, plus the nearest one.
         nbrs = index.within(new, radius)
