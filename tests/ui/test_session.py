@@ -503,6 +503,9 @@ def test_set_config_as_edits_sends_only_changed_leaves(session):
     assert changed_leaves(session.config, tuned) == ["tracker.k_y", "tracker.k_v"]
     session.set_config(tuned, as_edits=True)
     assert _wait(lambda: session.episode.config.tracker.k_y == 2.2 and session.episode.config.tracker.k_v == 0.7)
-    sent = [c for c in session.episode.applied if isinstance(c, (SetParam, SetConfig))]
-    assert [type(c) for c in sent] == [SetParam, SetParam]
+    def sent():
+        return [type(c) for c in session.episode.applied if isinstance(c, (SetParam, SetConfig))]
+
+    assert _wait(lambda: len(sent()) == 2)
+    assert sent() == [SetParam, SetParam]
     assert session.config.tracker.k_y == 2.2
