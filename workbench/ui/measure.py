@@ -71,14 +71,15 @@ def _app(factory, source: str):
     return WorkbenchApp(session, host="127.0.0.1", port=0).start()
 
 
-def measure_throughput(seconds: float) -> dict:
+def measure_throughput(seconds: float, speed: float) -> dict:
     from workbench.ui.session import default_episode_factory
 
     app = _app(default_episode_factory, "random-nav")
     try:
-        for name in app.layers.visible:
-            app.layers.set_visible(name, True)
-        app.layers.set_field_choice("Phi")
+        for box in app.panels.layer_boxes.values():  # every layer on, as a user would tick them
+            box.value = True
+        app.panels.field_choice.value = "Phi"
+        app.session.set_speed(speed)
         with browser_page() as page:
             page.goto(app.url)
             page.get_by_role("button", name="Play").wait_for(timeout=60_000)
@@ -97,6 +98,7 @@ def measure_throughput(seconds: float) -> dict:
         app.stop()
     return {
         "scenario": "random-nav (60 x 60 m)",
+        "speed": speed,
         "wall_s": round(wall, 1),
         "state_updates_per_s": round(stats["updates_per_s"], 1),
         "sim_ticks_per_s": round((app.session.tick_count - ticks0) / wall, 1),
@@ -150,6 +152,7 @@ def main(argv=None) -> int:
     s.add_argument("serve_args", nargs="*", help="extra `workbench serve` arguments")
     t = sub.add_parser("throughput")
     t.add_argument("--seconds", type=float, default=20.0)
+    t.add_argument("--speed", type=float, default=1.0)
     r = sub.add_parser("replan")
     r.add_argument("--density", type=float, default=0.25)
     r.add_argument("--repeats", type=int, default=3)
@@ -160,7 +163,7 @@ def main(argv=None) -> int:
     if args.what == "startup":
         out = measure_startup(args.serve_args)
     elif args.what == "throughput":
-        out = measure_throughput(args.seconds)
+        out = measure_throughput(args.seconds, args.speed)
     else:
         out = measure_replan(args.density, args.repeats)
     print(json.dumps(out))
