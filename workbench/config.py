@@ -85,6 +85,7 @@ class GlobalPlannerConfig:
     zeta: float = bounded(0.05, 0.0, 100.0, "eq. 10 clearance weight")
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
     guide_cell_m: float = bounded(0.3, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
+    corridor_half_width_m: float = bounded(1.5, 0.1, 100.0, "when the coarse guide finds no passage, the full-resolution guide is searched this far around the pooled coarse path (25% maps 25000/25006: 0.27/0.17 s CPU on the whole map, see the ipc report)")
     time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
     margin_penalty: float = bounded(20.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m")

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from workbench.core.plan_metrics import densify, polyline_free
+from workbench.core.plan_metrics import densify, polyline_free, segments_free
 from workbench.errors import InputError
 
 
@@ -257,6 +257,52 @@ def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: fl
     return moved
 
 
+def _relocate_corners(p: np.ndarray, touch_xy: np.ndarray, fields, need_clearance_m: float,
+                      reach_m: float = 0.8) -> np.ndarray | None:
+    """The polyline with the corners nearest to ``touch_xy`` moved to where the robot can turn.
+
+    A rectangle turning about a point sweeps at most the disc of its circumradius, so a
+    corner whose clearance is at least ``need_clearance_m`` (circumradius plus rounding)
+    can be driven with a tight turn whatever the headings are. For each touched corner,
+    candidates on rings up to ``reach_m`` around it (one batched lookup) keep both
+    adjacent segments off the inflated grid; the one adding the least length among those
+    with the needed clearance wins (else the one with the most clearance, if it has more
+    than the corner had). None when no corner moves.
+    """
+    if len(p) < 3:
+        return None
+    _, idx = cKDTree(p[1:-1]).query(touch_xy)
+    idx = np.unique(idx) + 1
+    grid = fields.grid
+    res = grid.resolution_m
+    radii = np.arange(res, reach_m + 1e-9, res)
+    ang = np.arange(16) * (np.pi / 8)
+    offsets = (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(-1, 2)
+    k, m = len(idx), len(offsets)
+    cands = p[idx][:, None, :] + offsets[None]  # (k, m, 2)
+    flat = cands.reshape(-1, 2)
+    prev = np.repeat(p[idx - 1], m, axis=0)
+    nxt = np.repeat(p[idx + 1], m, axis=0)
+    free = segments_free(fields.inflated, grid, prev, flat) & segments_free(fields.inflated, grid, flat, nxt)
+    clear = grid.lookup(fields.clearance_m, flat, outside=0.0)
+    added = np.hypot(*(flat - prev).T) + np.hypot(*(nxt - flat).T)
+    free, clear, added = free.reshape(k, m), clear.reshape(k, m), added.reshape(k, m)
+    here = grid.lookup(fields.clearance_m, p[idx], outside=0.0)
+    good = free & (clear >= need_clearance_m)
+    score = np.where(good, added, np.inf)
+    best = np.argmin(score, axis=1)
+    fallback = np.argmax(np.where(free, clear, -np.inf), axis=1)
+    rows = np.arange(k)
+    use_fallback = ~np.isfinite(score[rows, best]) & free[rows, fallback] & (clear[rows, fallback] > here + 1e-9)
+    choice = np.where(use_fallback, fallback, best)
+    move = np.isfinite(score[rows, best]) | use_fallback
+    if not move.any():
+        return None
+    out = p.copy()
+    out[idx[move]] = cands[rows, choice][move]
+    return out
+
+
 def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
     """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
 
@@ -282,14 +328,19 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
         return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
     s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
     if footprint is not None:
-        for _ in range(min(sm.max_repair_rounds, 4)):
+        need_m = footprint.circumradius_m + np.sqrt(2.0) * fields.grid.resolution_m
+        for round_ in range(min(sm.max_repair_rounds, 6)):
             hits = footprint.collides(xy, psi)
             if not hits.any():
                 break
-            pushed = _push_from_obstacles(p, xy[hits], fields, 0.05)
-            if pushed is None:
+            # Corners first (the usual contact: turning too early in a narrow passage),
+            # then small pushes up the clearance gradient (contact along a segment).
+            moved = _relocate_corners(p, xy[hits], fields, need_m) if round_ < 3 else None
+            if moved is None:
+                moved = _push_from_obstacles(p, xy[hits], fields, 0.05)
+            if moved is None:
                 break
-            p = _clean_polyline(pushed)
+            p = _clean_polyline(moved)
             s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
     v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps)
     t = _times(s, v)

@@ -204,6 +204,26 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
 
 
+def corridor_guide(fields, density: np.ndarray, start_xy, goal_xy, around_xy: np.ndarray, half_width_m: float) -> np.ndarray | None:
+    """Full-resolution guide searched only within ``half_width_m`` of the path ``around_xy``.
+
+    The pooled coarse guide says roughly where the narrow passages are; a fine search
+    restricted to a band around it costs a fraction of the whole-map search::
+
+        guide = corridor_guide(fields, density, start, goal, pooled_path, 1.5)
+    """
+    grid = fields.grid
+    res = grid.resolution_m
+    band = np.zeros(grid.shape, dtype=bool)
+    ij = grid.world_to_cell(densify(around_xy, 0.5 * res))
+    ix = np.clip(ij[:, 0], 0, grid.width - 1)
+    iy = np.clip(ij[:, 1], 0, grid.height - 1)
+    band[iy, ix] = True
+    k = 2 * int(np.ceil(half_width_m / res)) + 1
+    band = ndimage.maximum_filter(band, size=k)
+    return coarse_guide(fields, np.where(band, density, np.inf), start_xy, goal_xy, res)
+
+
 # --- sampling -------------------------------------------------------------------------
 
 
@@ -515,13 +535,21 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
     stats["guide"] = "coarse"
     if guide is None:
-        # Only passages narrower than a coarse cell connect start and goal: search the
-        # full-resolution grid (slower, exact). Its cells connect exactly as the
-        # 4-connected free space does, so no path there means no path at all.
-        guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
+        # Only passages narrower than a coarse cell connect start and goal. The pooled
+        # coarse grid (optimistic: a block is passable if any of its cells is) proves
+        # unreachability when it finds nothing; otherwise it shows roughly where the
+        # passages are, and the full-resolution grid is searched in a band around it
+        # (exact there), or, when the band misses, over the whole map.
+        pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+        if pooled is None:
+            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+        guide = corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
+        stats["guide"] = "corridor"
+        if guide is None:
+            guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
+            stats["guide"] = "fine"
         if guide is None:
             return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-        stats["guide"] = "fine"
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)
