@@ -235,7 +235,7 @@ class SupervisorConfig:
     prediction_dt_s: float = bounded(0.1, 0.01, 1.0, "eq. 12 prediction step length")
     sensor_range_m: float = bounded(20.0, 0.5, 1000.0, "range at which movers and new obstacles are perceived (LiDAR, Table 5)")
     goal_tolerance_m: float = bounded(0.3, 0.01, 10.0, "the goal counts as reached within this distance")
-    stop_margin_m: float = bounded(0.1, 0.0, 5.0, "collision monitor: stop when braking now would still bring the footprint this close to a wall")
+    stop_margin_m: float = bounded(0.02, 0.0, 5.0, "collision monitor: stop when braking now would still bring the footprint this close to a wall")
     mover_stop_margin_m: float = bounded(0.2, 0.0, 5.0, "collision monitor: the same for movers' predicted discs")
     stall_replan_s: float = bounded(2.0, 0.1, 600.0, "a robot held by the collision monitor this long replans globally")
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")

@@ -475,7 +475,10 @@ class Episode:
         c, s = math.cos(true.psi_rad), math.sin(true.psi_rad)
         o = self.outline
         pts = np.column_stack([true.x_m + c * o[:, 0] - s * o[:, 1], true.y_m + s * o[:, 0] + c * o[:, 1]])
-        clear = float(self.truth_fields.clearance_at(pts).min()) - 0.5 * self.truth_fields.grid.resolution_m
+        tf = self.truth_fields
+        # The exact footprint-to-box distance (python-fcl) of the true map.
+        clear = checker_for(tf.grid, self.config.robot, tf.clearance_m).min_distance(
+            np.array([[true.x_m, true.y_m]]), np.array([true.psi_rad]))
         for mv in self.plant.world.movers:
             p = mv.position_xy
             d = float(np.min(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]))) - mv.spec.bounding_radius_m

@@ -15,9 +15,9 @@ All distances use the TRUE robot pose (not the sensed one), sampled every contro
   incident still open when the run ends counts until the end. 0 when nothing triggered.
 - ``runtime_s``: sim seconds from the start until the episode ended (at the goal in a
   successful run).
-- ``min_clearance_m``: smallest distance from the robot's footprint (its rectangle's
-  outline) to any obstacle surface: walls and obstacles from the clearance field (minus
-  half a cell), movers from their discs.
+- ``min_clearance_m``: smallest distance from the robot's footprint (its 0.82 m x 0.58 m
+  rectangle) to any obstacle surface: walls and obstacles exactly (python-fcl against
+  the map's boxes), movers from their discs.
 
     metrics = episode_metrics(log, events, "goal", t_end_s, config)
 """

@@ -1,0 +1,125 @@
+"""`workbench bench navigation`: closed-loop success against obstacle density with movers (Fig. 5).
+
+Each trial is one random-nav scenario (60 m x 60 m, density d, 3 movers at 0.2-0.8 m/s,
+start (2, 2), goal (55, 54)) drawn from its seed; every method runs the same episode
+(same map, movers, disturbances and seed). A map is *solvable* when start and goal
+are connected in the inflated grid. Outputs in ``--out``: ``navigation_trials.csv``
+(every run), ``navigation_summary.md`` (success over all and over solvable maps,
+collisions, runtime, tracking error per method and density) and
+``navigation_success.png`` (success on solvable maps against density)::
+
+    workbench bench navigation --densities 25,35 --trials 10 --methods ipc,rrtstar-pid --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
+from workbench.bench.runner import run_trials
+from workbench.errors import InputError
+
+DEFAULT_METHODS = "ipc,rrtstar-pid,hybrid-astar-mpc,dwa-fixed"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--densities", default="15,20,25,30,35", help="obstacle densities in percent (default 15,20,25,30,35)")
+    p.add_argument("--trials", type=int, default=30, help="maps per density (default 30)")
+    p.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first map (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--out", default="out/bench-navigation", help="output directory")
+    p.add_argument("--config", help="config file")
+
+
+def parse_densities(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--densities must be comma-separated percentages, got '{text}'") from None
+    if not values or any(not (0 < v <= 60) for v in values):
+        raise InputError(f"--densities must be percentages in (0, 60], got '{text}'")
+    return values
+
+
+def parse_methods(text: str) -> list[str]:
+    from workbench.sim.methods import method_spec
+
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    if not names:
+        raise InputError("--methods needs at least one method")
+    for n in names:
+        method_spec(n)
+    return names
+
+
+def navigation_trial(spec: dict) -> dict:
+    """One method on one random-nav map: a result row (module level: picklable for the pool)."""
+    from workbench.config import parse_toml
+    from workbench.core.fields import static_fields
+    from workbench.core.reachability import reachable
+    from workbench.sim.episode import Episode
+    from workbench.sim.scenario import load_scenario
+
+    cfg = parse_toml(spec["config_toml"])
+    row = {"method": spec["method"], "density_pct": spec["density_pct"], "seed": spec["seed"]}
+    try:
+        sc = load_scenario("random-nav", density=spec["density_pct"] / 100.0, seed=spec["seed"])
+        row["solvable"] = bool(reachable(static_fields(sc.grid, cfg), sc.start_xy, sc.goal_xy))
+        result = Episode(sc, spec["method"], cfg, seed=spec["seed"], display=False).run_to_end()
+    except Exception as exc:  # a trial that cannot even start is a failure with a reason, not a crash
+        row.update(success=False, collided=False, reason=f"{type(exc).__name__}: {exc}")
+        return row
+    s = result.summary()
+    s.pop("events")
+    row.update({k: v for k, v in s.items() if k not in ("scenario", "method", "seed")})
+    return row
+
+
+def summarize(rows: list[dict], methods: list[str], densities: list[float]) -> tuple[str, dict]:
+    headers = ["method", "density %", "trials", "solvable", "success % (all)", "success % (solvable)",
+               "collisions", "runtime s", "mean track err m", "min clearance m"]
+    table, curves = [], {}
+    for m in methods:
+        xs, ys = [], []
+        for d in densities:
+            sel = [r for r in rows if r["method"] == m and r["density_pct"] == d]
+            solv = [r for r in sel if r.get("solvable")]
+            ok = [r for r in sel if r.get("success")]
+            table.append([m, d, len(sel), len(solv), percent(r.get("success") for r in sel),
+                          percent(r.get("success") for r in solv), sum(bool(r.get("collided")) for r in sel),
+                          nanmean(r.get("runtime_s") for r in ok), nanmean(r.get("mean_tracking_error_m") for r in ok),
+                          nanmean(r.get("min_clearance_m") for r in ok)])
+            xs.append(d)
+            ys.append(percent(r.get("success") for r in solv))
+        curves[m] = (xs, ys)
+    return markdown_table(headers, table), curves
+
+
+def main(args) -> int:
+    from workbench.config import load_config, to_toml
+    from workbench.fileio import write_text_atomic
+
+    densities = parse_densities(args.densities)
+    methods = parse_methods(args.methods)
+    if args.trials < 1:
+        raise InputError(f"--trials must be >= 1, got {args.trials}")
+    cfg = load_config(args.config)
+    text = to_toml(cfg)
+    specs = [{"method": m, "density_pct": d, "seed": args.seed + i, "config_toml": text}
+             for d in densities for i in range(args.trials) for m in methods]
+    rows = run_trials(navigation_trial, specs, workers=args.workers, desc="navigation")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "navigation_trials.csv", rows)
+    table, curves = summarize(rows, methods, densities)
+    md = ("# Closed-loop navigation on random maps with 3 movers (section 4.1, Fig. 5)\n\n"
+          f"{args.trials} maps per density, seeds {args.seed}..{args.seed + args.trials - 1}.\n\n" + table)
+    write_text_atomic(out / "navigation_summary.md", md)
+    line_plot(out / "navigation_success.png", curves, "obstacle density (%)", "success on solvable maps (%)",
+              "Closed-loop success against density (3 movers)")
+    print(md)
+    print(f"wrote {out}/navigation_trials.csv, navigation_summary.md, navigation_success.png", file=sys.stderr)
+    return 0
