@@ -173,9 +173,31 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
         ch = np.rint(poses[:, 2] * (nh / TWO_PI)).astype(np.int64) % nh
         return (cy * nx + cx) * nh + ch
 
+    prims = _Primitives(radius_m, cfg.step_m, cfg.curvature_levels, free.spacing_m, cfg.turn_penalty)
+    # Check points of every primitive in the robot frame: the disc centres of the
+    # footprint cover at each sample (or the sample itself), flattened per primitive.
+    if cfg.footprint_aware:
+        offs = free.offsets_m
+        ok_raster = fields.clearance_m >= free.need_m
+    else:
+        offs = np.zeros(1)
+        ok_raster = ~fields.inflated
+    sx, sy, sp = prims.samples[..., 0], prims.samples[..., 1], prims.samples[..., 2]
+    check_x = (sx[..., None] + offs * np.cos(sp)[..., None]).reshape(len(sx), -1)
+    check_y = (sy[..., None] + offs * np.sin(sp)[..., None]).reshape(len(sx), -1)
+    # Padding wider than a primitive plus the footprint: expanded nodes are on the map,
+    # so every check point indexes the padded raster without clipping.
+    pad = int(math.ceil((cfg.step_m + np.abs(offs).max() + res) / res)) + 2
+    padded = np.zeros((grid.height + 2 * pad, grid.width + 2 * pad), dtype=bool)
+    padded[pad:-pad, pad:-pad] = ok_raster
+    ok_flat = padded.ravel()
+    ok_stride = padded.shape[1]
+    inv_res = 1.0 / res
+    col0 = pad - ox * inv_res
+    row0 = pad - oy * inv_res
+
     closed = np.zeros(nx * ny * nh, dtype=bool)
     best_g = np.full(nx * ny * nh, np.inf)
-    prims = _Primitives(radius_m, cfg.step_m, cfg.curvature_levels, free.spacing_m, cfg.turn_penalty)
     goal_headings = np.linspace(0.0, TWO_PI, cfg.goal_headings, endpoint=False)
     w_h = cfg.heuristic_weight
     tol = config.global_planner.goal_tolerance_m
@@ -230,13 +252,16 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
             if shot is not None:
                 end_node = node
                 break
-        # All successors at once: transform the primitive samples, one look-up.
-        world = _to_world(pose, prims.samples)  # (K, n, 3)
-        ok = valid_poses(world).all(axis=1)
+        # All successors at once: rotate the precomputed check points of every primitive
+        # into the world and read the padded validity raster once (no bounds tests).
+        c, sn = math.cos(pose[2]), math.sin(pose[2])
+        ix = (pose[0] + c * check_x - sn * check_y) * inv_res + col0
+        iy = (pose[1] + sn * check_x + c * check_y) * inv_res + row0
+        ok = ok_flat[iy.astype(np.int64) * ok_stride + ix.astype(np.int64)].all(axis=1)
         if not ok.any():
             continue
         idx = np.flatnonzero(ok)
-        ends = world[idx, -1, :]
+        ends = _to_world(pose, prims.end[idx])
         ends[:, 2] = np.mod(ends[:, 2], TWO_PI)
         k = keys(ends)
         g_new = g + prims.cost[idx]
