@@ -194,3 +194,19 @@ def test_an_exception_in_a_callback_shows_in_the_page_and_nothing_stops(app, pag
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)  # the page still serves
     page.screenshot(path=str(ARTIFACTS / "browser-callback-error.png"))
     button.remove()
+
+
+def test_dropdowns_switch_method_and_scenario(app, page):
+    session = app.session
+    page.get_by_text("Sim", exact=True).first.scroll_into_view_if_needed()
+    _control_for(page, "Method").click()
+    page.get_by_role("option", name="rrtstar-pid", exact=True).click()
+    assert _wait(lambda: session.episode.method == "rrtstar-pid")
+    _control_for(page, "Scenario / map").click()
+    page.get_by_role("option", name="dynamic-crossing", exact=True).click()
+    assert _wait(lambda: session.episode.scenario.name == "dynamic-crossing", timeout=30.0)
+    goal = session.episode.scenario.goal_xy
+    assert _wait(lambda: np.allclose(app.layers._handles["/markers/goal"].position[:2], goal))  # drawn
+    assert app.pump.draw_errors == 0 and app.rasters.errors == 0
+    time.sleep(2.0)  # the browser decodes the new map image asynchronously
+    page.screenshot(path=str(ARTIFACTS / "browser-dropdowns.png"))
