@@ -71,7 +71,12 @@ def _app(factory, source: str):
     return WorkbenchApp(session, host="127.0.0.1", port=0).start()
 
 
-def measure_throughput(seconds: float, speed: float) -> dict:
+@contextmanager
+def no_browser():
+    yield None
+
+
+def measure_throughput(seconds: float, speed: float, browser: bool = True) -> dict:
     from workbench.ui.session import default_episode_factory
 
     app = _app(default_episode_factory, "random-nav")
@@ -80,9 +85,12 @@ def measure_throughput(seconds: float, speed: float) -> dict:
             box.value = True
         app.panels.field_choice.value = "Phi"
         app.session.set_speed(speed)
-        with browser_page() as page:
-            page.goto(app.url)
-            page.get_by_role("button", name="Play").wait_for(timeout=60_000)
+        with (browser_page() if browser else no_browser()) as page:
+            if page is not None:
+                page.goto(app.url)
+                page.get_by_role("button", name="Play").wait_for(timeout=60_000)
+            else:
+                app.session.wait_ready()
             app.session.play()
             time.sleep(2.0)  # past the first plan
             app.pump.reset_stats()
@@ -99,6 +107,7 @@ def measure_throughput(seconds: float, speed: float) -> dict:
     return {
         "scenario": "random-nav (60 x 60 m)",
         "speed": speed,
+        "browser_connected": browser,
         "wall_s": round(wall, 1),
         "state_updates_per_s": round(stats["updates_per_s"], 1),
         "sim_ticks_per_s": round((app.session.tick_count - ticks0) / wall, 1),
@@ -153,6 +162,7 @@ def main(argv=None) -> int:
     t = sub.add_parser("throughput")
     t.add_argument("--seconds", type=float, default=20.0)
     t.add_argument("--speed", type=float, default=1.0)
+    t.add_argument("--no-browser", action="store_true", help="no tab connected (the server's own cost only)")
     r = sub.add_parser("replan")
     r.add_argument("--density", type=float, default=0.25)
     r.add_argument("--repeats", type=int, default=3)
@@ -163,7 +173,7 @@ def main(argv=None) -> int:
     if args.what == "startup":
         out = measure_startup(args.serve_args)
     elif args.what == "throughput":
-        out = measure_throughput(args.seconds, args.speed)
+        out = measure_throughput(args.seconds, args.speed, browser=not args.no_browser)
     else:
         out = measure_replan(args.density, args.repeats)
     print(json.dumps(out))
