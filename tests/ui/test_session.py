@@ -509,3 +509,22 @@ def test_set_config_as_edits_sends_only_changed_leaves(session):
     assert _wait(lambda: len(sent()) == 2)
     assert sent() == [SetParam, SetParam]
     assert session.config.tracker.k_y == 2.2
+
+
+def test_a_refused_edit_while_paused_is_reported_as_such():
+    class Picky(FakeEpisode):
+        def _apply(self, cmd):
+            if isinstance(cmd, SetStart) and cmd.xy[0] > 100:
+                raise InputError("start (200.0, 1.0) is off the map")
+            super()._apply(cmd)
+
+    s = Session(Picky, source="fake").start()
+    try:
+        assert s.wait_ready(10.0)
+        s.submit(SetStart((200.0, 1.0)))
+        assert _wait(lambda: any(n.title == "Edit refused" for n in s._notices))
+        assert s.tick_errors == 0 and s.alive
+        s.submit(SetStart((2.0, 2.0)))
+        assert s.wait_for(lambda f: f.start_xy == (2.0, 2.0)) is not None
+    finally:
+        s.close()

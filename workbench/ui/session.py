@@ -331,6 +331,9 @@ class Session:
         try:
             fn()
             return True
+        except InputError as exc:  # a refused edit (start inside a wall, ...): say so
+            self.notify("Edit refused", str(exc))
+            return False
         except Exception as exc:  # the sim thread must survive anything a tick raises
             self.tick_errors += 1
             self.notify("Simulation error", _one_line(exc))
