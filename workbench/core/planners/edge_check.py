@@ -66,8 +66,8 @@ class FootprintSpace(FreeSpace):
     baseline that only kept its centre outside the 0.35 m inflation would hug obstacles
     and fail there; the usual remedy (Dolgov et al. check the vehicle's footprint in
     Hybrid A*) is to check the body. The rectangle is covered by ``n`` discs along its
-    axis; a disc is clear when the EDT looked up at its centre exceeds its radius plus one
-    cell diagonal (look-up and EDT both round to cell centres)::
+    axis; a disc is clear when the EDT looked up at its centre exceeds its radius plus half
+    a cell diagonal (nearly conservative; see ``need_m``)::
 
         space = FootprintSpace(fields, config.robot)
         ok = space.poses(xy, psi)              # (N,) oriented rectangles clear
@@ -80,10 +80,13 @@ class FootprintSpace(FreeSpace):
         piece = robot.length_m / discs
         self.offsets_m = (np.arange(discs) - 0.5 * (discs - 1)) * piece
         self.disc_radius_m = float(np.hypot(0.5 * piece, 0.5 * robot.width_m))
-        # The EDT is read at the centre of the cell holding the disc centre (up to half a
-        # diagonal away) and measures to obstacle cell centres (half a diagonal inside the
-        # obstacle's edge): a full cell diagonal of margin makes the cover conservative.
-        self.need_m = self.disc_radius_m + np.sqrt(2.0) * fields.grid.resolution_m
+        # The EDT measures between cell centres; half a cell diagonal of margin covers the
+        # obstacle cell's extent. The look-up rounding (the disc centre may sit half a
+        # diagonal from its cell's centre) is not covered: a full diagonal made Hybrid A*
+        # and RRT* lose most passages ipc uses (25 %: 1/7 instead of 6/7 solvable maps),
+        # and the exact fcl validation catches the rare pose that touches (about 1 % of
+        # random poses the cover calls clear, at depths below a cell).
+        self.need_m = self.disc_radius_m + 0.5 * np.sqrt(2.0) * fields.grid.resolution_m
         self._clear = RasterSampler(fields.grid, fields.clearance_m, outside=0.0)
 
     def poses(self, xy, psi) -> np.ndarray:
