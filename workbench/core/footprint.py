@@ -107,12 +107,31 @@ class FootprintChecker:
         edge = np.minimum.reduce([xy[:, 0] - xmin, xmax - xy[:, 0], xy[:, 1] - ymin, ymax - xy[:, 1]])
         return np.minimum(edt, edge)
 
+    def _may_touch(self, xy: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """False where the pose certainly clears every obstacle (a conservative pre-filter).
+
+        Three discs, centred at -1/3, 0 and +1/3 of the length along the heading, each of
+        the radius that covers its third of the rectangle, cover the whole footprint; if
+        every disc centre is farther from all obstacles than that radius, so is the
+        rectangle. Most poses near walls (a path 0.5 m off them) are decided here, the
+        rest go to fcl.
+        """
+        third = self.length_m / 3.0
+        radius = float(np.hypot(0.5 * third, 0.5 * self.width_m))
+        heading = np.column_stack([np.cos(psi), np.sin(psi)])
+        may = np.zeros(len(xy), dtype=bool)
+        for k in (-1.0, 0.0, 1.0):
+            may |= self._centre_gap_m(xy + k * third * heading) <= radius
+        return may
+
     def collides(self, xy, psi) -> np.ndarray:
         """(N,) True where the footprint at pose (x, y, psi) overlaps an obstacle or leaves the map."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         psi = np.broadcast_to(np.asarray(psi, dtype=float), (len(xy),))
         out = np.zeros(len(xy), dtype=bool)
         near = np.flatnonzero(self._centre_gap_m(xy) <= self.circumradius_m)
+        if len(near):
+            near = near[self._may_touch(xy[near], psi[near])]
         for i in near:
             self._robot.setTransform(_transform(xy[i, 0], xy[i, 1], psi[i]))
             data = fcl.CollisionData()

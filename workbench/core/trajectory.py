@@ -135,7 +135,9 @@ def _dense_params(ctrl: np.ndarray, knots: np.ndarray, spacing_m: float) -> np.n
 
 def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     """(u, s, xy, psi, kappa) at fixed arc-length spacing, both ends included exactly."""
-    u_dense = _dense_params(spline.c, spline.t, 0.2 * spacing_m)
+    # Arc length from chords a quarter of the spacing long: the chord error at the
+    # curvatures allowed here (|kappa| < 2 /m) is below 1e-5 of the spacing.
+    u_dense = _dense_params(spline.c, spline.t, 0.25 * spacing_m)
     xy_dense = spline(u_dense)
     s_dense = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy_dense, axis=0).T))])
     total = s_dense[-1]
