@@ -23,7 +23,7 @@ inflated cells, so one vectorized lookup of the edge samples (half a cell apart)
 both the collision check and the cost. All candidate edges of a step go into one lookup.
 
 Nearest neighbours: a cKDTree rebuilt in batches plus a brute-force buffer of the newest
-nodes. The search stops at ``max_nodes``, at the time budget, or when the best cost has
+nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The search stops at ``max_nodes``, at the time budget, or when the best cost has
 not improved by ``converge_tolerance`` for ``converge_iterations`` iterations. A final
 shortcut pass replaces sub-paths by straight edges where that does not raise the cost.
 """
@@ -43,6 +43,18 @@ from workbench.core.plan_metrics import RasterSampler, densify, edge_samples
 from workbench.core.planners.base import PlanProblem, PlanResult
 
 _TINY = 1e-9
+BRUTE_FORCE_NODES = 512  # trees smaller than this answer neighbour queries by a numpy scan
+
+
+def _dilate8(mask: np.ndarray) -> np.ndarray:
+    """One-cell 8-connected dilation by shifted ORs (a few times faster than ndimage here)."""
+    rows = mask.copy()
+    rows[1:] |= mask[:-1]
+    rows[:-1] |= mask[1:]
+    out = rows.copy()
+    out[:, 1:] |= rows[:, :-1]
+    out[:, :-1] |= rows[:, 1:]
+    return out
 
 
 def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
@@ -61,7 +73,7 @@ def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     # The ring of cells touching the inflated obstacles costs extra: an edge sampled at
     # half a cell can clip a cell corner between two samples, and the cells it can clip
     # are exactly this ring, so paths through it are taken only when nothing else works.
-    ring = ndimage.binary_dilation(fields.inflated, structure=np.ones((3, 3), dtype=bool)) & ~fields.inflated
+    ring = _dilate8(fields.inflated) & ~fields.inflated
     density = density + np.where(ring, gp.ring_penalty, 0.0)
     return np.where(fields.inflated, np.inf, density)
 
@@ -329,7 +341,9 @@ class _Tree:
         self.children[parent].append(i)
         self.n += 1
         # Rebuild when the buffer reaches a quarter of the tree (amortised O(log n) per node).
-        if self.n - self.kd_n >= max(32, self.kd_n // 4):
+        # Below BRUTE_FORCE_NODES the buffer alone is faster: one numpy scan of 512 points
+        # costs ~12 us from Python, a cKDTree query plus ball query ~25-30 us (measured).
+        if self.n >= BRUTE_FORCE_NODES and self.n - self.kd_n >= max(BRUTE_FORCE_NODES // 2, self.kd_n // 4):
             self.kd = cKDTree(self.xy[: self.n])
             self.kd_n = self.n
         return i
