@@ -147,6 +147,8 @@ class TrackerConfig:
     jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
     jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
     jump_blend_s_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 60.0, "PSO range of jump_blend_s (adaptive law only)")
+    jump_limit_fraction: float = bounded(0.7, 0.05, 1.0, "share of the robot's w_max and alpha_max the lateral hand-over of an absorbed jump may use")
+    jump_limit_fraction_range: tuple[float, float] = bounded((0.2, 1.0), 0.05, 1.0, "PSO range of jump_limit_fraction (adaptive law only)")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
 
 
@@ -162,6 +164,11 @@ class FuzzyConfig:
     gain_leak: float = bounded(0.02, 0.0, 1.0, "fraction of K - K_nominal removed per period (keeps K_tilde of eq. 7 bounded)")
     rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
     per_channel: bool = bounded(False, doc="false: one Delta lambda from the lateral error, scaled per gain by Lambda (eq. 6); true: one inference per error channel")
+    e_scale_range: tuple[float, float] = bounded((0.02, 1.0), 1e-6, 100.0, "PSO range of e_scale (adaptive law only)")
+    ec_scale_range: tuple[float, float] = bounded((0.05, 5.0), 1e-6, 100.0, "PSO range of ec_scale (adaptive law only)")
+    lambda_y_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 10.0, "PSO range of lambda_y (adaptive law only)")
+    lambda_psi_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 10.0, "PSO range of lambda_psi (adaptive law only)")
+    lambda_v_range: tuple[float, float] = bounded((0.0, 0.2), 0.0, 10.0, "PSO range of lambda_v (adaptive law only)")
 
 
 @dataclass(frozen=True)
@@ -282,6 +289,13 @@ class MpcConfig:
     terminal_factor: float = bounded(5.0, 0.0, 1e6, "terminal state weight = factor x stage weight")
     max_iter: int = bounded(200, 10, 100000, "OSQP iteration cap (keeps the 50 Hz budget)")
     eps: float = bounded(1e-3, 1e-8, 1.0, "OSQP absolute and relative tolerance")
+    q_y_range: tuple[float, float] = bounded((1.0, 200.0), 0.0, 1e6, "PSO range of q_y")
+    q_psi_range: tuple[float, float] = bounded((0.1, 50.0), 0.0, 1e6, "PSO range of q_psi")
+    q_v_range: tuple[float, float] = bounded((0.1, 20.0), 0.0, 1e6, "PSO range of q_v")
+    r_w_range: tuple[float, float] = bounded((0.001, 1.0), 0.0, 1e6, "PSO range of r_w")
+    r_v_range: tuple[float, float] = bounded((0.001, 1.0), 0.0, 1e6, "PSO range of r_v")
+    rd_w_range: tuple[float, float] = bounded((0.01, 5.0), 0.0, 1e6, "PSO range of rd_w")
+    rd_v_range: tuple[float, float] = bounded((0.01, 5.0), 0.0, 1e6, "PSO range of rd_v")
 
 
 @dataclass(frozen=True)

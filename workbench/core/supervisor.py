@@ -623,6 +623,12 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         return px, py, clear.min(axis=1)
 
     x_now, y_now, p_now = robot_xyp
+    # Far from every wall no footprint motion within the braking distance can come close:
+    # skip the exact checks (the common case, and the expensive one).
+    reach_m = robot_radius_m(config) + v * (reaction + t_stop) + sv.stop_margin_m + 2 * fields.grid.resolution_m
+    far_from_walls = float(fields.clearance_at(np.array([x_now, y_now]))) > reach_m
+    if far_from_walls and not movers:
+        return command, False
     _, _, clear_now = footprint_clearance(np.array([x_now]), np.array([y_now]), np.array([p_now]))
     limit = min(sv.stop_margin_m, float(clear_now[0]) - (0.005 if checker is not None else 0.01))
 
@@ -654,14 +660,16 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         px, py, clear = footprint_clearance(xs, ys, psi)
         return bool(np.any(clear < limit))
 
-    if v <= 1e-6 and abs(command.w_radps) > 1e-6:
+    if far_from_walls:
+        pass
+    elif v <= 1e-6 and abs(command.w_radps) > 1e-6:
         # Turning on the spot sweeps the corners (half the diagonal) around the centre.
         t_s = np.linspace(0.0, 0.3, 4)[1:]
         _, _, clear = footprint_clearance(np.full(3, x_now), np.full(3, y_now), p_now + command.w_radps * t_s)
         if np.any(clear < limit):
             return Command(0.0, 0.0), True
         return command, False
-    if v > 1e-6 and braking_hits(v, command.w_radps):
+    elif v > 1e-6 and braking_hits(v, command.w_radps):
         if abs(command.w_radps) > 1e-6 and not braking_hits(0.0, command.w_radps):
             return Command(0.0, command.w_radps), True
         return Command(0.0, 0.0), True

@@ -48,6 +48,8 @@ from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cell
 _PLANNING_SECTIONS = {"map", "risk", "global_planner", "smoothing", "local_planner", "supervisor",
                       "rrtstar", "hybrid_astar", "dwa"}
 _CONTROL_SECTIONS = {"tracker", "fuzzy", "pid", "mpc", "pso"}
+# The clearance metric is exact (python-fcl) wherever the robot is closer than this to a wall.
+_EXACT_CLEARANCE_BELOW_M = 0.5
 
 
 def sim_mover(spec: MoverSpec) -> SimMoverSpec:
@@ -139,6 +141,7 @@ class Episode:
         self._planning_time_s = float("nan")
         self._v_cap = math.inf
         self._held_since = None
+        self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf}
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
         t0 = time.perf_counter()
@@ -476,9 +479,14 @@ class Episode:
         o = self.outline
         pts = np.column_stack([true.x_m + c * o[:, 0] - s * o[:, 1], true.y_m + s * o[:, 0] + c * o[:, 1]])
         tf = self.truth_fields
-        # The exact footprint-to-box distance (python-fcl) of the true map.
-        clear = checker_for(tf.grid, self.config.robot, tf.clearance_m).min_distance(
-            np.array([[true.x_m, true.y_m]]), np.array([true.psi_rad]))
+        # The exact footprint-to-box distance (python-fcl) of the true map where it can be
+        # small; far from walls the lower bound centre clearance - circumradius is logged.
+        bound = float(tf.clearance_at(np.array([true.x_m, true.y_m]))) - robot_radius_m(self.config)
+        if bound > _EXACT_CLEARANCE_BELOW_M:
+            clear = bound
+        else:
+            clear = checker_for(tf.grid, self.config.robot, tf.clearance_m).min_distance(
+                np.array([[true.x_m, true.y_m]]), np.array([true.psi_rad]))
         for mv in self.plant.world.movers:
             p = mv.position_xy
             d = float(np.min(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]))) - mv.spec.bounding_radius_m
@@ -587,11 +595,18 @@ class Episode:
             plan_count=self.supervisor.plan_count)
 
     def _running_metrics(self) -> dict:
-        e = np.asarray(self.log["error_m"], float)
-        e = e[np.isfinite(e)]
-        clear = self.log["clearance_m"]
-        return {"mean_tracking_error_m": float(e.mean()) if e.size else math.nan,
-                "min_clearance_m": float(min(clear)) if clear else math.nan,
+        # Incremental over the samples added since the last frame (the logs only grow).
+        acc = self._acc
+        errs, clear = self.log["error_m"], self.log["clearance_m"]
+        new_e = np.asarray(errs[acc["n"]:], float)
+        new_e = new_e[np.isfinite(new_e)]
+        acc["sum"] += float(new_e.sum())
+        acc["count"] += int(new_e.size)
+        if len(clear) > acc["n"]:
+            acc["min_clear"] = min(acc["min_clear"], min(clear[acc["n"]:]))
+        acc["n"] = len(errs)
+        return {"mean_tracking_error_m": acc["sum"] / acc["count"] if acc["count"] else math.nan,
+                "min_clearance_m": acc["min_clear"] if math.isfinite(acc["min_clear"]) else math.nan,
                 "plan_count": self.supervisor.plan_count, "method": self.method, "scenario": self.scenario.name}
 
     @property

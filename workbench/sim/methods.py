@@ -11,8 +11,14 @@ differ only in the pieces below::
   marked for 1 s and in the risk field), and the adaptive tracker (eq. 3-7).
 - ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
   replans globally from the current pose with the movers marked where they are now (a
-  costmap's obstacle layer), the standard replan-on-blockage policy.
-- ``hybrid-astar-mpc``: Hybrid A* with Dubins expansion + linear MPC, same policy.
+  costmap's obstacle layer), the standard replan-on-blockage policy. Its planner sees
+  obstacles inflated to 0.40 m instead of 0.35 m, as a Nav2 / move_base costmap would be
+  configured: length-only planners otherwise graze corners by a centimetre or two (seen
+  here: Hybrid A* replans that touch the intruding crate), which no real robot drives.
+  0.45 m (Table 3's safety distance) was tried: Hybrid A*'s lattice at the minimum
+  turning radius then finds no path in known-static.
+- ``hybrid-astar-mpc``: Hybrid A* with Dubins expansion + linear MPC, same policy and
+  the same 0.40 m planning inflation.
 - ``dwa-fixed``: move_base's classic pairing: a grid A* global path (replanned on
   blockage) followed by the DWA local planner every 50 ms, whose chosen rollout the
   fixed-gain tracker follows.
@@ -23,6 +29,8 @@ differ only in the pieces below::
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from workbench.config import Config, with_value
 from workbench.errors import InputError
@@ -44,8 +52,10 @@ class MethodSpec:
 
 METHODS: dict[str, MethodSpec] = {
     "ipc": MethodSpec("ipc", "ipc", "adaptive", True, 1.0, description="guided RRT* + risk field + supervisor + adaptive tracker"),
-    "rrtstar-pid": MethodSpec("rrtstar-pid", "rrtstar", "pid", False, 0.0, description="RRT* + PID, replan on blockage"),
-    "hybrid-astar-mpc": MethodSpec("hybrid-astar-mpc", "hybrid-astar", "mpc", False, 0.0, description="Hybrid A* + MPC, replan on blockage"),
+    "rrtstar-pid": MethodSpec("rrtstar-pid", "rrtstar", "pid", False, 0.0, guide_inflation_m=0.40,
+                              description="RRT* + PID, replan on blockage"),
+    "hybrid-astar-mpc": MethodSpec("hybrid-astar-mpc", "hybrid-astar", "mpc", False, 0.0, guide_inflation_m=0.40,
+                                   description="Hybrid A* + MPC, replan on blockage"),
     "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True, guide_inflation_m=0.55,
                             description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
     "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "fixed", True, 1.0, description="ipc with online gain adjustment off"),
@@ -81,8 +91,11 @@ def make_plan_fn(spec: MethodSpec, config: Config):
     def plan(problem, rng, cfg=None):
         cfg = cfg or config
         if spec.guide_inflation_m is not None:
-            cfg = with_value(cfg, "map.inflation_radius_m", max(spec.guide_inflation_m, cfg.map.inflation_radius_m))
-            problem = replace(problem, fields=static_fields(problem.fields.grid, cfg))
+            wide = with_value(cfg, "map.inflation_radius_m", max(spec.guide_inflation_m, cfg.map.inflation_radius_m))
+            fields = static_fields(problem.fields.grid, wide)
+            # A robot standing inside the wider margin (pushed there) plans on the shared one.
+            if bool(fields.is_free(np.asarray(problem.start_xy))) and bool(fields.is_free(np.asarray(problem.goal_xy))):
+                problem, cfg = replace(problem, fields=fields), wide
         return solve(problem, spec.planner, cfg, rng)
 
     return plan

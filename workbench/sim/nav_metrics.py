@@ -17,7 +17,7 @@ All distances use the TRUE robot pose (not the sensed one), sampled every contro
   successful run).
 - ``min_clearance_m``: smallest distance from the robot's footprint (its 0.82 m x 0.58 m
   rectangle) to any obstacle surface: walls and obstacles exactly (python-fcl against
-  the map's boxes), movers from their discs.
+  the map's boxes) wherever it is below 0.5 m, movers from their discs.
 
     metrics = episode_metrics(log, events, "goal", t_end_s, config)
 """
