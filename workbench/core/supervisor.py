@@ -151,11 +151,15 @@ class Supervisor:
                 return self._output(changed=ok)
             return self._output()
         m.index = _closest(m.reference, robot.x_m, robot.y_m, m.index)
+        if m.yield_stop_arc_m is not None and (
+                not movers or mover_conflicts(m.reference, m.index, robot, movers, self.config) is None):
+            # The crossing is clear at full speed again: release the yield.
+            m.yield_stop_arc_m = None
+            self._event(t_s, "replan_end", "yield released")
         trig = detect_trigger(m.reference, m.arc_m, m.index, m.planned_clearance_m, robot, fields, movers,
-                              e_y, e_psi, self.config)
+                              e_y, e_psi, self.config, stop_arc_m=m.yield_stop_arc_m)
         if trig is None:
             m.active_kind = None
-            m.yield_stop_arc_m = None
             return self._output()
         if trig.kind != m.active_kind:  # one event per trigger, not one per period it holds
             self._event(t_s, "trigger", f"{trig.kind}: {trig.detail}")
@@ -356,8 +360,12 @@ class Supervisor:
 
 def detect_trigger(reference: Trajectory, arc_m: np.ndarray, index: int, planned_clearance_m: np.ndarray,
                    robot: RobotState, fields: StaticFields, movers, e_y: float, e_psi: float,
-                   config: Config) -> Trigger | None:
-    """The first trigger that holds now, or None (see the module docstring)."""
+                   config: Config, stop_arc_m: float | None = None) -> Trigger | None:
+    """The first trigger that holds now, or None (see the module docstring).
+
+    ``stop_arc_m``: the robot is yielding and will stop there; movers are judged against
+    that plan (the robot waits at the stop point), not against full speed.
+    """
     sv = config.supervisor
     inflation = config.map.inflation_radius_m
     j = int(np.searchsorted(arc_m, arc_m[index] + sv.lookahead_m)) + 1
@@ -375,7 +383,7 @@ def detect_trigger(reference: Trajectory, arc_m: np.ndarray, index: int, planned
         return Trigger("gap_narrowing", index + int(k[0]), index + int(k[-1]),
                        f"clearance {now[k].min():.2f} m, planned {planned_clearance_m[sl][k].min():.2f} m")
     if movers:
-        hit = mover_conflicts(reference, index, robot, movers, config)
+        hit = mover_conflicts(reference, index, robot, movers, config, stop_arc_m=stop_arc_m, arc_m=arc_m)
         if hit is not None:
             first, last, gap = hit
             return Trigger("mover_ahead", first, last, f"predicted gap {gap:.2f} m")
@@ -390,7 +398,8 @@ def robot_radius_m(config: Config) -> float:
     return 0.5 * math.hypot(config.robot.length_m, config.robot.width_m)
 
 
-def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers, config: Config):
+def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers, config: Config,
+                    stop_arc_m: float | None = None, arc_m: np.ndarray | None = None):
     """(first, last, gap_m) of reference indices where a predicted mover meets the robot, else None.
 
     The robot is predicted along the reference's own timing from where it is now; each
@@ -400,6 +409,10 @@ def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers
     n = max(int(round(config.local_planner.horizon_s / sv.prediction_dt_s)), 1)
     tau = np.arange(n + 1) * sv.prediction_dt_s
     t_ref = reference.t_s[index] + tau
+    if stop_arc_m is not None:
+        arc_m = _arc(reference) if arc_m is None else arc_m
+        k = int(min(np.searchsorted(arc_m, stop_arc_m), len(arc_m) - 1))
+        t_ref = np.minimum(t_ref, max(reference.t_s[k], reference.t_s[index]))
     rx = np.interp(t_ref, reference.t_s, reference.x_m)
     ry = np.interp(t_ref, reference.t_s, reference.y_m)
     pos = np.array([m.position_xy for m in movers], float)
@@ -588,7 +601,8 @@ def footprint_points(config: Config, spacing_m: float = 0.05) -> np.ndarray:
 
 
 def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, config: Config,
-                 outline: np.ndarray | None = None, checker=None) -> tuple[Command, bool]:
+                 outline: np.ndarray | None = None, checker=None,
+                 max_travel_m: float = math.inf) -> tuple[Command, bool]:
     """The command, or a stop if driving on with it would bring the footprint too close.
 
     Predicts the footprint along the command's arc over the distance the robot still
@@ -599,6 +613,8 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     still turn onto a new reference. With ``checker`` (a workbench.core.footprint
     FootprintChecker of the fields' grid) wall gaps are the exact footprint distances;
     without it they come from the clearance field (about a cell of error).
+    ``max_travel_m``: the robot is yielding and will stop within this distance, so
+    going on is predicted to end there.
     Returns (command, stopped).
     """
     sv, rb = config.supervisor, config.robot
@@ -678,7 +694,8 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         # stopped robot). Compare going on with braking over the next second; brake
         # only if going on comes too close and braking keeps a wider gap.
         t_s = np.linspace(0.0, max(1.0, reaction + t_stop), 11)[1:]
-        go = poses(v, command.w_radps, v * t_s, t_s)
+        s_go = np.minimum(v * t_s, max_travel_m)
+        go = poses(v, command.w_radps, s_go, s_go / v)
         gap_go = mover_gap(*footprint_clearance(*go)[:2], t_s)
         if gap_go < sv.mover_stop_margin_m:
             s_b = np.interp(t_s, np.concatenate([[0.0], tau]), np.concatenate([[0.0], dist]))

@@ -433,7 +433,8 @@ class Episode:
             command = Command(self._v_cap, command.w_radps)
         command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
                                              movers, self.config, self.outline,
-                                             checker_for(self.fields.grid, self.config.robot, self.fields.clearance_m))
+                                             checker_for(self.fields.grid, self.config.robot, self.fields.clearance_m),
+                                             max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2))
         self.command = Command(float(command.v_mps), float(command.w_radps))
         if not self.stopped:
             self._held_since = None
