@@ -149,6 +149,8 @@ class TrackerConfig:
     jump_blend_s_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 60.0, "PSO range of jump_blend_s (adaptive law only)")
     jump_limit_fraction: float = bounded(0.7, 0.05, 1.0, "share of the robot's w_max and alpha_max the lateral hand-over of an absorbed jump may use")
     jump_limit_fraction_range: tuple[float, float] = bounded((0.2, 1.0), 0.05, 1.0, "PSO range of jump_limit_fraction (adaptive law only)")
+    observer_gain_range: tuple[float, float] = bounded((0.0, 0.3), 0.0, 1.0, "PSO range of observer_gain (adaptive law only)")
+    observer_gain_y_range: tuple[float, float] = bounded((0.0, 0.02), 0.0, 1.0, "PSO range of observer_gain_y (adaptive law only)")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
 
 
@@ -164,6 +166,7 @@ class FuzzyConfig:
     gain_leak: float = bounded(0.02, 0.0, 1.0, "fraction of K - K_nominal removed per period (keeps K_tilde of eq. 7 bounded)")
     rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
     per_channel: bool = bounded(False, doc="false: one Delta lambda from the lateral error, scaled per gain by Lambda (eq. 6); true: one inference per error channel")
+    relax_in_steady_state: bool = bounded(True, doc="true: e_n spans all of Table 2 (|e| = 0 -> PB column), so small steady errors lower the gains below the PSO value (noise rejection) and large ones raise them; false: e_n = -|e|/e_scale uses only the NB..ZO half (raise or hold)")
     e_scale_range: tuple[float, float] = bounded((0.02, 1.0), 1e-6, 100.0, "PSO range of e_scale (adaptive law only)")
     ec_scale_range: tuple[float, float] = bounded((0.05, 5.0), 1e-6, 100.0, "PSO range of ec_scale (adaptive law only)")
     lambda_y_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 10.0, "PSO range of lambda_y (adaptive law only)")

@@ -47,10 +47,38 @@ PARAMETER_SPACES: dict[str, tuple[tuple[str, str], ...]] = {
         ("pid.ki_v", "pid.ki_v_range"),
     ),
 }
-# the fixed-gain law has no observer, hence no jump absorption to tune
+PARAMETER_SPACES["mpc"] = tuple((f"mpc.{k}", f"mpc.{k}_range") for k in ("q_y", "q_psi", "q_v", "r_w", "r_v", "rd_w", "rd_v"))
+# The fixed-gain law is the adaptive law with scheduler and observer off: it has only the
+# four gains of the paper. The adaptive law tunes the same four plus its own parameters
+# (the scheduler's input scales and Lambda of eq. 6, the observer gains, the share of the
+# robot's limits the jump hand-over uses): the same
+# swarm and iterations, it simply has more to set.
 PARAMETER_SPACES["fixed"] = PARAMETER_SPACES["adaptive"]
-PARAMETER_SPACES["adaptive"] = PARAMETER_SPACES["adaptive"] + (("tracker.jump_blend_s", "tracker.jump_blend_s_range"),)
-TUNABLE_CONTROLLERS = ("adaptive", "fixed", "pid")
+PARAMETER_SPACES["adaptive"] = PARAMETER_SPACES["adaptive"] + (
+    ("tracker.jump_limit_fraction", "tracker.jump_limit_fraction_range"),
+    ("tracker.observer_gain", "tracker.observer_gain_range"),
+    ("tracker.observer_gain_y", "tracker.observer_gain_y_range"),
+    ("fuzzy.e_scale", "fuzzy.e_scale_range"),
+    ("fuzzy.ec_scale", "fuzzy.ec_scale_range"),
+    ("fuzzy.lambda_y", "fuzzy.lambda_y_range"),
+    ("fuzzy.lambda_psi", "fuzzy.lambda_psi_range"),
+    ("fuzzy.lambda_v", "fuzzy.lambda_v_range"),
+)
+TUNABLE_CONTROLLERS = ("adaptive", "fixed", "pid", "mpc")
+
+
+def tuned_toml(parameters, values, header: str = "") -> str:
+    """A partial config TOML holding only the tuned keys (load it with --config; the rest stays default).
+
+    >>> tuned_toml(("tracker.k_y", "tracker.k_psi"), (1.5, 2.0))
+    '[tracker]\nk_y = 1.5\nk_psi = 2.0\n'
+    """
+    sections: dict[str, list[str]] = {}
+    for name, value in zip(parameters, values):
+        section, key = name.split(".", 1)
+        sections.setdefault(section, []).append(f"{key} = {float(value)!r}")
+    body = "\n".join(f"[{sec}]\n" + "\n".join(lines) + "\n" for sec, lines in sections.items())
+    return header + body
 
 
 def run_errors(run, reference):

@@ -2,7 +2,8 @@
 
     workbench tune --controller adaptive --particles 30 --iterations 120 --workers 2 --out tuned.toml
 
-Writes ``tuned.toml`` (the full config with the tuned gains; use it with --config),
+Writes ``tuned.toml`` (a partial config with only the tuned keys; use it with --config,
+every other parameter keeps its default),
 ``tuned_history.csv`` (iteration, best_J, mean_J) and ``tuned_history.png`` (best J
 against iteration) next to it. All three are written atomically.
 """
@@ -18,7 +19,7 @@ from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, 
 
 def register(sub) -> None:
     p = sub.add_parser("tune", help="tune controller gains by PSO (eq. 4-5) and write them as a config TOML")
-    p.add_argument("--controller", default="adaptive", choices=("adaptive", "fixed", "pid"), help="default: adaptive")
+    p.add_argument("--controller", default="adaptive", choices=("adaptive", "fixed", "pid", "mpc"), help="default: adaptive")
     p.add_argument("--particles", type=int, default=None, help="swarm size (default: pso.particles, 30)")
     p.add_argument("--iterations", type=int, default=None, help="iterations (default: pso.iterations, 120)")
     add_workers_arg(p)
@@ -51,8 +52,8 @@ def _plot_png(history_best, history_mean, title: str) -> bytes:
 
 
 def main(args) -> int:
-    from workbench.bench.tuning import tune_controller
-    from workbench.config import load_config, to_toml
+    from workbench.bench.tuning import TUNING_REFERENCES, tune_controller, tuned_toml
+    from workbench.config import load_config
     from workbench.errors import InputError
     from workbench.fileio import write_bytes_atomic, write_text_atomic
 
@@ -67,8 +68,14 @@ def main(args) -> int:
     res = tune_controller(args.controller, cfg, particles=args.particles, iterations=args.iterations,
                           workers=args.workers, seed=args.seed, sim_seeds=range(args.sim_seeds),
                           progress=True)
-    header = f"# workbench tune --controller {args.controller}: J {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
-    write_text_atomic(out, header + to_toml(res.config))
+    particles = args.particles if args.particles is not None else cfg.pso.particles
+    iterations = args.iterations if args.iterations is not None else cfg.pso.iterations
+    header = (
+        f"# workbench tune --controller {args.controller} --particles {particles} --iterations {iterations}"
+        f" --seed {args.seed} --sim-seeds {args.sim_seeds}" + (f" --config {args.config}" if args.config else "") + "\n"
+        f"# J (eq. 4, references {', '.join(TUNING_REFERENCES)}): {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
+    )
+    write_text_atomic(out, tuned_toml(res.parameters, res.best_position, header))
     stem = out.with_suffix("")
     csv_path = Path(f"{stem}_history.csv")
     png_path = Path(f"{stem}_history.png")

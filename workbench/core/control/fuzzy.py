@@ -18,7 +18,9 @@ therefore feeds each channel (y, psi, v) with
 
 and uses the output as Delta lambda > 0 = "increase the gain". Read through that
 mapping, Table 2 says: large or growing error -> increase (PB/PM), small and steady ->
-hold (ZO), small and shrinking -> relax (NM). See :func:`gain_scheduler_inputs`.
+hold (ZO), small and shrinking -> relax (NM). See :func:`gain_scheduler_inputs`; with
+``fuzzy.relax_in_steady_state`` (the default) e_n spans the whole table, so that small
+steady errors (sensor noise) also lower the gains below their PSO values.
 
 By default (``fuzzy.per_channel = false``) the tracker draws ONE correction factor from
 the lateral error e_y and lets the diagonal Lambda of eq. 6 scale it per gain; with
@@ -68,7 +70,18 @@ def infer(e_n: np.ndarray, ec_n: np.ndarray) -> np.ndarray:
 
 
 def gain_scheduler_inputs(
-    abs_error: np.ndarray, abs_error_rate: np.ndarray, e_scale: float, ec_scale: float
+    abs_error: np.ndarray, abs_error_rate: np.ndarray, e_scale: float, ec_scale: float, centred: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(e_n, ec_n) from error magnitudes and their rates, by the sign convention above."""
-    return -np.asarray(abs_error) / e_scale, -np.asarray(abs_error_rate) / ec_scale
+    """(e_n, ec_n) from error magnitudes and their rates, by the sign convention above.
+
+    ``centred`` (``fuzzy.relax_in_steady_state``) maps |e| in [0, e_scale] onto the whole
+    of [1, -1]: e_n = 1 - 2|e|/e_scale. Then no error is the PB column of Table 2 (steady:
+    NM, relax the gains; shrinking: NB), |e| = e_scale/2 is ZO (hold), and |e| >= e_scale
+    is NB (steady: PM, growing: PB). The gains move both ways around their PSO values.
+
+        gain_scheduler_inputs(0.0, 0.0, 0.3, 1.0, centred=True)    # -> (1.0, -0.0): PB column
+    """
+    ec_n = -np.asarray(abs_error_rate) / ec_scale
+    if centred:
+        return 1.0 - 2.0 * np.asarray(abs_error) / e_scale, ec_n
+    return -np.asarray(abs_error) / e_scale, ec_n

@@ -25,9 +25,13 @@ a heading offset -d_y/v_ref for the lateral channel (a unicycle cannot push side
 through u_v for speed.
 
 Reference jumps (a replacement Trajectory, or a residual no physical motion explains)
-are *absorbed*: the jump becomes an offset that the feedback does not see at once and
-that decays with ``jump_blend_s``; while it decays, its lateral motion is fed forward as
-a heading. The steering does not spike, and the robot moves onto the new reference.
+are *absorbed* ("a part of the sudden changes can be interpreted as compensable terms",
+section 3.1): the lateral part of the jump becomes a planned hand-over (``handover``), a
+lane change from the old line onto the new one as fast as ``jump_limit_fraction`` of
+the robot's yaw-rate and yaw-acceleration limits allow. Its heading and yaw rate are fed
+forward, and the feedback acts only on the deviation from it, so the steering does not
+spike and the pressure on the feedback is released in advance. A heading part of the
+jump is handed back exponentially with ``jump_blend_s``.
 
 Gain scheduling (eq. 6): K_{k+1} = Proj_Omega(K_k + Lambda*Delta lambda_k - leak*(K_k -
 K_nom)), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
@@ -57,6 +61,56 @@ from workbench.errors import InputError
 _NAN = float("nan")
 _MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
 _MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offsets the observer and the jump blend ask for
+_MAX_HANDOVER_HEADING_RAD = 0.6  # steepest approach angle a jump hand-over plans
+
+
+def handover_duration_s(offset_m: float, v_mps: float, w_cap: float, alpha_cap: float) -> float:
+    """Shortest duration D of the hand-over of a lateral ``offset_m`` (see :func:`handover`).
+
+    The heading profile is two yaw-rate triangles (bang-bang yaw acceleration), so with
+    D its peaks are: yaw acceleration 32|o|/(D^3 v), yaw rate 8|o|/(D^2 v), heading
+    2|o|/(D v) (small-angle). D is the least that keeps all three within their caps.
+
+    >>> round(handover_duration_s(0.4, 1.0, 1.05, 2.1), 3)
+    1.827
+    """
+    o = abs(offset_m)
+    v = max(v_mps, _MIN_V_FOR_LATERAL_MPS)
+    return max((32.0 * o / (v * alpha_cap)) ** (1.0 / 3.0), math.sqrt(8.0 * o / (v * w_cap)),
+               2.0 * o / (v * _MAX_HANDOVER_HEADING_RAD))
+
+
+def handover(offset_m: float, tau_s: float, duration_s: float, v_mps: float) -> tuple[float, float, float]:
+    """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` into the hand-over of a lateral offset.
+
+    e_y runs from ``offset_m`` to 0 in ``duration_s`` as o (1 - G(u)), u = tau/D, where
+    G(u) = 2 int_0^u g and g is the unit heading bump made of four parabola pieces
+    (yaw acceleration +-, -+: the time-optimal shape under a yaw-acceleration limit).
+    e_psi = asin(de_y/dt / v) is the heading that produces that lateral motion.
+
+    >>> handover(0.4, 0.0, 1.8, 1.0)
+    (0.4, 0.0, 0.0)
+    """
+    if duration_s <= 0.0 or tau_s >= duration_s:
+        return 0.0, 0.0, 0.0
+    u = max(tau_s, 0.0) / duration_s
+    if u < 0.25:
+        g, dg, big_g = 8.0 * u * u, 16.0 * u, 16.0 / 3.0 * u**3
+    elif u < 0.5:
+        d = 0.5 - u
+        g, dg, big_g = 1.0 - 8.0 * d * d, 16.0 * d, 0.5 - 2.0 * d + 16.0 / 3.0 * d**3
+    elif u < 0.75:
+        d = u - 0.5
+        g, dg, big_g = 1.0 - 8.0 * d * d, -16.0 * d, 0.5 + 2.0 * d - 16.0 / 3.0 * d**3
+    else:
+        d = 1.0 - u
+        g, dg, big_g = 8.0 * d * d, -16.0 * d, 1.0 - 16.0 / 3.0 * d**3
+    v = max(v_mps, _MIN_V_FOR_LATERAL_MPS)
+    e_y = offset_m * (1.0 - big_g)
+    lateral_rate = -offset_m * 2.0 * g / duration_s
+    e_psi = math.asin(clip(lateral_rate / v, -0.99, 0.99))
+    rate = -offset_m * 2.0 * dg / (duration_s * duration_s * v)
+    return e_y, e_psi, rate
 
 
 def speed_lag_factor(period_s: float, tau_s: float) -> float:
@@ -103,11 +157,13 @@ class TrackerState:
     index: int | None = None
     gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
     w_hat: tuple[float, float, float] = (0.0, 0.0, 0.0)  # disturbance w_k of eq. 2 per period
-    offset: tuple[float, float] = (0.0, 0.0)  # absorbed jump (e_y, e_psi) still to hand back
+    offset: tuple[float, float] = (0.0, 0.0)  # absorbed jump (unused, e_psi) still to hand back
+    handover: tuple[float, float, float] = (0.0, 0.0, 0.0)  # lateral jump hand-over: (offset_m, elapsed_s, duration_s)
     e_raw: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last error against the reference
     abs_e_fb: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last |error| the feedback saw
     rate: tuple[float, float, float] = (0.0, 0.0, 0.0)  # filtered d|e|/dt
     u_model: tuple[float, float] = (0.0, 0.0)  # applied [u_w, u_v] of eq. 2
+    uw_lagged: float = 0.0  # u_w as the actuator lag lets it act (the observer's model of the yaw rate)
     fb: tuple[float, float] = (0.0, 0.0)  # last (smoothed) feedback + compensation
     command: tuple[float, float] = (0.0, 0.0)  # last (v, w) sent
     v_ref: float = 0.0
@@ -133,7 +189,7 @@ class TrackerState:
             "d_hat_y": self.w_hat[0],
             "d_hat_psi": self.w_hat[1],
             "d_hat_v": self.w_hat[2],
-            "jump_offset_y": self.offset[0],
+            "jump_offset_y": handover(*self.handover, self.v_ref)[0],
             "V": self.V,
             "jumps": float(self.jumps),
         }
@@ -177,6 +233,7 @@ class AdaptiveTracker:
         self.rate_alpha = 1.0 - math.exp(-self.T / fz.rate_filter_s) if fz.rate_filter_s > 0 else 1.0
         self.e_scale, self.ec_scale = fz.e_scale, fz.ec_scale
         self.per_channel = fz.per_channel
+        self.centred = fz.relax_in_steady_state
         # du_weight rho: the feedback increment is cut to 1/(1+rho) of what the raw law asks
         self.rho = tr.du_weight
         self.obs_gain = (tr.observer_gain_y, tr.observer_gain, tr.observer_gain)
@@ -185,9 +242,21 @@ class AdaptiveTracker:
         self.jump_threshold_m = tr.jump_threshold_m
         self.blend = math.exp(-self.T / tr.jump_blend_s) if tr.jump_blend_s > 0 else 0.0
         self.blend_tau = tr.jump_blend_s
+        self.handover_w_cap = tr.jump_limit_fraction * rb.w_max_radps
+        self.handover_alpha_cap = tr.jump_limit_fraction * rb.alpha_max_radps2
         self.lookahead_s = tr.lookahead_s
         self.P = lyapunov_p(self.k_nom, 0.5 * rb.v_max_mps, self.T, self.tau)
         lam_safe = np.maximum(self.lam, 1e-3)
+        # K_tilde of eq. 7 is measured from the gains the update of eq. 6 settles at with no
+        # error: K_nom itself, or (relax_in_steady_state) the relaxed fixed point below it
+        e0, ec0 = fuzzy.gain_scheduler_inputs(np.zeros(1), np.zeros(1), self.e_scale, self.ec_scale, self.centred)
+        dl_rest = float(fuzzy.infer(e0, ec0)[0])
+        if not adaptive:
+            self.k_ideal = self.k_nom  # the fixed-gain law keeps K_nom
+        elif self.leak > 0:
+            self.k_ideal = tuple(clip(self.k_nom[i] + self.lam[i] * dl_rest / self.leak, self.k_lo[i], self.k_hi[i]) for i in range(3))
+        else:
+            self.k_ideal = self.k_nom if dl_rest == 0 else (self.k_lo if dl_rest < 0 else self.k_hi)
         self.gamma_inv = 1.0 / lam_safe  # Gamma = diag(Lambda): the adaptation rates
 
     def initial_state(self, reference: Trajectory) -> TrackerState:
@@ -200,7 +269,8 @@ class AdaptiveTracker:
             P[0, 0] * ey * ey + P[1, 1] * ep * ep + P[2, 2] * ev * ev
             + 2.0 * (P[0, 1] * ey * ep + P[0, 2] * ey * ev + P[1, 2] * ep * ev)
         )
-        kt = (gains[0] - self.k_nom[0], gains[1] - self.k_nom[1], gains[2] - self.k_nom[2])
+        ki = self.k_ideal
+        kt = (gains[0] - ki[0], gains[1] - ki[1], gains[2] - ki[2])
         g = self.gamma_inv
         return 0.5 * quad + 0.5 * (g[0] * kt[0] ** 2 + g[1] * kt[1] ** 2 + g[2] * kt[2] ** 2)
 
@@ -212,22 +282,35 @@ class AdaptiveTracker:
         )
         e = (err.e_y, err.e_psi, err.e_v)
         v_r, k_r = err.v_ref, err.kappa_ref
-        w_hat, offset, jumps = state.w_hat, state.offset, state.jumps
+        w_hat, offset, jumps, ho = state.w_hat, state.offset, state.jumps, state.handover
+        uw_lag = state.uw_lagged
 
         if self.adaptive and state.started:
             # --- eq. 2 one-period prediction and its residual
             ey0, ep0, ev0 = state.e_raw
             uw0, uv0 = state.u_model
             vr0, kr0 = state.v_ref, state.kappa_ref
+            # the yaw rate reaches the commanded one through the same first-order lag as
+            # the speed: without it every steering change would look like a disturbance
+            uw_lag = self.a_v * state.uw_lagged + (1.0 - self.a_v) * uw0
+            uw_eff = 0.5 * (state.uw_lagged + uw_lag)
             pred = (
-                ey0 + T * vr0 * ep0 + 0.5 * T * T * vr0 * uw0 + w_hat[0],
-                ep0 - T * kr0 * ev0 + T * uw0 + w_hat[1],
+                ey0 + T * vr0 * ep0 + 0.5 * T * T * vr0 * uw_eff + w_hat[0],
+                ep0 - T * kr0 * ev0 + T * uw_eff + w_hat[1],
                 self.a_v * ev0 + (1.0 - self.a_v) * uv0 + w_hat[2],
             )
             r = (e[0] - pred[0], e[1] - pred[1], e[2] - pred[2])
+            if ho[2] > 0.0:
+                ho = (ho[0], ho[1] + T, ho[2])
+                if ho[1] >= ho[2]:
+                    ho = (0.0, 0.0, 0.0)
             if replaced or abs(r[0]) > self.jump_threshold_m:
-                # a reference jump: absorb it instead of treating it as a disturbance
-                offset = (offset[0] + r[0], offset[1] + r[1])
+                # a reference jump: absorb it instead of treating it as a disturbance; the
+                # lateral part (plus what is left of a running hand-over) is handed over
+                # along a planned lane change, the heading part decays
+                left = handover(ho[0], ho[1], ho[2], v_r)[0] + r[0]
+                ho = (left, 0.0, handover_duration_s(left, v_r, self.handover_w_cap, self.handover_alpha_cap))
+                offset = (0.0, offset[1] + r[1])
                 jumps += 1
             else:
                 w_hat = tuple(
@@ -235,15 +318,17 @@ class AdaptiveTracker:
                 )
             offset = (offset[0] * self.blend, offset[1] * self.blend)
 
-        # --- the error the feedback acts on: relative to the blended reference
-        head_ff = 0.0
-        if offset[0] != 0.0 and v_r > _MIN_V_FOR_LATERAL_MPS and self.blend_tau > 0:
-            head_ff = clip(-offset[0] / (self.blend_tau * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
-        e_fb = (e[0] - offset[0], wrap(e[1] - offset[1] - head_ff), e[2])
+        # --- the error the feedback acts on: relative to the hand-over plan
+        plan_y, plan_psi, plan_w = 0.0, 0.0, 0.0
+        if ho[2] > 0.0:
+            plan_y, plan_psi, _ = handover(ho[0], ho[1], ho[2], v_r)
+            # its yaw rate is fed forward ``lookahead_s`` early, as the reference's is
+            plan_w = handover(ho[0], ho[1] + self.lookahead_s, ho[2], v_r)[2]
+        e_fb = (e[0] - plan_y, wrap(e[1] - offset[1] - plan_psi), e[2])
 
         k_y, k_psi, k_v = state.gains
         # --- eq. 3: feedforward, feedback, disturbance compensation
-        w_ff = err.v_ahead * err.kappa_ahead
+        w_ff = err.v_ahead * err.kappa_ahead + plan_w
         v_ff = err.v_ahead
         head_shift = 0.0
         if v_r > _MIN_V_FOR_LATERAL_MPS:
@@ -267,12 +352,12 @@ class AdaptiveTracker:
                 a = self.rate_alpha
                 rate = tuple(rate[i] + a * ((abs_fb[i] - state.abs_e_fb[i]) / T - rate[i]) for i in range(3))
             if self.per_channel:
-                e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array(abs_fb), np.array(rate), self.e_scale, self.ec_scale)
+                e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array(abs_fb), np.array(rate), self.e_scale, self.ec_scale, self.centred)
                 dl_arr = fuzzy.infer(e_n, ec_n)
                 dl = (float(dl_arr[0]), float(dl_arr[1]), float(dl_arr[2]))
             else:
                 # one correction factor from the lateral error, distributed by Lambda (eq. 6)
-                e_n, ec_n = fuzzy.gain_scheduler_inputs(abs_fb[0], rate[0], self.e_scale, self.ec_scale)
+                e_n, ec_n = fuzzy.gain_scheduler_inputs(abs_fb[0], rate[0], self.e_scale, self.ec_scale, self.centred)
                 d = float(fuzzy.infer(np.array([e_n]), np.array([ec_n]))[0])
                 dl = (d, d, d)
             gains = tuple(
@@ -291,10 +376,12 @@ class AdaptiveTracker:
             gains=gains,
             w_hat=w_hat,
             offset=offset,
+            handover=ho,
             e_raw=e,
             abs_e_fb=abs_fb,
             rate=rate,
             u_model=(w_cmd - v_r * k_r, v_cmd - v_r),
+            uw_lagged=uw_lag,
             fb=(w_cmd - w_ff, v_cmd - v_ff),
             command=(v_cmd, w_cmd),
             v_ref=v_r,
