@@ -57,3 +57,26 @@ def test_min_distance_to_a_wall():
 def test_checker_is_built_once_per_grid():
     grid = _wall_grid()
     assert checker_for(grid, RobotConfig()) is checker_for(grid, RobotConfig())
+
+
+@given(st.integers(0, 2**31 - 1))
+@settings(max_examples=10, deadline=None)
+def test_the_disc_cover_pre_filter_never_hides_a_contact(seed):
+    """collides() must equal a plain fcl query of every pose (the pre-filter only skips)."""
+    import fcl
+
+    from workbench.core.footprint import _transform
+
+    rng = np.random.default_rng(seed)
+    occ = rng.random((50, 50)) < 0.03
+    checker = FootprintChecker(OccupancyGrid(occ, 0.1))
+    xy = rng.uniform(0.6, 4.4, size=(200, 2))
+    psi = rng.uniform(-np.pi, np.pi, size=200)
+    exact = np.zeros(200, dtype=bool)
+    for i in range(200):
+        checker._robot.setTransform(_transform(xy[i, 0], xy[i, 1], psi[i]))
+        data = fcl.CollisionData()
+        checker.manager.collide(checker._robot, data, fcl.defaultCollisionCallback)
+        exact[i] = data.result.is_collision
+    assert np.array_equal(checker.collides(xy, psi), exact)
+    assert 0 < exact.sum() < 200  # both outcomes occur

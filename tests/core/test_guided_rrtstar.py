@@ -106,3 +106,36 @@ def test_walled_off_goal_fails_within_the_node_cap():
     problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), cfg), (2.0, 5.0), (8.0, 5.0))
     result = G.plan(problem, cfg, np.random.default_rng(0))
     assert not result.success and "not reachable" in result.reason
+
+
+def _door_problem(first_row: int, door_cells: int) -> PlanProblem:
+    """A wall across a 10 m x 6 m map with one door of ``door_cells`` cells from ``first_row``."""
+    occ = np.zeros((60, 100), dtype=bool)
+    occ[:, 48:52] = True
+    occ[first_row : first_row + door_cells, 48:52] = False
+    return PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (2.0, 3.0), (8.0, 3.0))
+
+
+def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
+    # Inflated, the 0.8 m door leaves rows 35-36 free; the 0.3 m coarse cells sample rows 34 and 37.
+    problem = _door_problem(32, 8)
+    f = problem.fields
+    density = _density(problem)
+    assert G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m) is None
+    pooled = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m, pooled=True)
+    band = G.corridor_guide(f, density, (2.0, 3.0), (8.0, 3.0), pooled, CFG.global_planner.corridor_half_width_m)
+    whole = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), f.grid.resolution_m)
+    assert band is not None and polyline_free(f.inflated, f.grid, band)
+    # Within the band the full-resolution search finds the same shortest path as on the whole map.
+    assert np.hypot(*np.diff(band, axis=0).T).sum() == pytest.approx(np.hypot(*np.diff(whole, axis=0).T).sum())
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert result.success and result.stats["guide"] == "corridor"
+    assert polyline_free(f.inflated, f.grid, result.path_xy)
+
+
+def test_a_closed_door_is_proved_unreachable_by_the_pooled_guide_before_any_tree_growth():
+    problem = _door_problem(30, 6)  # a 0.6 m door: closed once inflated by 0.35 m on both sides
+    assert not reachable(problem.fields, (2.0, 3.0), (8.0, 3.0))
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert not result.success and "not reachable" in result.reason
+    assert result.stats["nodes"] == 1

@@ -77,3 +77,31 @@ def test_start_equal_to_goal_gives_a_standstill():
     f = _fields(np.zeros((20, 20), dtype=bool))
     traj = smooth_path([[1, 1], [1, 1]], f, CFG)
     assert len(traj) == 2 and np.all(traj.v_mps == 0)
+
+
+def test_corner_at_the_exit_of_a_narrow_passage_is_moved_until_the_footprint_clears():
+    """The contact of 25% map 25000: a 0.8 m passage that opens to the east at its top.
+
+    Turning at the given corner swings the 0.82 m x 0.58 m rectangle into the passage
+    walls however tight the B-spline corner is made; the corner must move to where the
+    robot has room to turn.
+    """
+    from workbench.core import trajectory as T
+    from workbench.core.footprint import FootprintChecker
+
+    occ = np.zeros((100, 160), dtype=bool)
+    occ[20:83, 57:77] = True  # left block x 5.7-7.7 m, y 2.0-8.3 m
+    occ[39:57, 85:107] = True  # right block x 8.5-10.7 m, y 3.9-5.7 m
+    f = static_fields(OccupancyGrid(occ, 0.1), CFG)
+    checker = FootprintChecker(f.grid, CFG.robot, f.clearance_m)
+    path = np.array([[8.1, 1.0], [8.1, 5.9], [9.5, 6.6], [14.0, 6.9]])
+    assert polyline_free(f.inflated, f.grid, path)
+    # Corner tightening alone (the spline repair) still touches ...
+    _, xy, psi, _ = T._fit_curve(T._clean_polyline(path), f, CFG, checker)
+    assert checker.collides(xy, psi).any()
+    # ... the full repair does not, and stays off the inflated grid from start to goal.
+    traj = smooth_path(path, f, CFG, footprint=checker)
+    assert not checker.collides(traj.xy, traj.psi_rad).any()
+    assert points_free(f.inflated, f.grid, traj.xy).all()
+    assert np.allclose(traj.xy[0], path[0]) and np.allclose(traj.xy[-1], path[-1])
+    _check_limits(traj)
