@@ -56,6 +56,10 @@ def test_tune_writes_config_history_and_plot(tmp_path, capsys):
     assert summary["tuned_J"] <= summary["default_J"]
     cfg = tomllib.loads(out.read_text())
     assert cfg["pid"]["kp_y"] == pytest.approx(summary["parameters"]["pid.kp_y"])
+    assert set(cfg) == {"pid"} and len(cfg["pid"]) == 7  # only the tuned keys: a partial config
+    assert out.read_text().startswith("# workbench tune --controller pid --particles 2 --iterations 1")
+    # it loads as a --config on top of the defaults
+    assert _run(["track", "--reference", "straight", "--controller", "pid", "--config", str(out)]) == 0
     lines = (tmp_path / "tuned_history.csv").read_text().splitlines()
     assert lines[0] == "iteration,best_J,mean_J" and len(lines) == 3
     assert (tmp_path / "tuned_history.png").read_bytes()[:4] == b"\x89PNG"

@@ -42,3 +42,14 @@ def test_sign_convention_growing_error_increases_gain():
     assert dl[0] > 0.5  # large and growing -> increase
     assert dl[1] == pytest.approx(0.0)  # none, steady -> hold
     assert dl[2] < 0  # small and shrinking -> relax
+
+
+def test_centred_mapping_relaxes_when_steady_and_raises_when_large():
+    e_n, ec_n = fuzzy.gain_scheduler_inputs(np.array([0.0, 0.15, 0.3, 0.3]), np.array([0.0, 0.0, 0.0, 1.0]), 0.3, 1.0,
+                                            centred=True)
+    np.testing.assert_allclose(e_n, [1.0, 0.0, -1.0, -1.0])
+    dl = fuzzy.infer(e_n, ec_n)
+    assert dl[0] == pytest.approx(-0.5)  # no error, steady: NM (relax below the PSO value)
+    assert dl[1] == pytest.approx(0.0)  # half the scale, steady: hold
+    assert dl[2] == pytest.approx(0.5)  # large, steady: PM (raise)
+    assert dl[3] == pytest.approx(1.0)  # large and growing: PB

@@ -65,3 +65,31 @@ def test_tracking_cost_eq4():
     t = Config().tracker
     j = tracking_cost([0.1, 0.0], [0.0, 0.2], [0.0, 0.0], [0.0, 0.5], [1.0, 1.0], t)
     assert j == pytest.approx(t.q1 * 0.01 + t.q2 * 0.04 + t.r1 * 0.25)
+
+
+def test_every_controller_has_a_tuning_space_inside_its_ranges():
+    from workbench.bench.tuning import PARAMETER_SPACES, TUNABLE_CONTROLLERS, apply_position, parameter_box
+
+    cfg = Config()
+    assert set(TUNABLE_CONTROLLERS) == {"adaptive", "fixed", "pid", "mpc"}
+    # the adaptive law tunes the fixed law's four gains plus its own scheduler/observer parameters
+    assert PARAMETER_SPACES["adaptive"][:4] == PARAMETER_SPACES["fixed"]
+    own = {p for p, _ in PARAMETER_SPACES["adaptive"][4:]}
+    assert {"fuzzy.e_scale", "fuzzy.ec_scale", "fuzzy.lambda_y", "tracker.jump_limit_fraction"} <= own
+    assert [p for p, _ in PARAMETER_SPACES["mpc"]][:2] == ["mpc.q_y", "mpc.q_psi"]
+    for name in TUNABLE_CONTROLLERS:
+        lo, hi, cur = parameter_box(cfg, name)
+        assert np.all(lo <= cur) and np.all(cur <= hi) and np.all(lo < hi)
+        tuned = apply_position(cfg, name, hi)
+        assert parameter_box(tuned, name)[2] == pytest.approx(hi)
+
+
+def test_tuned_toml_is_partial_and_loads():
+    from workbench.bench.tuning import tuned_toml
+    from workbench.config import parse_toml
+
+    text = tuned_toml(("tracker.k_y", "fuzzy.e_scale", "mpc.q_y"), (1.5, 0.2, 30.0), "# header\n")
+    assert text.startswith("# header\n") and "[pid]" not in text
+    cfg = parse_toml(text)
+    assert (cfg.tracker.k_y, cfg.fuzzy.e_scale, cfg.mpc.q_y) == (1.5, 0.2, 30.0)
+    assert cfg.tracker.k_psi == Config().tracker.k_psi  # everything else stays default

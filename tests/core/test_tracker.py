@@ -97,3 +97,36 @@ def test_reference_replacement_is_absorbed():
     assert area["adaptive"] < area["fixed"]
     assert ad["y"].max() - 0.4 < 0.02
     assert np.max(np.abs(np.diff(ad["w_cmd"]))) <= cfg.robot.alpha_max_radps2 / cfg.sim.control_hz + 1e-9
+
+
+def test_handover_plan_runs_from_offset_to_zero_within_the_limits():
+    from workbench.core.control.tracker import handover, handover_duration_s
+
+    w_cap, alpha_cap, v = 1.05, 2.1, 1.0
+    D = handover_duration_s(-0.4, v, w_cap, alpha_cap)
+    t = np.linspace(0.0, D, 2001)
+    plan = np.array([handover(-0.4, tt, D, v) for tt in t])
+    assert plan[0, 0] == pytest.approx(-0.4) and abs(plan[-1, 0]) < 1e-9
+    assert np.all(np.diff(plan[:, 0]) >= -1e-12)  # moves monotonically onto the new line
+    assert np.all(plan[:, 1] >= 0.0)  # heads left (towards it) all the way
+    # its heading is consistent with its lateral motion: de_y/dt = v sin(e_psi)
+    np.testing.assert_allclose(np.gradient(plan[:, 0], t), v * np.sin(plan[:, 1]), atol=2e-3)
+    # and its yaw rate and yaw acceleration stay within the caps (small-angle design)
+    assert np.max(np.abs(plan[:, 2])) <= w_cap * 1.001
+    assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= alpha_cap * 1.02
+    # the same offset at a smaller share of the limits takes longer
+    assert handover_duration_s(-0.4, v, 0.5 * w_cap, 0.5 * alpha_cap) > D
+    assert handover(-0.4, D + 0.1, D, v) == (0.0, 0.0, 0.0)
+
+
+def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
+    cfg = with_value(Config(), "fuzzy.relax_in_steady_state", True)
+    ctrl = make_controller("adaptive", cfg)
+    run = simulate(ctrl, constant_speed_line(), cfg, 20.0, start=(0.0, 0.2, 0.0), v0=0.8)
+    k_nom, k_lo = cfg.tracker.k_y, cfg.tracker.k_y_range[0]
+    assert k_lo <= run["k_y"][-1] < k_nom  # no error left: the gains relax (noise rejection)
+    assert run["k_y"][-1] == pytest.approx(ctrl.k_ideal[0], abs=1e-3)
+    assert np.max(run["k_y"]) > k_nom  # the transient raised them above the PSO value
+    assert run["V"][-1] < 1e-3 * run["V"][0]  # K_tilde is measured from the relaxed fixed point
+    off = make_controller("adaptive", with_value(cfg, "fuzzy.relax_in_steady_state", False))
+    assert off.k_ideal == off.k_nom
