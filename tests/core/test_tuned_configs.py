@@ -14,7 +14,7 @@ def test_overlays_only_the_tuned_keys(tmp_path):
     assert cfg.pid.kd_y == base.pid.kd_y and cfg.robot.v_max_mps == 1.0  # the rest of cfg is kept
 
 
-@pytest.mark.parametrize("text", ["[pid]\nkp_y = 9.0\n", "[pid]\nnope = 1.0\n", "[nope]\nx = 1\n", "not toml ="])
+@pytest.mark.parametrize("text", ["[pid]\nkp_y = 200.0\n", "[pid]\nnope = 1.0\n", "[nope]\nx = 1\n", "not toml ="])
 def test_bad_files_are_input_errors(tmp_path, text):
     path = tmp_path / "t.toml"
     path.write_text(text)
