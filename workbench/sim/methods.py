@@ -72,9 +72,16 @@ def method_spec(name: str) -> MethodSpec:
         raise InputError(f"unknown method '{name}' (valid: {', '.join(METHOD_NAMES)})") from None
 
 
-def method_config(name: str, config: Config) -> Config:
-    """The config a method runs with: the shared one, with the ablation's switch applied."""
-    method_spec(name)
+def method_config(name: str, config: Config, tuned: bool = True) -> Config:
+    """The config a method runs with: the shared one, its controller's PSO-tuned
+    parameters (``tuned/<controller>.toml`` when the repository has it; every controller
+    gets the same tuning effort, issue 3) and the ablation's switch."""
+    spec = method_spec(name)
+    if tuned:
+        from workbench.core.control.tuned_configs import tuned_path, with_tuned
+
+        if tuned_path(spec.controller).exists():
+            config = with_tuned(config, spec.controller)
     if name == "ipc-no-risk":
         for path in ("risk.lambda2", "risk.lambda3", "global_planner.beta"):
             config = with_value(config, path, 0.0)
