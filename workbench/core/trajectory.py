@@ -12,7 +12,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from workbench.core.plan_metrics import densify, polyline_free, segments_free
+from workbench.core.plan_metrics import densify, edge_samples, polyline_free, segments_free
 from workbench.errors import InputError
 
 
@@ -305,6 +305,65 @@ def _relocate_corners(p: np.ndarray, touch_xy: np.ndarray, fields, need_clearanc
     return out
 
 
+def _polyline_poses(a: np.ndarray, c: np.ndarray, b: np.ndarray, spacing_m: float):
+    """Poses of driving a->c, turning in place at c, then c->b: (xy (N, 2), psi (N,), owner (N,)).
+
+    ``a``, ``c``, ``b`` are (k, 2) batches; ``owner`` tells which of the k corners a pose
+    belongs to. The turn in place is 8 headings from the in- to the out-direction.
+    """
+    pts1, own1, _, _ = edge_samples(a, c, spacing_m)
+    pts2, own2, _, _ = edge_samples(c, b, spacing_m)
+    h_in = np.arctan2(*(c - a).T[::-1])
+    h_out = np.arctan2(*(b - c).T[::-1])
+    turn = (h_out - h_in + np.pi) % (2 * np.pi) - np.pi
+    frac = np.linspace(0.0, 1.0, 8)
+    k = len(c)
+    xy = np.vstack([pts1, np.repeat(c, 8, axis=0), pts2])
+    psi = np.concatenate([h_in[own1], (h_in[:, None] + frac[None] * turn[:, None]).ravel(), h_out[own2]])
+    owner = np.concatenate([own1, np.repeat(np.arange(k), 8), own2])
+    return xy, psi, owner
+
+
+def _relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footprint,
+                            reach_m: float = 0.5, step_m: float = 0.05) -> np.ndarray | None:
+    """Like :func:`_relocate_corners`, but each candidate is checked with the footprint itself.
+
+    For corners in passages too narrow for the clearance rule (the robot cannot turn
+    freely anywhere there, only drive aligned with the passage), candidates are tried
+    in order of added length, in batches; the first whose polyline with a turn in place
+    at the corner keeps the oriented footprint off every obstacle wins. Then the B-spline
+    corner only has to be tight enough, which the spline repair finds.
+    """
+    if len(p) < 3:
+        return None
+    _, idx = cKDTree(p[1:-1]).query(touch_xy)
+    grid = fields.grid
+    radii = np.arange(step_m, reach_m + 1e-9, step_m)
+    ang = np.arange(16) * (np.pi / 8)
+    offsets = np.vstack([[0.0, 0.0], (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(-1, 2)])
+    out = p.copy()
+    moved = False
+    for i in np.unique(idx) + 1:
+        a, b = out[i - 1], out[i + 1]
+        cands = out[i] + offsets
+        ok = segments_free(fields.inflated, grid, np.broadcast_to(a, cands.shape), cands)
+        ok &= segments_free(fields.inflated, grid, cands, np.broadcast_to(b, cands.shape))
+        cands = cands[ok]
+        added = np.hypot(*(cands - a).T) + np.hypot(*(b - cands).T)
+        cands = cands[np.argsort(added, kind="stable")]
+        for lo in range(0, len(cands), 24):
+            batch = cands[lo : lo + 24]
+            n = len(batch)
+            xy, psi, owner = _polyline_poses(np.broadcast_to(a, batch.shape), batch, np.broadcast_to(b, batch.shape), 0.05)
+            bad = np.bincount(owner[footprint.collides(xy, psi)], minlength=n) > 0
+            if not bad.all():
+                best = batch[int(np.argmin(bad))]
+                moved |= bool(np.any(best != out[i]))
+                out[i] = best
+                break
+    return out if moved else None
+
+
 def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
     """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
 
@@ -338,6 +397,8 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
             # Corners first (the usual contact: turning too early in a narrow passage),
             # then small pushes up the clearance gradient (contact along a segment).
             moved = _relocate_corners(p, xy[hits], fields, need_m) if round_ < 3 else None
+            if moved is None:
+                moved = _relocate_corners_exact(p, xy[hits], fields, footprint)
             if moved is None:
                 moved = _push_from_obstacles(p, xy[hits], fields, 0.05)
             if moved is None:

@@ -10,8 +10,11 @@ that it is a cheap *coarse guide*: a shortest path on a coarse 8-connected grid
 corridor already avoids risky, narrow and cluttered regions. While following the coarse
 guide, mu_g is drawn just ahead of the furthest guide point the tree has reached, so
 the tree grows along the corridor. When the coarse grid finds no path (only passages
-narrower than its cells), the guide is searched on the full-resolution grid; when that
-finds none either, the goal is unreachable and the planner says so at once.
+narrower than its cells), a *pooled* coarse grid (a block is passable if any of its cells
+is) either proves the goal unreachable at once or shows roughly where the passages are;
+the full-resolution grid is then searched only in a band of ``corridor_half_width_m``
+around that pooled path (about 0.03 s instead of 0.17-0.27 s for the whole 600 x 600
+grid on the 25% maps 25000 and 25006), and over the whole grid only if the band misses.
 
 Cost (eq. 10), accumulated along tree edges a->b of length L:
 
