@@ -88,7 +88,7 @@ class GlobalPlannerConfig:
     corridor_half_width_m: float = bounded(1.5, 0.1, 100.0, "when the coarse guide finds no passage, the full-resolution guide is searched this far around the pooled coarse path (25% maps 25000/25006: 0.27/0.17 s CPU on the whole map, see the ipc report)")
     time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
-    margin_penalty: float = bounded(20.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m")
+    margin_penalty: float = bounded(8.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m (20 -> 8 measured on the first 20 maps at 25%/35%: median length / any-angle 1.068 -> 1.052 and 1.105 -> 1.099, mean min clearance 0.479 -> 0.482 m, all solvable maps solved either way)")
     ring_penalty: float = bounded(200.0, 0.0, 1e6, "extra cost per metre on the cells touching inflated obstacles")
     converge_iterations: int = bounded(60, 1, 1_000_000, "stop after this many iterations without improving the best cost")
     converge_tolerance: float = bounded(0.005, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
