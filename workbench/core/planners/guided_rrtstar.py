@@ -33,6 +33,7 @@ shortcut pass replaces sub-paths by straight edges where that does not raise the
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -90,6 +91,7 @@ class EdgeCost:
     def __init__(self, grid, density: np.ndarray):
         self.sample = RasterSampler(grid, density, outside=np.inf)
         self.spacing_m = 0.5 * grid.resolution_m
+        self._fractions: dict[int, np.ndarray] = {}  # sample fractions per sample count
 
     def point_finite(self, xy) -> bool:
         """Whether one on-map point is off the inflated obstacles (scalar fast path)."""
@@ -106,14 +108,19 @@ class EdgeCost:
         than per-edge counts. Points must lie on the map (tree nodes and free samples
         do, and the map is convex), so the bounds clip is skipped.
         """
+        smp = self.sample
         d = b - a
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
-        n = max(int(np.ceil(length.max() / self.spacing_m)) + 1, 2)
-        t = np.linspace(0.0, 1.0, n)
-        pts = a[:, None, :] + t[None, :, None] * d[:, None, :]
-        ij = np.floor((pts - self.sample.origin) * self.sample.inv_res).astype(np.int64)
-        vals = self.sample.flat[(ij[..., 1] + 1) * self.sample.stride + ij[..., 0] + 1]
-        cost = vals.mean(axis=1) * length
+        n = max(math.ceil(float(length.max()) / self.spacing_m) + 1, 2)
+        t = self._fractions.get(n)
+        if t is None:
+            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :, None]
+        # In cell units straight away; on-map points are non-negative there, so the
+        # integer cast is the floor.
+        cells = ((a - smp.origin) * smp.inv_res)[:, None, :] + t * (d * smp.inv_res)[:, None, :]
+        ij = cells.astype(np.int64)
+        vals = smp.flat[ij[..., 1] * smp.stride + ij[..., 0] + (smp.stride + 1)]
+        cost = vals.sum(axis=1) * (length / n)
         return cost, np.isfinite(cost)
 
     def __call__(self, a_xy, b_xy) -> tuple[np.ndarray, np.ndarray]:
