@@ -133,7 +133,7 @@ def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
     assert polyline_free(f.inflated, f.grid, result.path_xy)
 
 
-def test_a_closed_door_is_proved_unreachable_by_the_pooled_guide_before_any_tree_growth():
+def test_a_closed_door_is_proved_unreachable_before_any_tree_growth():
     problem = _door_problem(30, 6)  # a 0.6 m door: closed once inflated by 0.35 m on both sides
     assert not reachable(problem.fields, (2.0, 3.0), (8.0, 3.0))
     result = G.plan(problem, CFG, np.random.default_rng(0))

@@ -10,9 +10,10 @@ that it is a cheap *coarse guide*: a shortest path on a coarse 8-connected grid
 corridor already avoids risky, narrow and cluttered regions. While following the coarse
 guide, mu_g is drawn just ahead of the furthest guide point the tree has reached, so
 the tree grows along the corridor. When the coarse grid finds no path (only passages
-narrower than its cells), a *pooled* coarse grid (a block is passable if any of its cells
-is) either proves the goal unreachable at once or shows roughly where the passages are;
-the full-resolution grid is then searched only in a band of ``corridor_half_width_m``
+narrower than its cells), a connected-component labelling of the free cells proves the
+goal unreachable at once, or a *pooled* coarse grid (a block is passable if any of its
+cells is) shows roughly where the passages are; the full-resolution grid is then
+searched only in a band of ``corridor_half_width_m``
 around that pooled path (about 0.03 s instead of 0.17-0.27 s for the whole 600 x 600
 grid on the 25% maps 25000 and 25006), and over the whole grid only if the band misses.
 
@@ -559,15 +560,18 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
     stats["guide"] = "coarse"
     if guide is None:
-        # Only passages narrower than a coarse cell connect start and goal. The pooled
-        # coarse grid (optimistic: a block is passable if any of its cells is) proves
-        # unreachability when it finds nothing; otherwise it shows roughly where the
-        # passages are, and the full-resolution grid is searched in a band around it
-        # (exact there), or, when the band misses, over the whole map.
-        pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
-        if pooled is None:
+        # Only passages narrower than a coarse cell connect start and goal, or none does.
+        # Labelling the free cells (4-connected: the fine guide's diagonals need both side
+        # cells free, so it connects exactly these components) decides which, in ~4 ms.
+        # If connected, the pooled coarse grid (a block is passable if any of its cells
+        # is) shows roughly where the passages are, and the full-resolution grid is
+        # searched in a band around it, or, when the band misses, over the whole map.
+        labels, _ = ndimage.label(np.isfinite(density))
+        (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
+        if labels[sy, sx] != labels[gy, gx]:
             return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-        guide = corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
+        pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+        guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
         stats["guide"] = "corridor"
         if guide is None:
             guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
