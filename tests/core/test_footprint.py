@@ -5,7 +5,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from workbench.config import RobotConfig
-from workbench.core.footprint import FootprintChecker, checker_for, merged_boxes
+from workbench.core.footprint import FootprintChecker, checker_for
+from workbench.core.grid import merged_boxes
 from workbench.core.grid import OccupancyGrid
 
 

@@ -14,7 +14,8 @@ from workbench.sim.contacts import STATIC_OBSTACLE
 from workbench.sim.disturbances import disturbances_off
 from workbench.sim.movers import MoverSpec
 from workbench.sim.robot import Robot
-from workbench.sim.world import World, merge_boxes, open_field_grid
+from workbench.core.grid import merged_boxes
+from workbench.sim.world import World, open_field_grid
 
 CFG = disturbances_off(Config())
 RES = 0.05
@@ -31,7 +32,7 @@ def _cover(boxes, shape):
 @given(st.integers(1, 12), st.integers(1, 12), st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
 def test_merged_boxes_cover_exactly_the_occupied_cells(h, w, seed, density):
     occ = np.random.default_rng(seed).random((h, w)) < density
-    count = _cover(merge_boxes(occ), occ.shape)
+    count = _cover(merged_boxes(occ), occ.shape)
     assert np.array_equal(count, occ.astype(int))  # every occupied cell once, nothing else
 
 
@@ -39,7 +40,7 @@ def test_rectangles_merge_into_few_boxes():
     occ = np.zeros((40, 60), dtype=bool)
     occ[5:25, 10:30] = True  # one rectangle -> one box
     occ[30:35, 0:60] = True  # a wall
-    boxes = merge_boxes(occ)
+    boxes = merged_boxes(occ)
     assert len(boxes) == 2
     world = World(OccupancyGrid(occ, RES), CFG, tile_cells=32)
     # Tiles split the boxes at tile edges, but they stay far fewer than the cells.

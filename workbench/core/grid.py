@@ -100,6 +100,31 @@ class OccupancyGrid:
         return OccupancyGrid(inflate(self.occupied, radius_m, self.resolution_m), self.resolution_m, self.origin_xy)
 
 
+def merged_boxes(occupied: np.ndarray) -> np.ndarray:
+    """Occupied cells as axis-aligned rectangles (row0, row1, col0, col1), ends exclusive.
+
+    Horizontal runs of each row are merged with identical runs of the rows above, so a
+    solid rectangle of cells becomes one box. Fully vectorized.
+    """
+    occ = np.asarray(occupied, dtype=bool)
+    h, w = occ.shape
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = occ
+    step = np.diff(padded, axis=1)
+    r_start, c_start = np.nonzero(step == 1)
+    r_end, c_end = np.nonzero(step == -1)
+    # Both come out in row-major order, so the k-th start pairs with the k-th end.
+    if len(r_start) == 0:
+        return np.zeros((0, 4), dtype=np.int64)
+    order = np.lexsort((r_start, c_end, c_start))
+    rows, c0, c1 = r_start[order], c_start[order], c_end[order]
+    new = np.ones(len(rows), dtype=bool)
+    new[1:] = (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1]) | (rows[1:] != rows[:-1] + 1)
+    first = np.flatnonzero(new)
+    last = np.append(first[1:] - 1, len(rows) - 1)
+    return np.column_stack([rows[first], rows[last] + 1, c0[first], c1[first]]).astype(np.int64)
+
+
 def disk(radius_cells: float) -> np.ndarray:
     r = int(np.floor(radius_cells))
     yy, xx = np.mgrid[-r : r + 1, -r : r + 1]

@@ -23,7 +23,7 @@ from scipy import ndimage
 
 from workbench.config import Config
 from workbench.core.fields import Mover
-from workbench.core.grid import OccupancyGrid
+from workbench.core.grid import OccupancyGrid, merged_boxes
 from workbench.errors import InputError
 from workbench.sim.contacts import MAP_BORDER, STATIC_OBSTACLE, Collision, ContactMonitor
 from workbench.sim.movers import MoverSpec, MovingObstacle
@@ -33,33 +33,6 @@ from workbench.sim.movers import MoverSpec, MovingObstacle
 COLLISION_SLOP_M = 0.001
 BORDER_RADIUS_M = 0.05
 SOLVER_ITERATIONS = 10
-
-
-def merge_boxes(occupied: np.ndarray) -> np.ndarray:
-    """Rectangles covering exactly the True cells: (K, 4) int rows ``r0, r1, c0, c1`` (half-open).
-
-    Row runs first, then runs with identical columns in consecutive rows are stacked.
-
-    >>> merge_boxes(np.ones((3, 4), bool)).tolist()
-    [[0, 3, 0, 4]]
-    """
-    occ = np.asarray(occupied, dtype=bool)
-    h, w = occ.shape
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = occ
-    d = np.diff(padded, axis=1)
-    # nonzero walks row-major, so the k-th start and the k-th end belong to the same run.
-    row, c0 = np.nonzero(d == 1)
-    _, c1 = np.nonzero(d == -1)
-    if len(row) == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    order = np.lexsort((row, c1, c0))
-    row, c0, c1 = row[order], c0[order], c1[order]
-    starts_new = np.ones(len(row), dtype=bool)
-    starts_new[1:] = (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1]) | (row[1:] != row[:-1] + 1)
-    first = np.flatnonzero(starts_new)
-    last = np.r_[first[1:] - 1, len(row) - 1]
-    return np.column_stack([row[first], row[last] + 1, c0[first], c1[first]]).astype(np.int64)
 
 
 def open_field_grid(xy: np.ndarray, margin_m: float = 3.0, resolution_m: float = 0.1) -> OccupancyGrid:
@@ -155,7 +128,7 @@ class World:
             self.space.remove(*old)
         t = self.tile_cells
         r_off, c_off = ty * t, tx * t
-        boxes = merge_boxes(self._occupied[r_off : r_off + t, c_off : c_off + t])
+        boxes = merged_boxes(self._occupied[r_off : r_off + t, c_off : c_off + t])
         if len(boxes) == 0:
             return
         res = self.resolution_m
