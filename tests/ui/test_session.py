@@ -405,7 +405,7 @@ def test_pso_refuses_an_untunable_controller():
     from workbench.ui.tuning_worker import tune_in_worker
 
     with pytest.raises(InputError, match="cannot tune"):
-        tune_in_worker(Config(), "mpc", lambda f, j: None)
+        tune_in_worker(Config(), "teleport", lambda f, j: None)
 
 
 def test_commands_before_the_episode_exists_are_kept():

@@ -354,9 +354,12 @@ class SceneLayers:
         colors = _colors_u8(colors, points.shape)
         handle = self._handles.get(name)
         if handle is not None and handle.points.shape == points.shape:
-            # Same size: update the props in place (cheaper than a new node, no flicker).
-            handle.points = points
-            handle.colors = colors
+            # Same size: update in place (no new node, no flicker), and only what changed:
+            # every property set is one more websocket message.
+            if not np.array_equal(handle.points, points):
+                handle.points = points
+            if not np.array_equal(handle.colors, colors):
+                handle.colors = colors
             return
         self._put(
             name,
@@ -496,7 +499,9 @@ class SceneLayers:
                 handle = self._put(
                     key, lambda vis, c=color, k=key: self.scene.add_icosphere(k, radius=radius, color=c, visible=vis)
                 )
-            handle.position = (float(xy[0]), float(xy[1]), 0.3)
+            position = (float(xy[0]), float(xy[1]), 0.3)
+            if tuple(handle.position) != position:
+                handle.position = position
 
 
 def _colors_u8(colors, shape) -> np.ndarray:

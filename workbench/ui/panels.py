@@ -386,9 +386,13 @@ class Panels:
                 self.plots[title].data = data
 
     def update_readouts(self, frame) -> None:
-        self.metrics.content = metrics_markdown(frame)
         state = "playing" if self.session.playing else "paused"
-        self.status.content = f"**{state}** x{self.session.speed:g} · {frame.status} · t = {frame.t_s:.1f} s"
+        for handle, text in (
+            (self.metrics, metrics_markdown(frame)),
+            (self.status, f"**{state}** x{self.session.speed:g} · {frame.status} · t = {frame.t_s:.1f} s"),
+        ):
+            if handle.content != text:  # unchanged text: no message
+                handle.content = text
 
 
 def _client(server, event):
