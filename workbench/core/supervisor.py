@@ -88,6 +88,7 @@ class _Memory:
     arc_m: np.ndarray | None = None
     index: int = 0
     failures: int = 0
+    global_failures: int = 0
     last_attempt_t_s: float = -math.inf
     previous_section_xy: np.ndarray | None = None  # warm start: last chosen local section
     plan: PlanResult | None = None
@@ -146,7 +147,10 @@ class Supervisor:
         movers = tuple(movers)
         m = self.m
         if m.reference is None:
-            if t_s - m.last_attempt_t_s >= self.config.supervisor.replan_cooldown_s:
+            # Retry with a growing pause (0.5, 1, 2, 4, 8 s) so a planner that keeps failing
+            # does not spend its whole budget every period.
+            wait = min(self.config.supervisor.replan_cooldown_s * 2 ** min(m.global_failures, 4), 8.0)
+            if t_s - m.last_attempt_t_s >= wait:
                 ok = self._global_replan(t_s, robot, fields, movers, reason="no_path")
                 return self._output(changed=ok)
             return self._output()
@@ -164,7 +168,8 @@ class Supervisor:
         if trig.kind != m.active_kind:  # one event per trigger, not one per period it holds
             self._event(t_s, "trigger", f"{trig.kind}: {trig.detail}")
         m.active_kind = trig.kind
-        if t_s - m.last_attempt_t_s < self.config.supervisor.replan_cooldown_s:
+        cooldown = min(self.config.supervisor.replan_cooldown_s * 2 ** min(m.global_failures, 4), 8.0)
+        if t_s - m.last_attempt_t_s < cooldown:
             return self._output(trigger=trig)
         if self.local_reconstruction and m.failures < self.config.supervisor.failures_before_global:
             ok = self._local_replan(t_s, robot, fields, movers, trig)
@@ -226,8 +231,10 @@ class Supervisor:
             # Planners start from rest; the robot is moving: restart the profile at its speed.
             traj = _resmooth(traj.xy, fields, self.config, robot.v_mps) or traj
         if traj is None:
+            m.global_failures += 1
             self._event(t_s, "replan_end", f"global failed: {result.reason or 'no trajectory'}")
             return False
+        m.global_failures = 0
         self._adopt(traj, fields)
         m.failures = 0
         m.previous_section_xy = None
