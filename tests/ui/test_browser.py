@@ -121,7 +121,9 @@ def _deep_cells(grid):
     """World points deepest inside an obstacle and farthest from any obstacle."""
     from scipy import ndimage
 
-    inside = ndimage.distance_transform_edt(grid.occupied)
+    # Pad with free cells so a wall along the map edge is not "deep" (its edge pixels
+    # blend with the page background).
+    inside = ndimage.distance_transform_edt(np.pad(grid.occupied, 1))[1:-1, 1:-1]
     outside = ndimage.distance_transform_edt(~grid.occupied)
     iy, ix = np.unravel_index(np.argmax(inside), grid.shape)
     fy, fx = np.unravel_index(np.argmax(outside), grid.shape)
