@@ -240,10 +240,8 @@ def cell_boxes(occupied: np.ndarray) -> np.ndarray:
     same_cols = (runs[1:, 1] == runs[:-1, 1]) & (runs[1:, 2] == runs[:-1, 2])
     consecutive = runs[1:, 0] == runs[:-1, 0] + 1
     new_box = np.concatenate([[True], ~(same_cols & consecutive)])
-    box_id = np.cumsum(new_box) - 1
     first = np.nonzero(new_box)[0]
     last = np.concatenate([first[1:] - 1, [len(runs) - 1]])
-    del box_id
     return np.column_stack([runs[first, 0], runs[first, 1], runs[last, 0] + 1, runs[first, 2]]).astype(np.int64)
 
 
