@@ -130,3 +130,14 @@ def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
     assert run["V"][-1] < 1e-3 * run["V"][0]  # K_tilde is measured from the relaxed fixed point
     off = make_controller("adaptive", with_value(cfg, "fuzzy.relax_in_steady_state", False))
     assert off.k_ideal == off.k_nom
+
+
+@pytest.mark.parametrize("band", [0.3, 10.0])
+def test_projection_set_is_omega_cut_to_the_band_around_the_pso_gains(band):
+    cfg = with_value(Config(), "fuzzy.band", band)
+    ctrl = AdaptiveTracker(cfg)
+    tr = cfg.tracker
+    for i, (k, rng_) in enumerate(((tr.k_y, tr.k_y_range), (tr.k_psi, tr.k_psi_range), (tr.k_v, tr.k_v_range))):
+        assert ctrl.k_lo[i] == pytest.approx(max(rng_[0], k * (1 - band)))
+        assert ctrl.k_hi[i] == pytest.approx(min(rng_[1], k * (1 + band)))
+        assert rng_[0] <= ctrl.k_lo[i] <= k <= ctrl.k_hi[i] <= rng_[1]

@@ -33,8 +33,8 @@ forward, and the feedback acts only on the deviation from it, so the steering do
 spike and the pressure on the feedback is released in advance. A heading part of the
 jump is handed back exponentially with ``jump_blend_s``.
 
-Gain scheduling (eq. 6): K_{k+1} = Proj_Omega(K_k + Lambda*Delta lambda_k - leak*(K_k -
-K_nom)), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
+Gain scheduling (eq. 6): K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k -
+K_nom)), Omega' = Omega cut to K_nom*(1 -+ fuzzy.band), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
 or one per channel with fuzzy.per_channel; see fuzzy.py for the sign convention), Omega
 the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
 is a sigma-modification: without it the gains would ratchet up on sensor noise, and it
@@ -225,8 +225,12 @@ class AdaptiveTracker:
         self.tau = rb.actuator_tau_s
         self.a_v = speed_lag_factor(self.T, self.tau)
         self.k_nom = (tr.k_y, tr.k_psi, tr.k_v)
-        self.k_lo = (tr.k_y_range[0], tr.k_psi_range[0], tr.k_v_range[0])
-        self.k_hi = (tr.k_y_range[1], tr.k_psi_range[1], tr.k_v_range[1])
+        # the projection set of eq. 6: Omega, narrowed to a band around the PSO values
+        # ("a small range of constrained continuous correction near the offline optimal values")
+        omega_lo = (tr.k_y_range[0], tr.k_psi_range[0], tr.k_v_range[0])
+        omega_hi = (tr.k_y_range[1], tr.k_psi_range[1], tr.k_v_range[1])
+        self.k_lo = tuple(max(omega_lo[i], self.k_nom[i] * (1.0 - fz.band)) for i in range(3))
+        self.k_hi = tuple(min(omega_hi[i], self.k_nom[i] * (1.0 + fz.band)) for i in range(3))
         check_in_ranges(tr, ("k_y", "k_psi", "k_v", "du_weight"), "tracker")
         self.lam = np.array([fz.lambda_y, fz.lambda_psi, fz.lambda_v])
         self.leak = fz.gain_leak
