@@ -9,13 +9,6 @@ from workbench.core.mapio import load_map, save_ros_map
 from workbench.core.grid import OccupancyGrid
 
 
-@pytest.fixture(autouse=True)
-def only_maps_command(monkeypatch):
-    # Build the parser from this module alone, so these tests do not depend on the
-    # other sub-commands being importable; main()'s error handling is still exercised.
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ["maps"])
-
-
 SMALL = ["--size", "12", "10", "--start", "1", "1", "--goal", "11", "9"]
 
 

@@ -11,13 +11,6 @@ from workbench.core.mapgen import random_density_map
 from workbench.core.mapio import save_map
 
 
-@pytest.fixture(autouse=True)
-def only_plan_command(monkeypatch):
-    # Build the parser from this module alone, so these tests do not depend on the
-    # other sub-commands being importable.
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ["plan"])
-
-
 @pytest.fixture
 def small_map(tmp_path):
     grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=(1.5, 1.5), goal_xy=(13.5, 13.5))

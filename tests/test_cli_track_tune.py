@@ -1,24 +1,10 @@
-import argparse
 import json
 import tomllib
 
 import pytest
 
-from workbench.cli import track, tune
-from workbench.errors import WorkbenchError
-
-
-def _run(argv):
-    """Parse and run one of the control commands; WorkbenchError -> its exit code, as main() does."""
-    p = argparse.ArgumentParser(prog="workbench")
-    sub = p.add_subparsers(dest="command", required=True)
-    track.register(sub)
-    tune.register(sub)
-    args = p.parse_args(argv)
-    try:
-        return args.func(args)
-    except WorkbenchError as exc:
-        return exc.exit_code
+from workbench.cli import main as _run
+from workbench.cli import track
 
 
 def test_track_json_prints_the_metrics(capsys):

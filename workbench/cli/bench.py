@@ -11,8 +11,8 @@ EXPERIMENTS = {
 }
 
 
-def register(sub) -> None:
-    p = sub.add_parser("bench", help="run a benchmark experiment")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("bench", help=help_text)
     kinds = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
     for name, (module_name, help_text) in EXPERIMENTS.items():
         q = kinds.add_parser(name, help=help_text)

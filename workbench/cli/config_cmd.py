@@ -7,8 +7,8 @@ import sys
 from workbench.config import Config, load_config, to_toml
 
 
-def register(sub) -> None:
-    p = sub.add_parser("config", help="print the default config or check a config file")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("config", help=help_text)
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     d = actions.add_parser("defaults", help="print the whole default config as TOML")
     d.set_defaults(func=lambda args: _print(Config()))

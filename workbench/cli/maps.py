@@ -18,8 +18,8 @@ from workbench.errors import InputError
 MAX_DENSITY = 0.6  # above this the rectangles leave no usable free space at 0.35 m inflation
 
 
-def register(sub) -> None:
-    p = sub.add_parser("maps", help="make random maps, inspect and convert map files")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("maps", help=help_text)
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
 
     r = actions.add_parser("random", help="a random rectangle map (the paper's section 4.1 maps)")

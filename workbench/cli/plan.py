@@ -20,10 +20,10 @@ from workbench.errors import InputError, PlanningError
 WAYPOINT_SPACING_M = 0.25
 
 
-def register(sub) -> None:
+def register(sub, help_text: str) -> None:
     from workbench.core.planners import planner_names
 
-    p = sub.add_parser("plan", help="plan a path on a map and print its metrics")
+    p = sub.add_parser("plan", help=help_text)
     p.add_argument("--map", required=True, metavar="M.yaml", help="ROS map_server YAML (+PGM/PNG) or MovingAI .map")
     p.add_argument("--start", type=float, nargs=2, required=True, metavar=("X", "Y"), help="start in metres")
     p.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"), help="goal in metres")

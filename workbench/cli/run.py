@@ -18,10 +18,10 @@ PRINTED = ("success", "collided", "mean_tracking_error_m", "max_lateral_error_m"
            "runtime_s", "min_clearance_m", "reason")
 
 
-def register(sub) -> None:
+def register(sub, help_text: str) -> None:
     from workbench.sim.methods import METHOD_NAMES
 
-    p = sub.add_parser("run", help="run one closed-loop episode on a scenario and print its metrics")
+    p = sub.add_parser("run", help=help_text)
     p.add_argument("--scenario", required=True, metavar="NAME|FILE",
                    help="known-static, unknown-intrusion, dynamic-crossing, random-nav, or a scenario .toml")
     p.add_argument("--method", default="ipc", metavar="|".join(METHOD_NAMES), help="default: ipc")

@@ -16,8 +16,8 @@ from workbench.config import load_config
 from workbench.errors import InputError
 
 
-def register(sub) -> None:
-    p = sub.add_parser("serve", help="open the browser workbench (viser) on a scenario or map")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("serve", help=help_text)
     src = p.add_mutually_exclusive_group()
     src.add_argument("--map", metavar="M.yaml", help="a ROS map (YAML + PGM/PNG) or MovingAI .map file")
     src.add_argument("--scenario", metavar="NAME|FILE", help="a built-in scenario name or a scenario file")

@@ -21,8 +21,8 @@ PRINTED_METRICS = (
 )
 
 
-def register(sub) -> None:
-    p = sub.add_parser("track", help="track a reference trajectory in simulation and print the metrics")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("track", help=help_text)
     p.add_argument("--reference", required=True, metavar="straight|curve|s-curve|jump|FILE.csv",
                    help="a built-in reference or a CSV with columns t,x,y,psi,v,kappa")
     p.add_argument("--controller", default="adaptive", choices=CONTROLLER_NAMES, help="default: adaptive")

@@ -17,8 +17,8 @@ from pathlib import Path
 from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, print_json
 
 
-def register(sub) -> None:
-    p = sub.add_parser("tune", help="tune controller gains by PSO (eq. 4-5) and write them as a config TOML")
+def register(sub, help_text: str) -> None:
+    p = sub.add_parser("tune", help=help_text)
     p.add_argument("--controller", default="adaptive", choices=("adaptive", "fixed", "pid", "mpc"), help="default: adaptive")
     p.add_argument("--particles", type=int, default=None, help="swarm size (default: pso.particles, 30)")
     p.add_argument("--iterations", type=int, default=None, help="iterations (default: pso.iterations, 120)")
