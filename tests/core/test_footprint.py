@@ -6,7 +6,6 @@ from hypothesis import given, settings, strategies as st
 
 from workbench.config import RobotConfig
 from workbench.core.footprint import FootprintChecker, checker_for
-from workbench.core.grid import merged_boxes
 from workbench.core.grid import OccupancyGrid
 
 
@@ -14,23 +13,6 @@ def _wall_grid():
     occ = np.zeros((60, 60), dtype=bool)
     occ[:, 30:] = True  # everything at x >= 3.0 m is a wall
     return OccupancyGrid(occ, 0.1)
-
-
-@given(st.integers(0, 2**31 - 1), st.floats(0.05, 0.6))
-@settings(max_examples=40, deadline=None)
-def test_merged_boxes_cover_exactly_the_occupied_cells(seed, density):
-    occ = np.random.default_rng(seed).random((23, 31)) < density
-    boxes = merged_boxes(occ)
-    cover = np.zeros(occ.shape, dtype=int)
-    for r0, r1, c0, c1 in boxes:
-        cover[r0:r1, c0:c1] += 1
-    assert np.array_equal(cover, occ.astype(int))  # every cell once, nothing else
-
-
-def test_a_solid_rectangle_is_one_box():
-    occ = np.zeros((20, 20), dtype=bool)
-    occ[3:12, 5:9] = True
-    assert merged_boxes(occ).tolist() == [[3, 12, 5, 9]]
 
 
 def test_heading_decides_whether_the_rectangle_touches_a_wall():

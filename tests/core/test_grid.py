@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from workbench.core.grid import OccupancyGrid
+from workbench.core.grid import OccupancyGrid, merged_boxes
 from workbench.errors import InputError
 
 
@@ -33,3 +35,20 @@ def test_inflated_and_painting_copy():
     assert not g.occupied.any() and p.occupied[10, 10]
     inf = p.inflated(0.2)
     assert inf.occupied[10, 12] and not inf.occupied[10, 13]
+
+
+@given(st.integers(0, 2**31 - 1), st.floats(0.05, 0.6))
+@settings(max_examples=40, deadline=None)
+def test_merged_boxes_cover_exactly_the_occupied_cells(seed, density):
+    occ = np.random.default_rng(seed).random((23, 31)) < density
+    boxes = merged_boxes(occ)
+    cover = np.zeros(occ.shape, dtype=int)
+    for r0, r1, c0, c1 in boxes:
+        cover[r0:r1, c0:c1] += 1
+    assert np.array_equal(cover, occ.astype(int))  # every cell once, nothing else
+
+
+def test_a_solid_rectangle_is_one_box():
+    occ = np.zeros((20, 20), dtype=bool)
+    occ[3:12, 5:9] = True
+    assert merged_boxes(occ).tolist() == [[3, 12, 5, 9]]

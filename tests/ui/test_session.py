@@ -189,18 +189,6 @@ def test_trajectory_coloured_by_speed():
     assert cols[-1, 1, 0] < cols[0, 0, 0]
 
 
-def test_cell_boxes_cover_exactly_the_obstacles():
-    rng = np.random.default_rng(3)
-    occ = rng.random((40, 50)) < 0.3
-    occ[5:15, 10:30] = True
-    boxes = layers.cell_boxes(occ)
-    painted = np.zeros_like(occ, dtype=int)
-    for r0, c0, r1, c1 in boxes:
-        painted[r0:r1, c0:c1] += 1
-    assert (painted == occ).all()  # covered once, nothing else
-    assert len(boxes) < occ.sum()
-
-
 def test_obstacle_mesh_is_boxes_in_world_metres():
     occ = np.zeros((10, 10), bool)
     occ[2:4, 3:8] = True

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.core.fields import Mover, dynamic_risk
+from workbench.core.grid import merged_boxes
 
 LAYER_NAMES = ("grid", "risk", "tree", "path", "trajectory", "rollouts", "robot", "movers", "markers")
 FIELD_CHOICES = ("Phi", "O", "D", "S")
@@ -218,33 +219,6 @@ def predictions_segments(predictions_xy: np.ndarray, z: float = Z_PATH) -> np.nd
 # --- 3D obstacles -------------------------------------------------------------------
 
 
-def cell_boxes(occupied: np.ndarray) -> np.ndarray:
-    """Occupied cells merged into rectangles: (B, 4) rows of (row0, col0, row1, col1), exclusive.
-
-    Horizontal runs per row first, then runs with the same columns in consecutive rows
-    are merged, so a wall is a handful of boxes rather than one per cell.
-    """
-    occ = np.asarray(occupied, dtype=bool)
-    h, w = occ.shape
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = occ
-    d = np.diff(padded, axis=1)
-    sr, sc = np.nonzero(d == 1)
-    er, ec = np.nonzero(d == -1)  # nonzero walks row-major, so starts and ends pair up
-    if len(sr) == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    runs = np.column_stack([sr, sc, ec])  # row, col0, col1 (exclusive)
-    # Sort by (col0, col1, row) so runs stacked in consecutive rows are adjacent.
-    order = np.lexsort((runs[:, 0], runs[:, 2], runs[:, 1]))
-    runs = runs[order]
-    same_cols = (runs[1:, 1] == runs[:-1, 1]) & (runs[1:, 2] == runs[:-1, 2])
-    consecutive = runs[1:, 0] == runs[:-1, 0] + 1
-    new_box = np.concatenate([[True], ~(same_cols & consecutive)])
-    first = np.nonzero(new_box)[0]
-    last = np.concatenate([first[1:] - 1, [len(runs) - 1]])
-    return np.column_stack([runs[first, 0], runs[first, 1], runs[last, 0] + 1, runs[first, 2]]).astype(np.int64)
-
-
 _BOX_CORNERS = np.array(
     [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], dtype=float
 )
@@ -257,14 +231,13 @@ _BOX_FACES = np.array(
 
 def obstacle_box_mesh(occupied, resolution_m: float, origin_xy, height_m: float = 0.6):
     """(vertices (8B, 3), faces (12B, 3)) of the merged obstacle boxes, in world metres."""
-    boxes = cell_boxes(occupied)
+    boxes = merged_boxes(occupied)  # (row0, row1, col0, col1)
     if len(boxes) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     ox, oy = origin_xy
-    lo = np.column_stack([ox + boxes[:, 1] * resolution_m, oy + boxes[:, 0] * resolution_m, np.zeros(len(boxes))])
-    size = np.column_stack(
-        [(boxes[:, 3] - boxes[:, 1]) * resolution_m, (boxes[:, 2] - boxes[:, 0]) * resolution_m, np.full(len(boxes), height_m)]
-    )
+    row0, row1, col0, col1 = boxes.T
+    lo = np.column_stack([ox + col0 * resolution_m, oy + row0 * resolution_m, np.zeros(len(boxes))])
+    size = np.column_stack([(col1 - col0) * resolution_m, (row1 - row0) * resolution_m, np.full(len(boxes), height_m)])
     verts = lo[:, None, :] + _BOX_CORNERS[None] * size[:, None, :]
     faces = _BOX_FACES[None] + 8 * np.arange(len(boxes))[:, None, None]
     return verts.reshape(-1, 3), faces.reshape(-1, 3)
