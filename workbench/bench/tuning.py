@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.config import Config, get_value, with_value
-from workbench.core.control.base import make_controller
+from workbench.core.control.factory import make_controller
 from workbench.core.control.pso import pso_minimize, tracking_cost
 from workbench.core.references import builtin_reference
 from workbench.errors import InputError

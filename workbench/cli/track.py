@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 from workbench.cli.common import add_config_arg, add_seed_arg, print_json
-from workbench.core.control.base import CONTROLLER_NAMES
+from workbench.core.control.factory import CONTROLLER_NAMES
 
 PRINTED_METRICS = (
     "mean_tracking_error_m",
@@ -34,7 +34,7 @@ def register(sub, help_text: str) -> None:
 
 def main(args) -> int:
     from workbench.config import load_config
-    from workbench.core.control.base import make_controller
+    from workbench.core.control.factory import make_controller
     from workbench.core.references import reference_by_name
     from workbench.errors import InputError
     from workbench.sim.metrics import tracking_metrics

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.config import Config, config_to_dict, get_value, with_value
-from workbench.core.control.base import closest_index, make_controller
+from workbench.core.control.base import closest_index
+from workbench.core.control.factory import make_controller
 from workbench.core.fields import Mover, StaticFields, static_fields
 from workbench.core.footprint import checker_for
 from workbench.core.grid import OccupancyGrid

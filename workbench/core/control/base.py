@@ -27,7 +27,6 @@ from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 
-CONTROLLER_NAMES = ("adaptive", "fixed", "pid", "mpc")
 
 # The closest-sample search looks this many samples behind / ahead of the previous match
 # first; references are sampled every few centimetres, so one control period moves the
@@ -185,28 +184,3 @@ def tracking_error(
 
 def clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
-
-
-def make_controller(name: str, config) -> Controller:
-    """A controller by name: "adaptive", "fixed", "pid" or "mpc".
-
-    >>> ctrl = make_controller("adaptive", Config())
-    """
-    # imported here so that base.py stays importable from the modules it serves
-    if name == "adaptive":
-        from workbench.core.control.tracker import AdaptiveTracker
-
-        return AdaptiveTracker(config, adaptive=True)
-    if name == "fixed":
-        from workbench.core.control.tracker import AdaptiveTracker
-
-        return AdaptiveTracker(config, adaptive=False)
-    if name == "pid":
-        from workbench.core.control.baselines import PidController
-
-        return PidController(config)
-    if name == "mpc":
-        from workbench.core.control.baselines import MpcController
-
-        return MpcController(config)
-    raise InputError(f"unknown controller '{name}' (choose from {', '.join(CONTROLLER_NAMES)})")
