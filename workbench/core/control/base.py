@@ -25,7 +25,6 @@ import numpy as np
 
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
-from workbench.errors import InputError
 
 
 # The closest-sample search looks this many samples behind / ahead of the previous match
