@@ -12,8 +12,8 @@ differ only in the pieces below::
 - ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
   replans globally from the current pose with the movers marked where they are now (a
   costmap's obstacle layer), the standard replan-on-blockage policy. Its planner sees
-  obstacles inflated to 0.40 m instead of 0.35 m first (and the shared 0.35 m where that
-  leaves no way), as a Nav2 / move_base costmap with a soft inflation band would be
+  obstacles inflated to 0.40 m instead of 0.35 m (the shared 0.35 m where start and goal
+  are not connected with 0.40 m), as a Nav2 / move_base costmap with a soft inflation band would be
   configured: length-only planners otherwise graze corners by a centimetre or two (seen
   here: Hybrid A* replans that touch the intruding crate), which no real robot drives.
   0.45 m (Table 3's safety distance) was tried: Hybrid A*'s lattice at the minimum
@@ -95,6 +95,7 @@ def make_plan_fn(spec: MethodSpec, config: Config):
 
     from workbench.core.fields import static_fields
     from workbench.core.planning import solve
+    from workbench.core.reachability import reachable
 
     def plan(problem, rng, cfg=None):
         cfg = cfg or config
@@ -102,12 +103,10 @@ def make_plan_fn(spec: MethodSpec, config: Config):
             wide = with_value(cfg, "map.inflation_radius_m", max(spec.guide_inflation_m, cfg.map.inflation_radius_m))
             fields = static_fields(problem.fields.grid, wide)
             # A robot standing inside the wider margin (pushed there) plans on the shared one.
-            if bool(fields.is_free(np.asarray(problem.start_xy))) and bool(fields.is_free(np.asarray(problem.goal_xy))):
-                result = solve(replace(problem, fields=fields), spec.planner, wide, rng)
-                if result.success:
-                    return result
             # Like a costmap whose inflation beyond the robot's own radius is a soft cost:
-            # where the wider margin leaves no way, the shared one is used.
+            # the wider margin wherever the map leaves a way with it, else the shared one.
+            if reachable(fields, problem.start_xy, problem.goal_xy):
+                return solve(replace(problem, fields=fields), spec.planner, wide, rng)
         return solve(problem, spec.planner, cfg, rng)
 
     return plan
