@@ -29,6 +29,19 @@ def _ompl():
     return ob, og, ou
 
 
+_seeded = False
+
+
+def _seed_once(ou, rng: np.random.Generator) -> None:
+    """Seed OMPL's process-wide generator from ours, once: OMPL accepts a seed only before
+    its first random number, so the first plan of a process is repeatable and later ones
+    follow from it (a benchmark worker's sequence of plans is then repeatable as a whole)."""
+    global _seeded
+    if not _seeded:
+        ou.RNG.setSeed(int(rng.integers(1, 2**31 - 1)))
+        _seeded = True
+
+
 def available() -> bool:
     try:
         _ompl()
@@ -40,8 +53,7 @@ def available() -> bool:
 def _plan(problem: PlanProblem, config, rng: np.random.Generator, planner_name: str) -> PlanResult:
     ob, og, ou = _ompl()
     t0 = time.perf_counter()
-    # OMPL keeps one process-wide generator; seeding it from ours keeps runs repeatable.
-    ou.RNG.setSeed(int(rng.integers(1, 2**31 - 1)))
+    _seed_once(ou, rng)
     grid = problem.fields.grid
     free = ~problem.fields.inflated
     xmin, ymin, xmax, ymax = grid.bounds_m
