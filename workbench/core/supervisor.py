@@ -692,7 +692,10 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
         if np.any(clear < limit):
             return Command(0.0, 0.0), True
         return command, False
-    elif v > 1e-6 and braking_hits(v, command.w_radps):
+    elif v > 1e-6 and (braking_hits(v, command.w_radps) or
+                       (abs(command.w_radps) > 1e-6 and braking_hits(0.0, command.w_radps))):
+        # The second test: with the actuator lag a slow robot turns before it moves, so the
+        # corners sweep as in a turn on the spot.
         if abs(command.w_radps) > 1e-6 and not braking_hits(0.0, command.w_radps):
             return Command(0.0, command.w_radps), True
         return Command(0.0, 0.0), True
