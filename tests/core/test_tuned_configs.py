@@ -29,3 +29,15 @@ def test_repository_tuned_files_load_when_present():
     for name in ("adaptive", "fixed", "pid", "mpc"):
         if tuned_path(name).exists():
             with_tuned(Config(), name)  # valid keys, values inside their bounds
+
+
+def test_a_value_the_user_chose_wins_over_the_tuned_one(tmp_path):
+    from workbench.config import Config, with_value
+    from workbench.core.control.tuned_configs import with_tuned
+
+    path = tmp_path / "t.toml"
+    path.write_text("[tracker]\nk_y = 2.5\nk_psi = 3.0\n")
+    mine = with_value(Config(), "tracker.k_y", 1.7)
+    cfg = with_tuned(mine, "adaptive", path=path)
+    assert cfg.tracker.k_y == 1.7  # chosen by the user
+    assert cfg.tracker.k_psi == 3.0  # still the default, so the tuned value applies

@@ -29,7 +29,9 @@ def tuned_path(controller: str) -> Path:
 
 
 def with_tuned(cfg: Config, controller: str, path: str | Path | None = None) -> Config:
-    """``cfg`` with the keys of a partial TOML (default: ``tuned/<controller>.toml``) replaced.
+    """``cfg`` with the keys of a partial TOML (default: ``tuned/<controller>.toml``) replaced
+    where ``cfg`` still holds the default: tuned values replace defaults, never a value the
+    user chose (a ``--config`` file, a slider in the browser).
 
     InputError if the file is missing, is not TOML, or names a key the config lacks or a
     value outside its bounds.
@@ -42,11 +44,13 @@ def with_tuned(cfg: Config, controller: str, path: str | Path | None = None) -> 
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML: {exc}") from None
     merged = config_to_dict(cfg)
+    defaults = config_to_dict(Config())
     for section, values in data.items():
         if section not in merged or not isinstance(values, dict):
             raise InputError(f"{path}: unknown config section [{section}]")
         for key, value in values.items():
             if key not in merged[section]:
                 raise InputError(f"{path}: unknown config key {section}.{key}")
-            merged[section][key] = value
+            if merged[section][key] == defaults[section][key]:
+                merged[section][key] = value
     return config_from_dict(merged)
