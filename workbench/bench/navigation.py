@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
+from workbench.bench.args import parse_densities
 from workbench.bench.runner import run_trials
 from workbench.errors import InputError
 
@@ -32,16 +33,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
     p.add_argument("--out", default="out/bench-navigation", help="output directory")
     p.add_argument("--config", help="config file")
-
-
-def parse_densities(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"--densities must be comma-separated percentages, got '{text}'") from None
-    if not values or any(not (0 < v <= 60) for v in values):
-        raise InputError(f"--densities must be percentages in (0, 60], got '{text}'")
-    return values
 
 
 def parse_methods(text: str) -> list[str]:

@@ -14,18 +14,8 @@ EXPERIMENTS = {
 def register(sub, help_text: str) -> None:
     p = sub.add_parser("bench", help=help_text)
     kinds = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
-    for name, (module_name, help_text) in EXPERIMENTS.items():
-        q = kinds.add_parser(name, help=help_text)
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError as exc:  # an experiment whose module is missing stays listed but says why
-            q.set_defaults(func=lambda args, exc=exc: _missing(exc))
-            continue
+    for name, (module_name, experiment_help) in EXPERIMENTS.items():
+        q = kinds.add_parser(name, help=experiment_help)
+        module = importlib.import_module(module_name)
         module.add_arguments(q)
         q.set_defaults(func=module.main)
-
-
-def _missing(exc) -> int:
-    from workbench.errors import WorkbenchError
-
-    raise WorkbenchError(f"this experiment is not available: {exc}")
