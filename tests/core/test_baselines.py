@@ -29,7 +29,7 @@ def test_mpc_qp_solution_within_bounds_before_clipping():
     ctrl = make_controller("mpc", cfg)
     ref = constant_speed_line()
     run = simulate(ctrl, ref, cfg, 3.0, start=(0.0, 0.4, 0.0), v0=0.8)
-    x = ctrl.solver.solve().x
+    x = ctrl.solver.solve(raise_error=False).x
     u = x[ctrl.n_x:].reshape(-1, 2)
     assert np.all(np.abs(u[:, 0]) <= cfg.robot.w_max_radps + 1e-2)
 
