@@ -1,0 +1,56 @@
+"""Controllers on the built-in references over seeds, each with its PSO-tuned and its default parameters.
+
+    python -m workbench.bench.controller_compare [--references jump] [--seeds 10]
+
+Default disturbances, the simulated robot, ``tuned/<controller>.toml``; prints the mean
+over seeds of the tracking metrics and the adaptive law's error ratios against the
+others (issue 3's targets). A command, not a test: no thresholds here.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from workbench.config import Config
+from workbench.core.control.factory import CONTROLLER_NAMES, make_controller
+from workbench.core.control.tuned_configs import with_tuned
+from workbench.core.references import builtin_reference
+from workbench.sim.metrics import tracking_metrics
+from workbench.sim.tracking import run_tracking
+
+COLUMNS = ("mean_tracking_error_m", "max_lateral_error_m", "rms_heading_error_rad", "control_smoothness")
+
+
+def mean_metrics(controller: str, tuned: bool, reference: str, seeds: int) -> dict[str, float]:
+    cfg = with_tuned(Config(), controller) if tuned else Config()
+    ref = builtin_reference(reference, cfg)
+    runs = [tracking_metrics(run_tracking(ref, make_controller(controller, cfg), cfg, seed=s), ref) for s in range(seeds)]
+    out = {k: float(np.mean([m[k] for m in runs])) for k in COLUMNS}
+    out["collisions"] = sum(bool(m["collided"]) for m in runs)
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--references", default="jump", help="comma-separated built-in references (default jump)")
+    p.add_argument("--seeds", type=int, default=10, help="sim seeds 0..N-1 (default 10)")
+    args = p.parse_args()
+    for reference in args.references.split(","):
+        print(f"| {reference} | params | " + " | ".join(COLUMNS) + " | collisions |")
+        print("|---|---|" + "---|" * (len(COLUMNS) + 1))
+        tuned_error = {}
+        for controller in CONTROLLER_NAMES:
+            for tuned in (True, False):
+                m = mean_metrics(controller, tuned, reference, args.seeds)
+                if tuned:
+                    tuned_error[controller] = m["mean_tracking_error_m"]
+                values = " | ".join(f"{m[k]:.4f}" for k in COLUMNS)
+                print(f"| {controller} | {'tuned' if tuned else 'default'} | {values} | {m['collisions']} |", flush=True)
+        ratios = ", ".join(f"adaptive/{c} = {tuned_error['adaptive'] / tuned_error[c]:.3f}" for c in CONTROLLER_NAMES if c != "adaptive")
+        print(f"\n{reference}, tuned parameters, seeds 0..{args.seeds - 1}: {ratios}\n")
+
+
+if __name__ == "__main__":
+    main()
