@@ -432,10 +432,14 @@ class Episode:
             command = Command(0.0, 0.0)
         if command.v_mps > self._v_cap:  # yielding to a mover
             command = Command(self._v_cap, command.w_radps)
+        # The monitor sees the movers as they are now, not as they were at the planning tick
+        # (up to a planning period ago: 5 cm at 0.5 m/s).
+        movers = self._sensed_movers() if movers or self.plant.world.movers else movers
         command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
                                              movers, self.config, self.outline,
                                              checker_for(self.fields.grid, self.config.robot, self.fields.clearance_m),
-                                             max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2))
+                                             max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2),
+                                             robot_vw=(sensed.v_mps, sensed.w_radps))
         self.command = Command(float(command.v_mps), float(command.w_radps))
         if not self.stopped:
             self._held_since = None
