@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from workbench.errors import InputError
+from workbench.fileio import read_toml
 
 
 def bounded(default, lo=None, hi=None, doc: str = ""):
@@ -451,14 +452,7 @@ def load_config(path: str | Path | None) -> Config:
     """Read a TOML config file; ``None`` gives the defaults."""
     if path is None:
         return Config()
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(f"config file not found: {path}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read config file {path}: {exc.strerror}") from None
-    return parse_toml(text, source=str(path))
+    return config_from_dict(read_toml(path, "config file"))
 
 
 def parse_toml(text: str, source: str = "config") -> Config:

@@ -1,9 +1,11 @@
-"""Atomic file output: a file is either written whole or not at all."""
+"""File I/O with the project's error messages: atomic output (a file is written whole or
+not at all) and TOML input that fails with one line naming the file."""
 
 from __future__ import annotations
 
 import os
 import tempfile
+import tomllib
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -40,3 +42,19 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 
 def write_text_atomic(path: str | Path, text: str) -> None:
     write_bytes_atomic(path, text.encode())
+
+
+def read_toml(path: str | Path, what: str, missing_hint: str = "") -> dict:
+    """The TOML table in ``path``; InputError naming ``what`` and the file if it is missing,
+    unreadable or not TOML (``missing_hint`` is appended when it is missing)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"{what} not found: {path}{missing_hint}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{what} {path}: not valid TOML: {exc}") from None

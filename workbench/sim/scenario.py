@@ -41,7 +41,6 @@ File layout (every section but ``movers`` / ``events`` is required)::
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -49,6 +48,7 @@ import numpy as np
 
 from workbench.core.grid import OccupancyGrid
 from workbench.errors import InputError
+from workbench.fileio import read_toml
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "maps" / "scenarios"
 
@@ -130,12 +130,7 @@ def load_scenario(source: str | Path, density: float | None = None, seed: int = 
         path = SCENARIO_DIR / f"{source}.toml"
         if not path.exists():
             raise InputError(f"unknown scenario '{source}' (valid: {', '.join(scenario_names())}, or a .toml file)")
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"scenario file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scenario {path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "scenario file")
     return parse_scenario(data, base_dir=path.parent, label=str(path), density=density, seed=seed)
 
 

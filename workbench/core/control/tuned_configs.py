@@ -14,11 +14,11 @@ From the command line the same file is a plain ``--config`` (on top of the defau
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 from workbench.config import Config, config_from_dict, config_to_dict
 from workbench.errors import InputError
+from workbench.fileio import read_toml
 
 TUNED_DIR = Path(__file__).resolve().parents[3] / "tuned"
 
@@ -37,12 +37,7 @@ def with_tuned(cfg: Config, controller: str, path: str | Path | None = None) -> 
     value outside its bounds.
     """
     path = Path(path) if path is not None else tuned_path(controller)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"tuned parameters not found: {path} (write them with `workbench tune --controller {controller} --out {path}`)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "tuned parameters", f" (write them with `workbench tune --controller {controller} --out {path}`)")
     merged = config_to_dict(cfg)
     defaults = config_to_dict(Config())
     for section, values in data.items():
