@@ -109,3 +109,11 @@ def test_frame_is_immutable_and_carries_the_reference(short_scenario):
     ep.submit(Reset())
     ep.tick()
     assert ep.frame().t_s == pytest.approx(0.05)
+
+
+def test_running_frame_metrics_end_equal_to_the_episode_metrics():
+    ep = Episode(load_scenario("unknown-intrusion"), "ipc", Config(), 0)
+    result = ep.run_to_end()
+    live = ep.frame().metrics
+    for key in ("mean_tracking_error_m", "max_lateral_error_m", "recovery_time_s", "min_clearance_m"):
+        assert live[key] == pytest.approx(result.metrics[key], abs=1e-9), key

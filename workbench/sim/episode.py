@@ -142,7 +142,7 @@ class Episode:
         self._planning_time_s = float("nan")
         self._v_cap = math.inf
         self._held_since = None
-        self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf}
+        self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf, "max_lat": 0.0}
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
         t0 = time.perf_counter()
@@ -610,8 +610,15 @@ class Episode:
         acc["count"] += int(new_e.size)
         if len(clear) > acc["n"]:
             acc["min_clear"] = min(acc["min_clear"], min(clear[acc["n"]:]))
+        new_lat = np.abs(np.asarray(self.log["lateral_m"][acc["n"]:], float))
+        new_lat = new_lat[np.isfinite(new_lat)]
+        if new_lat.size:
+            acc["max_lat"] = max(acc["max_lat"], float(new_lat.max()))
         acc["n"] = len(errs)
+        recoveries = self.recovery.times_s
         return {"mean_tracking_error_m": acc["sum"] / acc["count"] if acc["count"] else math.nan,
+                "max_lateral_error_m": acc["max_lat"] if acc["count"] else math.nan,
+                "recovery_time_s": float(np.mean(recoveries)) if recoveries else 0.0,
                 "min_clearance_m": acc["min_clear"] if math.isfinite(acc["min_clear"]) else math.nan,
                 "plan_count": self.supervisor.plan_count, "method": self.method, "scenario": self.scenario.name}
 
