@@ -44,17 +44,25 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     write_bytes_atomic(path, text.encode())
 
 
+def read_input_bytes(path: str | Path, what: str, missing_hint: str = "") -> bytes:
+    """The bytes of an input file; InputError naming ``what`` and the file if it is missing,
+    a directory or unreadable (``missing_hint`` is appended when it is missing)."""
+    path = Path(path)
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{what} not found: {path}{missing_hint}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a {what}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from None
+
+
 def read_toml(path: str | Path, what: str, missing_hint: str = "") -> dict:
     """The TOML table in ``path``; InputError naming ``what`` and the file if it is missing,
     unreadable or not TOML (``missing_hint`` is appended when it is missing)."""
-    path = Path(path)
+    data = read_input_bytes(path, what, missing_hint)
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{what} not found: {path}{missing_hint}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+        return tomllib.loads(data.decode())
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InputError(f"{what} {path}: not valid TOML: {exc}") from None

@@ -46,7 +46,7 @@ import yaml
 
 from workbench.core.grid import OccupancyGrid
 from workbench.errors import InputError
-from workbench.fileio import atomic_path
+from workbench.fileio import atomic_path, read_input_bytes
 
 ROS_EXTENSIONS = (".yaml", ".yml")
 MOVINGAI_EXTENSIONS = (".map",)
@@ -98,15 +98,9 @@ def save_map(grid: OccupancyGrid, path: str | Path) -> list[Path]:
 
 def _read_yaml(path: Path) -> dict:
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(f"map file not found: {path}") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a map file") from None
+        text = read_input_bytes(path, "map file").decode()
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text YAML file") from None
-    except OSError as exc:
-        raise InputError(f"cannot read map file {path}: {exc.strerror}") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -220,12 +214,7 @@ def _pgm_tokens(data: bytes, path: Path, count: int) -> tuple[list[bytes], int]:
 
 def read_pgm(path: Path) -> np.ndarray:
     """A PGM image (binary P5 or plain P2, 8 or 16 bit) as float values in 0..255, top row first."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"map image not found: {path}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read map image {path}: {exc.strerror}") from None
+    data = read_input_bytes(path, "map image")
     if data[:2] not in (b"P5", b"P2"):
         raise InputError(f"{path}: not a PGM image (expected magic P5 or P2, got {data[:2]!r})")
     tokens, end = _pgm_tokens(data, path, 4)
@@ -455,14 +444,7 @@ def parse_movingai(text: str, source: str = "map", resolution_m: float = MOVINGA
 def load_movingai(path: str | Path, resolution_m: float = MOVINGAI_DEFAULT_RESOLUTION_M) -> OccupancyGrid:
     """A MovingAI ``.map`` file; each cell is ``resolution_m`` metres."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="latin-1")
-    except FileNotFoundError:
-        raise InputError(f"map file not found: {path}") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a map file") from None
-    except OSError as exc:
-        raise InputError(f"cannot read map file {path}: {exc.strerror}") from None
+    text = read_input_bytes(path, "map file").decode("latin-1")
     return parse_movingai(text, source=str(path), resolution_m=resolution_m)
 
 
