@@ -369,19 +369,8 @@ class SceneLayers:
         self._draw_dynamic(frame)
 
     def _draw_grid(self, grid, fields) -> None:
-        w_m, h_m = grid.size_m
-        xmin, ymin, xmax, ymax = grid.bounds_m
-        center = ((xmin + xmax) / 2, (ymin + ymax) / 2, Z_GRID)
         inflated = fields.inflated if fields is not None and fields.inflated.shape == grid.shape else None
-        rgba = grid_rgba(grid.occupied, inflated)
-        self._put(
-            "/grid/image",
-            lambda vis: self.scene.add_image(
-                "/grid/image", rgba, w_m, h_m, format="png", position=center, visible=vis,
-                cast_shadow=False, receive_shadow=False,
-            ),
-        )
-        self.images_sent += 1
+        self._put_map_image("/grid/image", grid_rgba(grid.occupied, inflated), grid, Z_GRID)
         self._map_bounds = grid.bounds_m
         if self.view_3d:
             import trimesh
@@ -392,25 +381,27 @@ class SceneLayers:
                 mesh.visual.face_colors = (90, 90, 110, 255)
                 self._put("/grid/mesh", lambda vis: self.scene.add_mesh_trimesh("/grid/mesh", mesh, visible=vis))
 
+    def _put_map_image(self, name: str, rgba: np.ndarray, grid, z_m: float) -> None:
+        """An RGBA raster of ``grid``'s shape laid over the map at height ``z_m`` (PNG: lossless)."""
+        w_m, h_m = grid.size_m
+        xmin, ymin, xmax, ymax = grid.bounds_m
+        center = ((xmin + xmax) / 2, (ymin + ymax) / 2, z_m)
+        self._put(
+            name,
+            lambda vis: self.scene.add_image(
+                name, rgba, w_m, h_m, format="png", position=center, visible=vis,
+                cast_shadow=False, receive_shadow=False,
+            ),
+        )
+        self.images_sent += 1
+
     def _draw_field(self, frame, fields, risk_cfg, now_s: float) -> None:
         dynamic = self.field_choice in ("Phi", "D") and len(frame.movers_xy) > 0
         key = (self.field_choice, frame.field_version, id(fields), _risk_key(risk_cfg), frame.grid_version)
         if key == self._field_key and not (dynamic and now_s - self._field_sent_at >= self.dynamic_field_period_s):
             return
         values = field_values(self.field_choice, fields, frame, risk_cfg)
-        rgba = heatmap_rgba(values)
-        grid = fields.grid
-        w_m, h_m = grid.size_m
-        xmin, ymin, xmax, ymax = grid.bounds_m
-        center = ((xmin + xmax) / 2, (ymin + ymax) / 2, Z_FIELD)
-        self._put(
-            "/risk/image",
-            lambda vis: self.scene.add_image(
-                "/risk/image", rgba, w_m, h_m, format="png", position=center, visible=vis,
-                cast_shadow=False, receive_shadow=False,
-            ),
-        )
-        self.images_sent += 1
+        self._put_map_image("/risk/image", heatmap_rgba(values), fields.grid, Z_FIELD)
         self._field_key = key
         self._field_sent_at = now_s
 
