@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from workbench.errors import InputError
 
 
@@ -14,3 +16,13 @@ def parse_densities(text: str) -> list[float]:
     if not values or any(not (0 < v <= 60) for v in values):
         raise InputError(f"--densities must be percentages in (0, 60], got '{text}'")
     return values
+
+
+def add_sweep_arguments(p: argparse.ArgumentParser, out_default: str) -> None:
+    """The options every random-map sweep takes: densities, trials, seed, workers, out, config."""
+    p.add_argument("--densities", default="15,20,25,30,35", help="obstacle densities in percent (default 15,20,25,30,35)")
+    p.add_argument("--trials", type=int, default=30, help="maps per density (default 30)")
+    p.add_argument("--seed", type=int, default=0, help="base seed of maps and runs (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--out", default=out_default, help=f"output directory (default {out_default})")
+    p.add_argument("--config", help="config file")

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
-from workbench.bench.args import parse_densities
+from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.runner import run_trials
 from workbench.errors import InputError
 
@@ -26,13 +26,8 @@ DEFAULT_METHODS = "ipc,rrtstar-pid,hybrid-astar-mpc,dwa-fixed"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--densities", default="15,20,25,30,35", help="obstacle densities in percent (default 15,20,25,30,35)")
-    p.add_argument("--trials", type=int, default=30, help="maps per density (default 30)")
+    add_sweep_arguments(p, "out/bench-navigation")
     p.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first map (default 0)")
-    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
-    p.add_argument("--out", default="out/bench-navigation", help="output directory")
-    p.add_argument("--config", help="config file")
 
 
 def parse_methods(text: str) -> list[str]:

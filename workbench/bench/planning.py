@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.bench.report import line_plot, markdown_table, nanmedian, nanmean, percent, write_csv
-from workbench.bench.args import parse_densities
+from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.runner import run_trials
 from workbench.config import Config, load_config
 from workbench.errors import InputError
@@ -26,13 +26,8 @@ REFERENCE_PLANNER = "theta-star"  # any-angle shortest-length reference
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--densities", default="15,20,25,30,35", help="obstacle densities in percent (default 15,20,25,30,35)")
-    p.add_argument("--trials", type=int, default=30, help="maps per density (default 30)")
+    add_sweep_arguments(p, "out/bench-planning")
     p.add_argument("--planners", default=DEFAULT_PLANNERS, help=f"comma-separated (default {DEFAULT_PLANNERS})")
-    p.add_argument("--seed", type=int, default=0, help="base seed of maps and planners (default 0)")
-    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
-    p.add_argument("--out", default="out/bench-planning", help="output directory")
-    p.add_argument("--config", help="config file")
 
 
 def available_planners() -> list[str]:
