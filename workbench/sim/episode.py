@@ -645,7 +645,7 @@ class Episode:
             keys.update(dict.fromkeys(row))
         for k in keys:
             log[f"tel_{k}"] = np.array([float(r.get(k, math.nan)) for r in self.telemetry_log])
-        metrics = episode_metrics(log, self.events, self.status, self.plant.time_s, self.config)
+        metrics = episode_metrics(log, self.events, self.status, self.plant.time_s, self.config, self.recovery.times_s)
         return EpisodeResult(scenario=self.scenario.name, method=self.method, seed=self.seed,
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,

@@ -19,7 +19,7 @@ All distances use the TRUE robot pose (not the sensed one), sampled every contro
   rectangle) to any obstacle surface: walls and obstacles exactly (python-fcl against
   the map's boxes) wherever it is below 0.5 m, movers from their discs.
 
-    metrics = episode_metrics(log, events, "goal", t_end_s, config)
+    metrics = episode_metrics(log, events, "goal", t_end_s, config, recovery.times_s)
 """
 
 from __future__ import annotations
@@ -83,12 +83,13 @@ def _finite(a) -> np.ndarray:
     return a[np.isfinite(a)]
 
 
-def episode_metrics(log: dict, events, status: str, t_end_s: float, config) -> dict:
-    """The metrics above from an episode's column log and event list."""
+def episode_metrics(log: dict, events, status: str, t_end_s: float, config, recovery_times_s=()) -> dict:
+    """The metrics above from an episode's column log, event list and the recovery times
+    its RecoveryTracker measured."""
     err = _finite(log.get("error_m", []))
     lat = _finite(np.abs(np.asarray(log.get("lateral_m", []), float)))
     clear = _finite(log.get("clearance_m", []))
-    rec = [float(e[2].split(" s")[0].split(": ")[-1]) for e in events if e[1] == "recovery"]
+    rec = list(recovery_times_s)
     kinds = [e[1] for e in events]
     dt = 1.0 / config.sim.control_hz
     return {
