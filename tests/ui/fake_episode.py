@@ -3,7 +3,8 @@
 
 It applies the real commands of workbench.sim.commands to a real grid and real
 static fields; its "plan" is a straight line with a fan of tree edges, enough for
-the UI to draw and for tests to see that a replan happened.
+the UI to draw and for tests to see that a replan happened. Like the real episode it
+hands a ``frame_listener`` a frame at every 20 ms control step inside a 50 ms tick.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ class FakeEpisode:
         self._queue: list = []
         self._lock = threading.Lock()
         self.applied: list = []
+        self.frame_listener = None
         self._reset()
 
     def _reset(self):
@@ -113,9 +115,14 @@ class FakeEpisode:
 
     def tick(self):
         self.apply_commands()
-        self.t_s = round(self.t_s + 0.05, 10)
         if self.method == "explode":
             raise RuntimeError("boom in tick")
+        t0 = self.t_s
+        for k in range(1, 3):  # control steps at +20 and +40 ms
+            self.t_s = round(t0 + 0.02 * k, 10)
+            if self.frame_listener is not None:
+                self.frame_listener(self.frame())
+        self.t_s = round(t0 + 0.05, 10)
 
     def frame(self) -> C.Frame:
         x, y = self.start_xy

@@ -93,6 +93,9 @@ class Episode:
         self._undo: list[tuple] = []
         self._grid_version = 0
         self._field_version = 0
+        # Called with a fresh frame after every control step inside a tick (50 Hz sim time),
+        # so a viewer can show the motion between planning ticks; None (headless): no frames.
+        self.frame_listener = None
         self._reset()
 
     # --- set-up --------------------------------------------------------------------------
@@ -145,6 +148,7 @@ class Episode:
         self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf, "max_lat": 0.0}
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
+        self._display_cache: dict[str, tuple] = {}
         t0 = time.perf_counter()
         sensed = self.plant.sense()
         out = self.supervisor.start(0.0, sensed, self.fields, self._sensed_movers(), sc.goal_xy)
@@ -328,6 +332,9 @@ class Episode:
         for _ in range(self.steps_per_tick):
             if plant.step_count % self.steps_per_control == 0:
                 self._control_step(movers)
+                if self.frame_listener is not None:
+                    self._build_frame()
+                    self.frame_listener(self._frame)
             plant.physics_step(self.command)
             if plant.collision is not None:
                 c = plant.collision
@@ -569,22 +576,13 @@ class Episode:
             pred = mxy[:, None, :] + mvel[:, None, :] * steps[None, :, None]
         else:
             mxy, mrad, pred = np.zeros((0, 2)), np.zeros(0), np.zeros((0, len(steps), 2))
-        plan = self._last_plan
-        raw = np.asarray(plan.path_xy, float).reshape(-1, 2) if plan is not None else np.zeros((0, 2))
-        tree = np.asarray(plan.tree_edges, float).reshape(-1, 2, 2) if plan is not None else np.zeros((0, 2, 2))
-        lp = self._last_local
-        if lp is not None:
-            rollouts = np.asarray(lp.rollouts, float)[..., :2]
-            valid = np.asarray(lp.valid, bool)
-            scores = np.where(valid, np.asarray(lp.scores, float), np.nan)
-            chosen = int(lp.best)
-        else:
-            rollouts, scores, chosen = np.zeros((0, 0, 2)), np.zeros(0), -1
+        raw, tree = self._display_arrays("plan", self._last_plan, _plan_arrays)
+        rollouts, scores, chosen = self._display_arrays("local", self._last_local, _rollout_arrays)
         tel = dict(self.telemetry_log[-1]) if self.telemetry_log else {}
         tel.update(v=float(self.log["v"][-1]) if self.log["v"] else 0.0,
                    error_m=float(self.log["error_m"][-1]) if self.log["error_m"] else math.nan,
                    stopped=bool(self.stopped))
-        for a in (raw, tree, rollouts, scores, mxy, mrad, pred):
+        for a in (mxy, mrad, pred):
             a.setflags(write=False)
         c, s = math.cos(psi), math.sin(psi)
         hl, hw = 0.5 * self.config.robot.length_m, 0.5 * self.config.robot.width_m
@@ -599,6 +597,14 @@ class Episode:
             movers_xy=mxy, movers_radius_m=mrad, mover_predictions_xy=pred, telemetry=tel,
             metrics=self._running_metrics(), events=tuple(self.events), planning_time_s=self._planning_time_s,
             plan_count=self.supervisor.plan_count)
+
+    def _display_arrays(self, key: str, source, convert) -> tuple:
+        """``convert(source)`` once per plan / local plan: every frame until the next one
+        shares the same read-only arrays, so a viewer re-sends them only when they change."""
+        cached = self._display_cache.get(key)
+        if cached is None or cached[0] is not source:
+            cached = self._display_cache[key] = (source, convert(source))
+        return cached[1]
 
     def _running_metrics(self) -> dict:
         # Incremental over the samples added since the last frame (the logs only grow).
@@ -650,6 +656,31 @@ class Episode:
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
                              references=tuple(self.references), wall_time_s=self._wall_s)
+
+
+def _plan_arrays(plan) -> tuple[np.ndarray, np.ndarray]:
+    """(raw path (N, 2), tree edges (E, 2, 2)) of a plan for display, read-only."""
+    if plan is None:
+        raw, tree = np.zeros((0, 2)), np.zeros((0, 2, 2))
+    else:
+        raw = np.array(plan.path_xy, float).reshape(-1, 2)
+        tree = np.array(plan.tree_edges, float).reshape(-1, 2, 2)
+    raw.setflags(write=False)
+    tree.setflags(write=False)
+    return raw, tree
+
+
+def _rollout_arrays(lp) -> tuple[np.ndarray, np.ndarray, int]:
+    """(rollouts (R, S, 2), scores (R,) NaN where rejected, chosen index) for display, read-only."""
+    if lp is None:
+        rollouts, scores, chosen = np.zeros((0, 0, 2)), np.zeros(0), -1
+    else:
+        rollouts = np.array(np.asarray(lp.rollouts, float)[..., :2])
+        scores = np.where(np.asarray(lp.valid, bool), np.asarray(lp.scores, float), np.nan)
+        chosen = int(lp.best)
+    rollouts.setflags(write=False)
+    scores.setflags(write=False)
+    return rollouts, scores, chosen
 
 
 def _with_cells(grid: OccupancyGrid, rows, cols, value) -> OccupancyGrid:

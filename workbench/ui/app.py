@@ -5,10 +5,11 @@
     ...
     app.stop()
 
-The frame pump is one thread: it takes the session's newest frame (dropping any it
-missed), draws it through :class:`~workbench.ui.layers.SceneLayers`, and refreshes the
-plots and readouts at lower rates. Its own CPU time is measured (``pump.stats()``) so
-the UI's share of a core can be reported.
+The frame pump is one thread: at a steady ``PUBLISH_HZ`` it takes the session's newest
+frame (dropping any it missed), draws it through :class:`~workbench.ui.layers.SceneLayers`,
+and refreshes the plots and readouts at lower rates. The session publishes a frame per
+control step (50 Hz sim time), so at speed x1 nearly every pump period has a new one.
+Its own CPU time is measured (``pump.stats()``) so the UI's share of a core can be reported.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
 from workbench.ui.replay import attach_replay
 from workbench.ui.session import Session
 
-PUMP_HZ = 60.0
+# State updates sent to the browser per second (at most): comfortably above the 20 Hz
+# target, well below the sim's 50 Hz control frames (the page shows the newest anyway).
+PUBLISH_HZ = 30.0
 PLOTS_HZ = 5.0
 READOUT_HZ = 2.0
 RASTER_HZ = 10.0
@@ -87,13 +90,14 @@ def client_camera_fit(client) -> dict:
 
 
 class FramePump:
-    """Draws the newest frame at up to ``PUMP_HZ``; never blocks the sim thread."""
+    """Draws the newest frame ``PUBLISH_HZ`` times a second; never blocks the sim thread."""
 
     def __init__(self, app: "WorkbenchApp"):
         self.app = app
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.drawn = 0
+        self.periods = 0  # pump periods run (a period without a new frame draws nothing)
         self.draw_errors = 0
         self.drawn_plan_count = -1  # plan_count of the newest plan sent to the browser
         self.plan_drawn_at = 0.0  # and when (time.monotonic())
@@ -115,19 +119,21 @@ class FramePump:
     def stats(self) -> dict:
         """Frames drawn per second and the pump thread's share of one core, since start."""
         wall = max(time.monotonic() - self._started_wall, 1e-9)
-        return {"updates_per_s": self.drawn / wall, "ui_cpu_fraction": self._cpu_s / wall, "drawn": self.drawn}
+        return {"updates_per_s": self.drawn / wall, "periods_per_s": self.periods / wall,
+                "ui_cpu_fraction": self._cpu_s / wall, "drawn": self.drawn}
 
     def reset_stats(self) -> None:
         self.drawn = 0
+        self.periods = 0
         self._cpu_s = 0.0
         self._started_wall = time.monotonic()
 
     def _run(self) -> None:
-        period = 1.0 / PUMP_HZ
+        period = 1.0 / PUBLISH_HZ
         next_plots = next_readout = 0.0
         replay_generation = 0
+        next_draw = time.monotonic()
         while not self._stop.is_set():
-            t0 = time.monotonic()
             c0 = time.thread_time()
             try:
                 now = time.monotonic()
@@ -144,7 +150,7 @@ class FramePump:
                     if frame.plan_count != self.drawn_plan_count:
                         self.drawn_plan_count = frame.plan_count
                         self.plan_drawn_at = time.monotonic()
-                    self.app.panels.update_plots(frame)
+                self.app.panels.add_samples(self.app.session.pop_samples())
                 if now >= next_plots and not replaying:
                     self.app.panels.redraw_plots()
                     next_plots = now + 1.0 / PLOTS_HZ
@@ -158,12 +164,11 @@ class FramePump:
                 if self.draw_errors <= 5:
                     notify_error(self.app.server, None, exc)
             self._cpu_s += time.thread_time() - c0
-            # Draw each new frame as soon as it is published, but no more often than
-            # PUMP_HZ; wake anyway for the plots, readouts and notices.
-            rest = period - (time.monotonic() - t0)
-            if rest > 0:
-                self._stop.wait(rest)
-            self.app.session.wait_frame(0.05)  # reads the latest frame at >= 20 Hz
+            self.periods += 1
+            # A steady rate (not "whenever a frame comes"): the sim publishes in bursts
+            # when it catches up, and the page needs a smooth stream, not the bursts.
+            next_draw = max(next_draw + period, time.monotonic() - period)
+            self._stop.wait(max(next_draw - time.monotonic(), 0.0))
 
 
 class RasterPump:

@@ -269,7 +269,7 @@ class SceneLayers:
         self._grid_key = None
         self._field_key = None
         self._field_sent_at = -1e9
-        self._plan_key = None
+        self._drawn_from: dict[str, tuple] = {}  # vector layer -> the frame arrays drawn last
         self._handles: dict[str, object] = {}
         self._map_bounds = None
         self.images_sent = 0
@@ -281,7 +281,8 @@ class SceneLayers:
 
     def invalidate(self) -> None:
         """Forget what was sent: the next draw re-sends every layer (after a replay)."""
-        self._grid_key = self._field_key = self._plan_key = None
+        self._grid_key = self._field_key = None
+        self._drawn_from.clear()
 
     # Each layer is a scene subtree "/<layer>/..."; switching one toggles its root.
     def set_visible(self, layer: str, on: bool) -> None:
@@ -361,12 +362,25 @@ class SceneLayers:
             self._draw_field(frame, fields, risk_cfg, now_s)
 
     def draw_vectors(self, frame) -> None:
-        """Tree, paths, rollouts, robot, movers and markers (cheap: every frame)."""
-        plan_key = (frame.plan_count, id(frame.raw_path_xy), id(frame.reference), id(frame.tree_edges))
-        if plan_key != self._plan_key:
-            self._draw_plan(frame)
-            self._plan_key = plan_key
+        """Robot, movers and markers every frame; the tree, the paths and the rollouts
+        only when the frame carries new arrays for them (an episode shares one plan's
+        arrays between all its frames, so most frames skip them)."""
+        if self._new_source("tree", frame.tree_edges):
+            self._segments("/tree/edges", tree_segments(frame.tree_edges), (0.55, 0.65, 0.85), 0.02)
+        if self._new_source("path", frame.raw_path_xy, frame.reference):
+            self._draw_paths(frame)
+        if self._new_source("rollouts", frame.rollouts_xy, frame.rollout_scores, frame.chosen_rollout):
+            self._draw_rollouts(frame)
         self._draw_dynamic(frame)
+
+    def _new_source(self, layer: str, *sources) -> bool:
+        """Whether ``sources`` differ from those drawn last for ``layer`` (by identity:
+        holding them keeps their ids from being reused), and remember them."""
+        last = self._drawn_from.get(layer)
+        if last is not None and len(last) == len(sources) and all(a is b for a, b in zip(last, sources)):
+            return False
+        self._drawn_from[layer] = sources
+        return True
 
     def _draw_grid(self, grid, fields) -> None:
         inflated = fields.inflated if fields is not None and fields.inflated.shape == grid.shape else None
@@ -405,19 +419,20 @@ class SceneLayers:
         self._field_key = key
         self._field_sent_at = now_s
 
-    def _draw_plan(self, frame) -> None:
-        self._segments("/tree/edges", tree_segments(frame.tree_edges), (0.55, 0.65, 0.85), 0.02)
+    def _draw_paths(self, frame) -> None:
         self._segments("/path/raw", polyline_segments(frame.raw_path_xy, Z_PATH), (0.2, 0.3, 0.9), 0.05)
         pts, colors = trajectory_segments(frame.reference, self.v_max_mps)
         self._segments("/trajectory/spline", pts, colors if len(pts) else (0, 0, 0), 0.08)
 
-    def _draw_dynamic(self, frame) -> None:
+    def _draw_rollouts(self, frame) -> None:
         pts, colors = rollout_segments(frame.rollouts_xy, frame.rollout_scores)
         self._segments("/rollouts/all", pts, colors if len(pts) else (0, 0, 0), 0.015)
         chosen = int(frame.chosen_rollout)
         r = np.asarray(frame.rollouts_xy)
         best = polyline_segments(r[chosen], Z_ROLLOUT + 0.005) if 0 <= chosen < len(r) else np.zeros((0, 2, 3))
         self._segments("/rollouts/chosen", best, (0.1, 0.1, 1.0), 0.05)
+
+    def _draw_dynamic(self, frame) -> None:
         self._segments("/robot/outline", footprint_segments(frame.footprint_xy, frame.pose_xyp), (0.9, 0.1, 0.1), 0.05)
         if self.view_3d:
             self._draw_robot_box(frame)

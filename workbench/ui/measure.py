@@ -86,7 +86,13 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
         app.panels.field_choice.value = "Phi"
         app.session.set_speed(speed)
         with (browser_page() if browser else no_browser()) as page:
+            received = [0]  # websocket messages the page received (viser sends one per window)
+
+            def count_messages(ws) -> None:
+                ws.on("framereceived", lambda _: received.__setitem__(0, received[0] + 1))
+
             if page is not None:
+                page.on("websocket", count_messages)
                 page.goto(app.url)
                 page.get_by_role("button", name="Play").wait_for(timeout=60_000)
             else:
@@ -94,14 +100,23 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
             app.session.play()
             time.sleep(2.0)  # past the first plan
             app.pump.reset_stats()
-            sim0, ticks0, proc0, t0 = app.session.sim_cpu_s, app.session.tick_count, time.process_time(), time.monotonic()
-            frame0 = app.session.latest()[1]
-            time.sleep(seconds)
+            ws0 = received[0]
+            sim0, ticks0 = app.session.sim_cpu_s, app.session.tick_count
+            proc0, t0 = time.process_time(), time.monotonic()
+            seq0, frame0 = app.session.latest()
+            main0 = time.thread_time()  # this thread runs Playwright's client: not UI work
+            if page is not None:
+                page.wait_for_timeout(seconds * 1000)  # lets Playwright count the messages as they come
+            else:
+                time.sleep(seconds)
             wall = time.monotonic() - t0
+            harness_cpu = time.thread_time() - main0
+            ws1 = received[0]
             stats = app.pump.stats()
             sim_cpu = app.session.sim_cpu_s - sim0
             proc_cpu = time.process_time() - proc0
-            frame1 = app.session.latest()[1]
+            seq1, frame1 = app.session.latest()
+            ticks1 = app.session.tick_count
     finally:
         app.stop()
     return {
@@ -110,10 +125,14 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
         "browser_connected": browser,
         "wall_s": round(wall, 1),
         "state_updates_per_s": round(stats["updates_per_s"], 1),
-        "sim_ticks_per_s": round((app.session.tick_count - ticks0) / wall, 1),
+        "publish_periods_per_s": round(stats["periods_per_s"], 1),
+        "frames_published_per_s": round((seq1 - seq0) / wall, 1),
+        "browser_ws_messages_per_s": round((ws1 - ws0) / wall, 1) if browser else None,
+        "sim_ticks_per_s": round((ticks1 - ticks0) / wall, 1),
         "sim_time_per_wall_s": round((frame1.t_s - frame0.t_s) / wall, 2),
         "frame_pump_cpu_fraction": round(stats["ui_cpu_fraction"], 3),
-        "ui_cpu_fraction_excluding_sim": round((proc_cpu - sim_cpu) / wall, 3),
+        "ui_cpu_fraction_excluding_sim": round((proc_cpu - sim_cpu - harness_cpu) / wall, 3),
+        "playwright_client_cpu_fraction": round(harness_cpu / wall, 3),
         "sim_cpu_fraction": round(sim_cpu / wall, 3),
         "images_sent": app.layers.images_sent,
         "status": frame1.status,

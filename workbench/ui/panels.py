@@ -100,6 +100,8 @@ class PlotHistory:
             self._t.clear()
             self._v.clear()
         if self._t and t_s == self._t[-1]:
+            # Same sim time (a tick's end, then its first control step): the newer wins.
+            self._v[-1] = tuple(_num(telemetry.get(k)) for k in self.keys)
             return
         self._t.append(float(t_s))
         self._v.append(tuple(_num(telemetry.get(k)) for k in self.keys))
@@ -375,9 +377,11 @@ class Panels:
         self.pso_text.content = f"Done. Best J = **{best_j:.4g}**; applied."
 
     # --- per-frame ------------------------------------------------------------------------------
-    def update_plots(self, frame) -> None:
-        for title, hist in self.histories.items():
-            hist.add(frame.t_s, frame.telemetry or {})
+    def add_samples(self, samples) -> None:
+        """(t_s, telemetry) pairs, oldest first (every published frame, drawn or not)."""
+        for t_s, telemetry in samples:
+            for hist in self.histories.values():
+                hist.add(t_s, telemetry or {})
 
     def redraw_plots(self) -> None:
         for title, hist in self.histories.items():

@@ -14,6 +14,14 @@ forwards a command to the episode's thread-safe queue) or the transport controls
 
 ``make_episode(source, method, config, seed)`` builds the episode; tests pass a fake
 one, :func:`default_episode_factory` builds the real ``workbench.sim.episode.Episode``.
+
+Frames come at the episode's control rate, not only once per planning tick: an episode
+with a ``frame_listener`` attribute hands the session a frame after every control step
+(50 Hz sim time), and the session holds each one back until wall time catches up with
+its sim time at the chosen speed. A tick's physics therefore runs spread over its
+period, and the pose changes between planning ticks reach the page. Every published
+frame's telemetry is also kept for the plots (:meth:`Session.pop_samples`), so a plot
+misses no control step even when the pump draws only the newest frame.
 """
 
 from __future__ import annotations
@@ -31,6 +39,9 @@ from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMet
 
 # One planning period of sim time per tick (the episode's 20 Hz planning rate).
 TICK_S = 0.05
+# A frame more than this late (a slow plan, an overloaded machine) restarts the pacing
+# from now instead of rushing the backlog through.
+MAX_LAG_S = TICK_S
 SPEED_MIN, SPEED_MAX = 0.25, 10.0
 
 METHODS = ("ipc", "rrtstar-pid", "hybrid-astar-mpc", "dwa-fixed", "ipc-no-adapt", "ipc-no-risk")
@@ -91,7 +102,8 @@ class Session:
         self._frame: Frame | None = None
         self._notices: deque[Notice] = deque(maxlen=50)
         self._commands_pending = False
-        self._new_frame = threading.Event()
+        self._samples: deque[tuple[float, dict]] = deque(maxlen=10_000)
+        self._pace: tuple[float, float, float] | None = None  # (wall_s, sim_s, speed) anchor
         self.tick_count = 0
         self.tick_errors = 0
         self.sim_cpu_s = 0.0  # CPU time of the sim thread (to tell UI work from sim work)
@@ -129,6 +141,7 @@ class Session:
         return self._speed
 
     def play(self) -> None:
+        self._pace = None  # sim time restarts from the wall time of this press
         self._playing = True
         self._wake.set()
 
@@ -208,11 +221,12 @@ class Session:
         with self._lock:
             return self._seq, self._frame
 
-    def wait_frame(self, timeout_s: float) -> bool:
-        """Wait until a frame newer than the last call's is published (True) or timeout."""
-        got = self._new_frame.wait(timeout_s)
-        self._new_frame.clear()
-        return got
+    def pop_samples(self) -> list[tuple[float, dict]]:
+        """(t_s, telemetry) of every frame published since the last call, oldest first."""
+        out = []
+        while self._samples:
+            out.append(self._samples.popleft())
+        return out
 
     def notify(self, title: str, body: str, error: bool = True) -> None:
         self._notices.append(Notice(title, body, error))
@@ -235,13 +249,40 @@ class Session:
 
     # --- the sim thread ------------------------------------------------------------------
     def _publish(self) -> None:
-        frame = self.episode.frame()
-        if frame is self._frame:
-            return  # nothing new (a finished run keeps its last frame): no redraw
+        self._publish_frame(self.episode.frame())
+
+    def _publish_frame(self, frame: Frame) -> None:
         with self._lock:
+            if frame is self._frame:
+                return  # nothing new (a finished run keeps its last frame): no redraw
             self._frame = frame
             self._seq += 1
-        self._new_frame.set()
+        self._samples.append((frame.t_s, frame.telemetry))
+
+    def _on_control_frame(self, frame: Frame) -> None:
+        """The episode's frame listener (sim thread, inside a tick): pace, then publish."""
+        self._hold_until(frame.t_s)
+        self._publish_frame(frame)
+
+    def _hold_until(self, t_s: float) -> None:
+        """Sleep until wall time reaches sim time ``t_s`` at the current speed (while
+        playing; a step or a pause runs without waiting)."""
+        now = time.monotonic()
+        pace = self._pace
+        if pace is None or pace[2] != self._speed or t_s < pace[1]:
+            self._pace = (now, t_s, self._speed)  # first frame, a new speed, or a reset
+            return
+        due = pace[0] + (t_s - pace[1]) / pace[2]
+        if now - due > MAX_LAG_S:
+            self._pace = (now, t_s, self._speed)
+            return
+        # Woken early by commands; stop waiting on pause, stop, play or a new speed.
+        while due > now and self._playing and self._pace is pace and self._speed == pace[2]:
+            if self._stop.is_set():
+                return
+            self._wake.wait(timeout=due - now)
+            self._wake.clear()
+            now = time.monotonic()
 
     def _apply_while_paused(self) -> None:
         """Apply queued commands without advancing sim time, if the episode can."""
@@ -271,6 +312,8 @@ class Session:
             return
         for c in rest:
             episode.submit(c)
+        if hasattr(episode, "frame_listener"):
+            episode.frame_listener = self._on_control_frame
         with self._lock:
             self.episode = episode
             self.build_error = None
@@ -284,7 +327,6 @@ class Session:
     def _run(self) -> None:
         cpu0 = time.thread_time()
         self._build()
-        next_tick = time.monotonic()
         while not self._stop.is_set():
             self.sim_cpu_s = time.thread_time() - cpu0
             if self.episode is None:  # building failed: wait for another scenario
@@ -301,9 +343,10 @@ class Session:
                 self._wake.wait(timeout=0.1)
                 self._wake.clear()
                 self._guarded(self._apply_while_paused)
-                next_tick = time.monotonic()
+                self._pace = None
                 continue
             self._commands_pending = False  # the tick applies them
+            before = self.episode.frame()
             try:
                 self.episode.tick()
                 self.tick_count += 1
@@ -317,15 +360,13 @@ class Session:
                 self._playing = False
                 self._guarded(self._publish)
                 continue
-            self._guarded(self._publish)
-            if stepping:
-                continue
-            # Hold sim time at `speed` times wall time; if a tick is slower, run flat out.
-            next_tick = max(next_tick + TICK_S / self._speed, time.monotonic() - TICK_S)
-            delay = next_tick - time.monotonic()
-            if delay > 0:
-                self._wake.wait(timeout=delay)
+            frame = self.episode.frame()
+            if not stepping and before is not None and frame.t_s == before.t_s:
+                self._wake.wait(timeout=TICK_S / self._speed)  # the run is over: no sim time to pace
                 self._wake.clear()
+            elif not stepping:
+                self._hold_until(frame.t_s)  # the tick's last frame is due at its end time
+            self._guarded(self._publish)
 
     def _guarded(self, fn) -> bool:
         try:
