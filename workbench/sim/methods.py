@@ -23,7 +23,9 @@ differ only in the pieces below::
 - ``dwa-fixed``: move_base's classic pairing: a grid A* global path (replanned on
   blockage) followed by the DWA local planner every 50 ms, whose chosen rollout the
   fixed-gain tracker follows.
-- ``ipc-no-adapt``: ipc with the online gain adjustment off (fixed gains, observer on).
+- ``ipc-no-adapt``: ipc with the online gain adjustment of eq. 6 off: the adaptive
+  tracker with Lambda = 0, so its gains stay at their PSO values; feedforward,
+  disturbance observer and jump hand-over stay on (the paper's "without adaptation").
 - ``ipc-no-risk``: ipc without the risk term: lambda2 = lambda3 = 0 and beta = 0.
 """
 
@@ -59,7 +61,7 @@ METHODS: dict[str, MethodSpec] = {
                                    description="Hybrid A* + MPC, replan on blockage"),
     "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True, guide_inflation_m=0.55,
                             description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
-    "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "fixed", True, 1.0, description="ipc with online gain adjustment off"),
+    "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "adaptive", True, 1.0, description="ipc with online gain adjustment off"),
     "ipc-no-risk": MethodSpec("ipc-no-risk", "ipc", "adaptive", True, 1.0, description="ipc without the risk cost term"),
 }
 
@@ -83,6 +85,9 @@ def method_config(name: str, config: Config, tuned: bool = True) -> Config:
 
         if tuned_path(spec.controller).exists():
             config = with_tuned(config, spec.controller)
+    if name == "ipc-no-adapt":
+        for path in ("fuzzy.lambda_y", "fuzzy.lambda_psi", "fuzzy.lambda_v"):
+            config = with_value(config, path, 0.0)
     if name == "ipc-no-risk":
         for path in ("risk.lambda2", "risk.lambda3", "global_planner.beta"):
             config = with_value(config, path, 0.0)
