@@ -101,3 +101,34 @@ def test_layers_resend_a_plan_only_when_its_arrays_change():
         assert "/tree/edges" in sent and "/path/raw" in sent
     finally:
         server.stop()
+
+
+def test_a_replan_in_the_session_publishes_the_growing_tree(monkeypatch):
+    from workbench.core.planners import guided_rrtstar
+    from workbench.sim.episode import Episode
+    from workbench.sim.scenario import load_scenario
+
+    # A report every 32 iterations whatever the machine's speed (the default is every 20 ms).
+    monkeypatch.setattr(guided_rrtstar, "PROGRESS_PERIOD_S", 0.0)
+
+    def random_nav(source, method, config, seed):
+        return Episode(load_scenario("random-nav", density=0.25, seed=seed), method, config, seed)
+
+    s = Session(random_nav, source="random-nav").start()
+    try:
+        assert s.wait_ready(60.0), s.build_error
+        published = []
+        publish = s._publish_frame
+        monkeypatch.setattr(s, "_publish_frame", lambda f, sample=True: (published.append(f), publish(f, sample)))
+        before = s.latest()[1]
+        s.submit(Replan())  # paused: the sim thread plans at once
+        assert s.wait_for(lambda f: f.plan_count > before.plan_count, timeout_s=30.0) is not None
+    finally:
+        s.close()
+    new_plan = next(i for i, f in enumerate(published) if f.plan_count > before.plan_count)
+    partial = [f for f in published[:new_plan] if f.tree_edges is not before.tree_edges]
+    sizes = [len(f.tree_edges) for f in partial]
+    assert len(partial) >= 3, sizes  # the tree layer changes several times before the new path
+    assert sizes == sorted(sizes) and sizes[-1] > sizes[0]
+    # A partial frame is the last frame with the tree swapped in: the old path stays shown.
+    assert all(f.raw_path_xy is before.raw_path_xy and f.t_s == before.t_s for f in partial)

@@ -11,12 +11,24 @@ the validated trajectory. Success means: the planner found waypoints, the smooth
 trajectory starts at the start, ends at the goal, stays off the inflated grid, the
 robot's oriented footprint (python-fcl) touches no real obstacle along it, all within
 ``global_planner.time_budget_s``.
+
+Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
+gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
+``solve`` only through other code (the closed loop plans through its supervisor) sets
+the callback for everything planned in its thread instead::
+
+    with tree_progress(show_tree):
+        episode.tick()
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import time
+from contextlib import contextmanager
+from contextvars import ContextVar
+from functools import lru_cache
 
 import numpy as np
 
@@ -28,6 +40,25 @@ from workbench.core.trajectory import Trajectory, smooth_path
 
 # Poses of the trajectory checked with the exact footprint, at most this far apart.
 FOOTPRINT_SPACING_M = 0.05
+
+# The progress callback of the plans solved in this context (a thread has its own).
+_TREE_PROGRESS: ContextVar = ContextVar("tree_progress", default=None)
+
+
+@contextmanager
+def tree_progress(callback):
+    """Within the block, every tree planner that ``solve`` runs in this thread reports its
+    tree to ``callback(edges)`` (an explicit ``progress`` argument wins)."""
+    token = _TREE_PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        _TREE_PROGRESS.reset(token)
+
+
+@lru_cache(maxsize=None)
+def _reports_progress(planner) -> bool:
+    return "progress" in inspect.signature(planner).parameters
 
 
 def validate(traj: Trajectory, problem: PlanProblem, config) -> str:
@@ -64,17 +95,23 @@ def measure(traj: Trajectory, problem: PlanProblem) -> dict:
     }
 
 
-def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Generator) -> PlanResult:
+def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Generator, progress=None) -> PlanResult:
     """Run planner ``planner_name`` on ``problem``; smooth, validate and measure its path.
 
     Returns a PlanResult whose ``trajectory`` is the smoothed reference (also on a
     validation failure, for display), whose ``stats`` hold the planner's own statistics
     plus ``path_length_m``, ``min_clearance_m``, ``curvature_change_rate`` and
     ``planner_time_s``, and whose ``planning_time_s`` covers the whole pipeline.
+    ``progress(edges)`` sees the tree of a tree planner while it searches (the other
+    planners ignore it).
     """
     t0 = time.perf_counter()
     planner = get_planner(planner_name)
-    raw = planner(problem, config, rng)
+    progress = progress if progress is not None else _TREE_PROGRESS.get()
+    if progress is not None and _reports_progress(planner):
+        raw = planner(problem, config, rng, progress=progress)
+    else:
+        raw = planner(problem, config, rng)
     stats = dict(raw.stats)
     stats["planner_time_s"] = raw.planning_time_s
     if not raw.success or len(raw.path_xy) == 0:

@@ -22,10 +22,15 @@ its sim time at the chosen speed. A tick's physics therefore runs spread over it
 period, and the pose changes between planning ticks reach the page. Every published
 frame's telemetry is also kept for the plots (:meth:`Session.pop_samples`), so a plot
 misses no control step even when the pump draws only the newest frame.
+
+While a tree planner searches (in the sim thread), each tree it reports is published
+at once as the last frame with that tree in place, so the page shows the tree growing
+before the new path arrives (:func:`workbench.core.planning.tree_progress`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 import traceback
@@ -33,7 +38,10 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from workbench.config import Config, config_to_dict, get_value, with_value
+from workbench.core.planning import tree_progress
 from workbench.errors import InputError
 from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMethod, SetParam
 
@@ -251,13 +259,23 @@ class Session:
     def _publish(self) -> None:
         self._publish_frame(self.episode.frame())
 
-    def _publish_frame(self, frame: Frame) -> None:
+    def _publish_frame(self, frame: Frame, sample: bool = True) -> None:
         with self._lock:
             if frame is self._frame:
                 return  # nothing new (a finished run keeps its last frame): no redraw
             self._frame = frame
             self._seq += 1
-        self._samples.append((frame.t_s, frame.telemetry))
+        if sample:
+            self._samples.append((frame.t_s, frame.telemetry))
+
+    def _on_partial_tree(self, edges) -> None:
+        """A tree planner's tree so far (sim thread, mid-plan): the last frame with it."""
+        frame = self._frame
+        if frame is None:
+            return
+        tree = np.array(edges, dtype=float).reshape(-1, 2, 2)  # a copy: frames are never mutated
+        tree.setflags(write=False)
+        self._publish_frame(dataclasses.replace(frame, tree_edges=tree), sample=False)
 
     def _on_control_frame(self, frame: Frame) -> None:
         """The episode's frame listener (sim thread, inside a tick): pace, then publish."""
@@ -325,6 +343,10 @@ class Session:
         self._ready.set()
 
     def _run(self) -> None:
+        with tree_progress(self._on_partial_tree):  # every plan of this thread shows its tree
+            self._run_loop()
+
+    def _run_loop(self) -> None:
         cpu0 = time.thread_time()
         self._build()
         while not self._stop.is_set():

@@ -30,6 +30,10 @@ Nearest neighbours: a cKDTree rebuilt in batches plus a brute-force buffer of th
 nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The search stops at ``max_nodes``, at the time budget, or when the best cost has
 not improved by ``converge_tolerance`` for ``converge_iterations`` iterations. A final
 shortcut pass replaces sub-paths by straight edges where that does not raise the cost.
+
+``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
+tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
+growing); the clock is read only every 32 iterations, as for the time budget.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ from workbench.core.planners.base import PlanProblem, PlanResult
 
 _TINY = 1e-9
 BRUTE_FORCE_NODES = 512  # trees smaller than this answer neighbour queries by a numpy scan
+PROGRESS_PERIOD_S = 0.02  # between progress reports: a 30 Hz viewer finds a bigger tree each frame
 
 
 def _dilate8(mask: np.ndarray) -> np.ndarray:
@@ -531,8 +536,9 @@ def _fail(reason: str, t0: float, stats: dict, tree: _Tree | None = None) -> Pla
     )
 
 
-def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
-    """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10)."""
+def plan(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
+    """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10);
+    ``progress(edges)`` sees the growing tree (see the module notes)."""
     t0 = time.perf_counter()
     gp = config.global_planner
     fields = problem.fields
@@ -588,13 +594,19 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     best_cost, best_node = np.inf, -1
     last_progress_cost, last_progress_it = np.inf, 0
     deadline = t0 + gp.time_budget_s
+    next_report = time.perf_counter() + PROGRESS_PERIOD_S
     failed_goal_parent = -1
     it = 0
     while tree.n < gp.max_nodes:
         it += 1
-        if (it & 31) == 0 and time.perf_counter() > deadline:
-            stats["stopped"] = "time budget"
-            break
+        if (it & 31) == 0:
+            now = time.perf_counter()
+            if now > deadline:
+                stats["stopped"] = "time budget"
+                break
+            if progress is not None and now >= next_report:
+                progress(tree.edges())
+                next_report = time.perf_counter() + PROGRESS_PERIOD_S
         x_rand = sampler()
         i_near = tree.nearest(x_rand)
         d = x_rand - tree.xy[i_near]

@@ -27,6 +27,9 @@ boundary and fails there.
 
 Nearest-neighbour and radius queries use a scipy cKDTree rebuilt every
 ``kdtree_batch`` nodes; the nodes added since the last rebuild are scanned with numpy.
+
+``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
+tree so far as a new (E, 2, 2) array of parent -> child edges (for a viewer).
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from scipy.spatial import cKDTree
 
 from workbench.core.planners.base import PlanProblem, PlanResult
 from workbench.core.planners.edge_check import FootprintSpace, FreeSpace, endpoint_problem, path_length_m
+
+PROGRESS_PERIOD_S = 0.02  # between progress reports (as the ipc planner's)
 
 
 class _NodeIndex:
@@ -108,8 +113,15 @@ class _FreeSampler:
         return p
 
 
-def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
-    """Planner protocol: RRT* with uniform sampling over the free space and length cost."""
+def _edges(index: _NodeIndex, parent: np.ndarray) -> np.ndarray:
+    """(n-1, 2, 2) parent -> child segments of the tree."""
+    n = index.n
+    return np.stack([index.xy[parent[1:n]], index.xy[1:n]], axis=1) if n > 1 else np.zeros((0, 2, 2))
+
+
+def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
+    """Planner protocol: RRT* with uniform sampling over the free space and length cost;
+    ``progress(edges)`` sees the growing tree."""
     t0 = time.perf_counter()
     gp = config.global_planner
     rc = config.rrtstar
@@ -139,11 +151,17 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator) -> Plan
     first_solution_s = None
     iterations = 0
     stop_reason = "node cap reached"
+    next_report = time.perf_counter() + PROGRESS_PERIOD_S
     while index.n < cap:
         iterations += 1
-        if iterations % 32 == 0 and time.perf_counter() - t0 > gp.time_budget_s:
-            stop_reason = "time budget exceeded"
-            break
+        if iterations % 32 == 0:
+            now = time.perf_counter()
+            if now - t0 > gp.time_budget_s:
+                stop_reason = "time budget exceeded"
+                break
+            if progress is not None and now >= next_report:
+                progress(_edges(index, parent))
+                next_report = time.perf_counter() + PROGRESS_PERIOD_S
         target = goal if rng.random() < gp.goal_bias else sample_free()
         near_i = index.nearest(target)
         p_near = index.xy[near_i]
@@ -213,7 +231,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator) -> Plan
                 break
 
     n = index.n
-    tree = np.stack([index.xy[parent[1:n]], index.xy[1:n]], axis=1) if n > 1 else np.zeros((0, 2, 2))
+    tree = _edges(index, parent)
     stats = {"nodes": n, "iterations": iterations, "stop": stop_reason,
              "first_solution_time_s": first_solution_s}
     if best_goal_node < 0:
