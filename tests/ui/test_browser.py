@@ -160,6 +160,78 @@ def test_click_on_the_map_paints_there(app, page):
     page.screenshot(path=str(ARTIFACTS / "browser-paint.png"))
 
 
+def _pick_mode(app, page, mode):
+    _control_for(page, "Click mode").click()
+    page.get_by_role("option", name=mode, exact=True).click()
+    assert _wait(lambda: app.editing.mode.value == mode)
+
+
+def test_a_drag_paints_the_dragged_rectangle_and_one_undo_takes_it_back(app, page):
+    _pick_mode(app, page, "paint")
+    grid = app.current_grid()
+    before = grid.occupied.copy()
+    # A square of open floor: inside the disc of the point farthest from every obstacle.
+    from scipy import ndimage
+
+    clearance = ndimage.distance_transform_edt(~before) * grid.resolution_m
+    iy, ix = np.unravel_index(np.argmax(clearance), grid.shape)
+    cx, cy = grid.cell_to_world((ix, iy))
+    half = 0.6 * clearance[iy, ix]
+    x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
+    page.mouse.move(*world_to_pixel(app, (x0, y1)))  # the top-left corner on the screen
+    page.mouse.down()
+    page.mouse.move(*world_to_pixel(app, (x1, y0)), steps=12)
+    page.mouse.up()
+    assert _wait(lambda: (app.current_grid().occupied & ~before).sum() > 100)
+    after = app.current_grid().occupied
+    centers = grid.cell_to_world(np.stack(np.meshgrid(np.arange(grid.width), np.arange(grid.height)), axis=-1))
+    margin = 0.1  # pixel rounding (one pixel is about 2 cm here) and half a cell
+
+    def within(pad):
+        return ((centers[..., 0] >= x0 - pad) & (centers[..., 0] <= x1 + pad)
+                & (centers[..., 1] >= y0 - pad) & (centers[..., 1] <= y1 + pad))
+
+    assert after[within(-margin)].all(), "cells inside the dragged rectangle were left free"
+    assert not (after & ~before)[~within(margin)].any(), "cells outside the dragged rectangle were painted"
+    time.sleep(2.0)  # the new map image: encoded by the raster pump, then decoded by the page
+    page.screenshot(path=str(ARTIFACTS / "browser-drag-paint.png"))
+    page.get_by_role("button", name="Undo edit").click()
+    assert _wait(lambda: np.array_equal(app.current_grid().occupied, before))  # one rectangle, one undo
+    # In view mode a drag over the same square tilts the camera (an upward drag: the
+    # camera is straight overhead, so it can only tilt away) and paints nothing.
+    _pick_mode(app, page, "view")
+    client = next(iter(app.server.get_clients().values()))
+    camera_before, look_at_before = np.array(client.camera.position), np.array(client.camera.look_at)
+    page.mouse.move(*world_to_pixel(app, (x0, y0)))
+    page.mouse.down()
+    page.mouse.move(*world_to_pixel(app, (x1, y1)), steps=12)
+    page.mouse.up()
+    assert _wait(lambda: np.linalg.norm(np.array(client.camera.position) - camera_before) > 0.05)
+    assert np.array_equal(app.current_grid().occupied, before)
+    client.camera.look_at = look_at_before  # back to the opening view for the tests after this one
+    client.camera.position = camera_before
+
+
+def test_the_server_side_camera_reproduces_the_page_s_click_rays(app, page):
+    # The drag geometry rests on projecting with the tab's camera as the server knows it;
+    # a click carries the page's own ray, so the two can be compared.
+    from workbench.ui.editing import CameraView
+
+    _pick_mode(app, page, "view")
+    clicks = []
+    record = app.server.scene.on_click()(clicks.append)
+    try:
+        page.mouse.click(VIEWPORT["width"] * 0.3, VIEWPORT["height"] * 0.7)
+        assert _wait(lambda: clicks)
+    finally:
+        app.server.scene.remove_click_callback(record)
+    event = clicks[0]
+    view = CameraView.of(event.client.camera)
+    direction = view.ray_directions(np.asarray(event.screen_pos))
+    np.testing.assert_allclose(direction / np.linalg.norm(direction), event.ray_direction, atol=2e-3)
+    np.testing.assert_allclose(view.position, event.ray_origin, atol=1e-3)
+
+
 def test_export_config_downloads_the_same_config(app, page):
     _open_folder(page, "Files")
     with page.expect_download(timeout=15_000) as info:
