@@ -106,6 +106,8 @@ class SmoothingConfig:
     max_corner_radius_m: float = bounded(1.5, 0.01, 50.0, "largest control-point offset used to round a corner")
     keep_clearance_m: float = bounded(0.55, 0.0, 10.0, "the curve may not come closer to obstacles than its waypoint polyline does, up to this clearance")
     repair_shrink: float = bounded(0.4, 0.01, 0.99, "factor applied to a colliding corner's offset per repair round")
+    turn_rate_share: float = bounded(0.8, 0.05, 1.0, "share of w_max the profile's turn rate v*kappa may use (the rest is the tracker's headroom for feedback)")
+    turn_accel_share: float = bounded(0.5, 0.0, 1.0, "share of alpha_max the profile's turn-rate change v^2*dkappa/ds may use (0 = no limit)")
 
 
 @dataclass(frozen=True)
@@ -249,11 +251,14 @@ class SupervisorConfig:
     goal_tolerance_m: float = bounded(0.3, 0.01, 10.0, "the goal counts as reached within this distance")
     stop_margin_m: float = bounded(0.02, 0.0, 5.0, "collision monitor: stop when braking now would still bring the footprint this close to a wall")
     mover_stop_margin_m: float = bounded(0.2, 0.0, 5.0, "collision monitor: the same for movers' predicted discs")
-    stall_replan_s: float = bounded(2.0, 0.1, 600.0, "a robot held by the collision monitor this long replans globally")
+    stall_replan_s: float = bounded(2.0, 0.1, 600.0, "a robot held by the collision monitor this long (released and held again before it got 0.3 m away counts as one hold) replans globally")
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")
     recovery_hold_s: float = bounded(1.0, 0.0, 60.0, "... for this long")
     local_max_nodes: int = bounded(200, 2, 1_000_000, "node cap of a windowed local replan")
     local_time_budget_s: float = bounded(1.0, 0.01, 60.0, "wall-clock budget of a windowed local replan")
+    centre_search_m: float = bounded(0.4, 0.0, 5.0, "ipc: a reference point closer to a wall than global_planner.preferred_clearance_m may move this far sideways toward more clearance (0 = off)")
+    centre_ramp_m: float = bounded(1.5, 0.0, 50.0, "ipc: that sideways shift grows from 0 at the robot to full over this much of the reference")
+    yield_horizon_s: float = bounded(6.0, 0.5, 60.0, "movers are predicted this far ahead when the robot slows down to let them cross first")
 
 
 @dataclass(frozen=True)

@@ -130,3 +130,29 @@ def test_supervisor_triggers_and_recovers_in_unknown_intrusion():
     assert any(e[1] == "replan_end" and "ok" in e[2] for e in result.events if e[0] >= t_world)
     assert result.success and not result.collided
     assert result.metrics["recoveries"] >= 1 and result.metrics["recovery_time_s"] < 5.0
+
+
+def test_yield_by_timing_reaches_the_crossing_after_the_mover_has_left_it():
+    from workbench.core.supervisor import robot_radius_m, yield_by_timing
+
+    ref = _line(x0=1.0, x1=15.0, v=1.0, n=281)
+    crossing = Mover((6.0, 0.5), (0.0, 0.6), 0.3)  # crosses the line y = 2.5 at x = 6 around t = 3.3 s
+    slow = yield_by_timing(ref, _arc(ref), 0, _robot(v=1.0), (crossing,), CFG)
+    assert slow is not None
+    np.testing.assert_array_equal(slow.xy, ref.xy)
+    # Along the slowed reference the robot never comes within the mover_ahead reach of the mover.
+    reach = robot_radius_m(CFG) + CFG.supervisor.mover_safety_m + crossing.radius_m
+    t = np.arange(0.0, 12.0, 0.05)
+    rx = np.interp(slow.t_s[0] + t, slow.t_s, slow.x_m)
+    mx, my = 6.0, 0.5 + 0.6 * t
+    assert np.all(np.hypot(rx - mx, 2.5 - my) >= reach - 0.05)
+    approach = (slow.x_m > 2.0) & (slow.x_m < 4.0)
+    assert 0.05 < slow.v_mps[approach].min() < 0.8  # it slows down without stopping
+
+
+def test_yield_by_timing_gives_up_on_a_mover_coming_along_the_path():
+    from workbench.core.supervisor import yield_by_timing
+
+    ref = _line(x0=1.0, x1=15.0, v=1.0, n=281)
+    head_on = Mover((9.0, 2.5), (-0.5, 0.0), 0.3)
+    assert yield_by_timing(ref, _arc(ref), 0, _robot(v=1.0), (head_on,), CFG) is None

@@ -105,3 +105,30 @@ def test_corner_at_the_exit_of_a_narrow_passage_is_moved_until_the_footprint_cle
     assert points_free(f.inflated, f.grid, traj.xy).all()
     assert np.allclose(traj.xy[0], path[0]) and np.allclose(traj.xy[-1], path[-1])
     _check_limits(traj)
+
+
+def test_velocity_profile_keeps_turn_rate_headroom_and_slows_where_curvature_changes_fast():
+    s = np.linspace(0, 10, 201)
+    kappa = np.where((s > 4) & (s < 6), 1.0, 0.0)
+    v = velocity_profile(s, kappa, CFG.robot, 10.0, turn_rate_share=0.8)
+    turn = (s > 4.2) & (s < 5.8)
+    assert np.all(v[turn] * 1.0 <= 0.8 * CFG.robot.w_max_radps + 1e-9)
+    # A step of curvature asks v^2 dkappa/ds of the turn rate; the share of alpha_max caps it.
+    plain = velocity_profile(s, kappa, CFG.robot, 10.0)
+    capped = velocity_profile(s, kappa, CFG.robot, 10.0, turn_accel_share=0.5)
+    step = np.abs(s - 4.0) < 0.1
+    assert capped[step].max() < plain[step].max()
+    assert np.all(capped <= plain + 1e-12)
+
+
+def test_retimed_keeps_the_path_and_caps_the_speed():
+    from workbench.core.trajectory import retimed
+
+    f = _fields(np.zeros((40, 120), dtype=bool))
+    traj = smooth_path([[0.5, 2.0], [11.0, 2.0]], f, CFG)
+    cap = np.where(traj.x_m < 6.0, 0.3, np.inf)
+    slow = retimed(traj, CFG, cap, v_start_mps=0.0)
+    np.testing.assert_array_equal(slow.xy, traj.xy)
+    assert np.all(slow.v_mps[traj.x_m < 6.0] <= 0.3 + 1e-12)
+    assert slow.v_mps.max() == pytest.approx(CFG.robot.v_max_mps)
+    assert slow.duration_s > traj.duration_s

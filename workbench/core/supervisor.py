@@ -42,9 +42,11 @@ import numpy as np
 
 from workbench.config import Config
 from workbench.core.fields import Mover, StaticFields
+from workbench.core.footprint import checker_for
 from workbench.core.grid import OccupancyGrid
+from workbench.core.margins import centred_waypoints, clearance_deficit
 from workbench.core.planners.base import PlanProblem, PlanResult
-from workbench.core.trajectory import Trajectory, smooth_path
+from workbench.core.trajectory import Trajectory, retimed, smooth_path
 from workbench.core.types import Command, RobotState
 
 PlanFn = Callable[[PlanProblem, np.random.Generator, Config], PlanResult]
@@ -104,7 +106,7 @@ class Supervisor:
 
     def __init__(self, config: Config, plan_fn: PlanFn, rng: np.random.Generator, *,
                  local_reconstruction: bool = True, local_plan_fn=None,
-                 mover_block_horizon_s: float = 1.0):
+                 mover_block_horizon_s: float = 1.0, keep_margins: bool = False):
         self.config = config
         self.plan_fn = plan_fn
         self.rng = rng
@@ -113,6 +115,9 @@ class Supervisor:
         # Movers are marked as obstacles for replans over this much of their prediction
         # (0: where they are now, as a costmap's obstacle layer does).
         self.mover_block_horizon_s = mover_block_horizon_s
+        # Move every adopted reference toward the preferred clearance where the free
+        # space allows (workbench.core.margins).
+        self.keep_margins = keep_margins
         self.goal_xy = (0.0, 0.0)
         self.m = _Memory()
 
@@ -199,14 +204,39 @@ class Supervisor:
                                 planning_time_s=plan.planning_time_s if plan is not None else float("nan"),
                                 v_cap_mps=v_cap)
 
-    def _adopt(self, reference: Trajectory, fields: StaticFields) -> None:
+    def _adopt(self, reference: Trajectory, fields: StaticFields, movers=(), centre: bool = True) -> None:
+        """Hand ``reference`` to the tracker (moved toward the preferred clearance first
+        unless ``centre`` is False: a re-timed copy of the current, already moved path)."""
         m = self.m
+        if self.keep_margins and centre:
+            reference = self._with_margins(reference, fields, movers)
         m.reference = reference
         m.arc_m = _arc(reference)
         m.planned_clearance_m = fields.clearance_at(reference.xy)
         m.index = 0
         m.plan_count += 1
         m.yield_stop_arc_m = None
+
+    def _with_margins(self, traj: Trajectory, fields: StaticFields, movers=()) -> Trajectory:
+        """``traj`` moved toward the preferred clearance (same start, speed and goal), if that
+        is valid (off the inflation, footprint clear) and has less clearance deficit.
+        Movers count as obstacles where replans mark them (``mover_block_horizon_s``)."""
+        cfg = self.config
+        discs = mover_discs(movers, self.mover_block_horizon_s, cfg)
+        pts = centred_waypoints(traj, fields, cfg, discs)
+        if pts is None:
+            return traj
+        checker = checker_for(fields.grid, cfg.robot, fields.clearance_m)
+        try:
+            cand = smooth_path(pts, fields, cfg, v_start_mps=max(float(traj.v_mps[0]), 0.0), footprint=checker)
+        except Exception:
+            return traj
+        if len(cand) < 2 or not _reference_clear(cand, fields, (), None, cfg) or checker.collides(cand.xy, cand.psi_rad).any():
+            return traj
+        skip = cfg.supervisor.centre_ramp_m
+        before, low_before = clearance_deficit(traj, fields, cfg, skip_m=skip, discs=discs)
+        after, low_after = clearance_deficit(cand, fields, cfg, skip_m=skip, discs=discs)
+        return cand if after < before and low_after >= low_before - 0.005 else traj
 
     def _global_replan(self, t_s, robot: RobotState, fields: StaticFields, movers, reason: str) -> bool:
         m = self.m
@@ -235,7 +265,7 @@ class Supervisor:
             self._event(t_s, "replan_end", f"global failed: {result.reason or 'no trajectory'}")
             return False
         m.global_failures = 0
-        self._adopt(traj, fields)
+        self._adopt(traj, fields, movers)
         m.failures = 0
         m.previous_section_xy = None
         self._event(t_s, "replan_end", f"global ok ({result.planning_time_s:.3f} s)")
@@ -287,7 +317,17 @@ class Supervisor:
                 sections.append(("previous", np.vstack([robot_xy, ahead]), r))
 
         best, best_cost, best_sec, best_name = None, math.inf, None, ""
+        n_extra = 0
         if trig.kind == "mover_ahead":
+            # Yield in time: the same path, slowed so the movers have crossed when the robot gets there.
+            slow = yield_by_timing(ref, arc, m.index, robot, movers, self.config)
+            if slow is not None:
+                n_extra += 1
+                cost = joint_cost(slow, robot, fields, movers, self.config)
+                if cost < best_cost:
+                    best, best_cost, best_sec, best_name = slow, cost, None, "slow down"
+            # Yield in place: stop short of the crossing until it clears.
+            n_extra += 1
             stop = yield_stop_arc(ref, arc, m.index, trig.first_index, movers, self.config)
             if stop is not None:
                 cost = joint_cost(ref, robot, fields, movers, self.config, stop_arc_m=stop)
@@ -302,7 +342,7 @@ class Supervisor:
             if cost < best_cost:
                 best, best_cost, best_sec, best_name = traj, cost, sec, name
         dt = time.perf_counter() - t0
-        n = len(sections) + (trig.kind == "mover_ahead")
+        n = len(sections) + n_extra
         if best is None:
             self._event(t_s, "replan_end", f"local failed ({n} candidates, {dt:.3f} s)")
             return False
@@ -310,8 +350,10 @@ class Supervisor:
         if best_name == "yield":
             # Keep the path, slow down to stop short of the crossing until it clears.
             m.yield_stop_arc_m = yield_arc
+        elif best_name == "slow down":
+            self._adopt(best, fields, centre=False)
         else:
-            self._adopt(best, fields)
+            self._adopt(best, fields, movers)
             m.previous_section_xy = best_sec
         self._event(t_s, "replan_end", f"local ok ({best_name}, J={best_cost:.2f}, {n} candidates, {dt:.3f} s)")
         return True
@@ -460,6 +502,73 @@ def yield_stop_arc(reference: Trajectory, arc_m: np.ndarray, index: int, conflic
     if stop <= float(arc_m[index]):
         return None
     return stop
+
+
+def yield_by_timing(reference: Trajectory, arc_m: np.ndarray, index: int, robot: RobotState, movers,
+                    config: Config) -> Trajectory | None:
+    """The reference from the robot on, slowed so that it reaches the movers' crossing after they left it.
+
+    Each mover is predicted at constant velocity over ``supervisor.yield_horizon_s``; the
+    crossing is the stretch of the path that a predicted disc comes within the robot's
+    circumradius plus ``mover_safety_m`` of (as the mover_ahead trigger measures), and
+    it is clear from the last moment any disc is that close. Before the crossing the
+    speed is capped by the highest constant value that arrives there no earlier (found
+    by bisection on the re-timed profile); from there on the path's own profile
+    resumes. None when slowing cannot help: the robot is already in the crossing, or it
+    does not clear within the horizon (a mover coming along the path; then the stop
+    yield or a detour), or the unslowed reference already arrives late enough.
+    """
+    sv, rb = config.supervisor, config.robot
+    dt = sv.prediction_dt_s
+    tau = np.arange(0.0, sv.yield_horizon_s + 1e-9, dt)
+    hi = int(min(np.searchsorted(arc_m, arc_m[index] + sv.lookahead_m + 2.0), len(arc_m)))
+    xy = reference.xy[index:hi]
+    reach = robot_radius_m(config) + sv.mover_safety_m
+    blocked = np.zeros((len(xy), len(tau)), bool)
+    for mv in movers:
+        p = np.asarray(mv.position_xy) + np.outer(tau, mv.velocity_xy)
+        d = np.hypot(xy[:, None, 0] - p[None, :, 0], xy[:, None, 1] - p[None, :, 1])
+        blocked |= d < mv.radius_m + reach
+    rows = blocked.any(axis=1)
+    busy = blocked.any(axis=0)
+    if not rows.any() or rows[0] or busy[-1]:
+        return None
+    first = int(np.argmax(rows))
+    t_clear = float(tau[np.flatnonzero(busy)[-1]]) + dt
+    tail = Trajectory(*(a[index:].copy() for a in (reference.t_s, reference.x_m, reference.y_m,
+                                                    reference.psi_rad, reference.v_mps, reference.kappa_1pm)))
+    before = (arc_m[index:] - arc_m[index]) < (arc_m[index + first] - arc_m[index])
+    v0 = max(float(robot.v_mps), 0.0)
+
+    def arrival(cap: float) -> tuple[float, Trajectory]:
+        cand = retimed(tail, config, np.where(before, cap, np.inf), v0)
+        return float(cand.t_s[first] - cand.t_s[0]), cand
+
+    t_fast, _ = arrival(rb.v_max_mps)
+    if t_fast >= t_clear:
+        return None
+    lo, hi_v = 0.02, rb.v_max_mps
+    t_slow, best = arrival(lo)
+    if t_slow < t_clear:
+        return None
+    for _ in range(12):
+        mid = 0.5 * (lo + hi_v)
+        t_mid, cand = arrival(mid)
+        if t_mid >= t_clear:
+            lo, best = mid, cand
+        else:
+            hi_v = mid
+    return best
+
+
+def mover_discs(movers, horizon_s: float, config: Config) -> np.ndarray:
+    """(K, 3) x, y, radius of each mover's disc along its prediction over ``horizon_s``
+    (the positions replans mark as occupied, ``fields_with_movers``)."""
+    steps = np.arange(0.0, horizon_s + 1e-9, max(config.risk.prediction_step_s, 0.05)) if horizon_s > 0 else np.zeros(1)
+    rows = [np.column_stack([mv.position_xy[0] + steps * mv.velocity_xy[0],
+                             mv.position_xy[1] + steps * mv.velocity_xy[1],
+                             np.full(len(steps), mv.radius_m)]) for mv in movers]
+    return np.vstack(rows) if rows else np.zeros((0, 3))
 
 
 # --- fields helpers -------------------------------------------------------------------------

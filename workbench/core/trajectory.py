@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
@@ -154,13 +155,23 @@ def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     return u, s, xy, psi, kappa
 
 
+# Length over which curvature is averaged before its rate of change limits the speed.
+_TURN_ACCEL_SIGMA_M = 0.15
+
+
 def velocity_profile(s_m: np.ndarray, kappa_1pm: np.ndarray, robot, a_lat_max_mps2: float,
-                     v_start_mps: float = 0.0, v_end_mps: float = 0.0) -> np.ndarray:
+                     v_start_mps: float = 0.0, v_end_mps: float = 0.0, turn_rate_share: float = 1.0,
+                     turn_accel_share: float = 0.0, v_cap_mps: np.ndarray | None = None) -> np.ndarray:
     """Speeds along arc length: curvature limits, then acceleration limits both ways.
 
-    v <= v_max, v <= w_max/|kappa|, v <= sqrt(a_lat/|kappa|); forward pass
-    v_i^2 <= v_j^2 + 2 a (s_i - s_j) for all j <= i, written as a running minimum so it
-    is vectorized (likewise backward for braking)::
+    v <= v_max, v <= share_w * w_max/|kappa|, v <= sqrt(a_lat/|kappa|), and (with
+    ``turn_accel_share`` > 0) v <= sqrt(share_alpha * alpha_max / |dkappa/ds|): the turn
+    rate v*kappa changes at v^2*dkappa/ds, and a corner that asks more of it than the
+    robot's angular acceleration is cut by every controller. The shares leave the
+    tracker headroom for its feedback. ``v_cap_mps`` (per sample) caps further (a
+    reference slowed to let a mover cross). Then a forward pass v_i^2 <= v_j^2 + 2 a (s_i - s_j)
+    for all j <= i, written as a running minimum so it is vectorized (likewise backward
+    for braking)::
 
         v = velocity_profile(s, kappa, config.robot, 0.8)
     """
@@ -168,9 +179,18 @@ def velocity_profile(s_m: np.ndarray, kappa_1pm: np.ndarray, robot, a_lat_max_mp
     with np.errstate(divide="ignore"):
         v_lim = np.minimum.reduce([
             np.full_like(k, robot.v_max_mps),
-            robot.w_max_radps / k,
+            turn_rate_share * robot.w_max_radps / k,
             np.sqrt(a_lat_max_mps2 / k),
         ])
+        if turn_accel_share > 0 and len(s_m) > 2:
+            # Curvature averaged over a few centimetres first: a short spike turns the
+            # heading little, and the robot's lag averages it anyway.
+            step = max(float(s_m[-1] - s_m[0]) / (len(s_m) - 1), 1e-6)
+            smooth_k = ndimage.gaussian_filter1d(np.asarray(kappa_1pm, float), _TURN_ACCEL_SIGMA_M / step, mode="nearest")
+            dk = np.abs(np.gradient(smooth_k, s_m))
+            v_lim = np.minimum(v_lim, np.sqrt(turn_accel_share * robot.alpha_max_radps2 / dk))
+    if v_cap_mps is not None:
+        v_lim = np.minimum(v_lim, np.maximum(np.asarray(v_cap_mps, float), 0.0))
     v_lim[0] = min(v_lim[0], max(v_start_mps, 0.0))
     v_lim[-1] = min(v_lim[-1], max(v_end_mps, 0.0))
     two_a = 2.0 * robot.a_max_mps2
@@ -178,6 +198,18 @@ def velocity_profile(s_m: np.ndarray, kappa_1pm: np.ndarray, robot, a_lat_max_mp
     rs = s_m[-1] - s_m
     bwd = two_a * rs + np.minimum.accumulate((v_lim**2 - two_a * rs)[::-1])[::-1]
     return np.sqrt(np.maximum(np.minimum.reduce([v_lim**2, fwd, bwd]), 0.0))
+
+
+def retimed(traj: Trajectory, config, v_cap_mps: np.ndarray, v_start_mps: float) -> Trajectory:
+    """The same path with its speeds capped by ``v_cap_mps`` (one per sample) and the
+    profile (``velocity_profile`` with the smoothing limits) and times redone from
+    ``v_start_mps``; it ends at the original's last speed."""
+    sm = config.smoothing
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x_m), np.diff(traj.y_m)))])
+    v = velocity_profile(s, traj.kappa_1pm, config.robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
+                         v_end_mps=float(traj.v_mps[-1]), turn_rate_share=sm.turn_rate_share,
+                         turn_accel_share=sm.turn_accel_share, v_cap_mps=v_cap_mps)
+    return Trajectory(traj.t_s[0] + _times(s, v), traj.x_m, traj.y_m, traj.psi_rad, v, traj.kappa_1pm)
 
 
 def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
@@ -405,6 +437,7 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
                 break
             p = _clean_polyline(moved)
             s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
-    v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps)
+    v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
+                         turn_rate_share=sm.turn_rate_share, turn_accel_share=sm.turn_accel_share)
     t = _times(s, v)
     return Trajectory(t, xy[:, 0].copy(), xy[:, 1].copy(), psi, v, kappa)

@@ -49,6 +49,9 @@ from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cell
 _PLANNING_SECTIONS = {"map", "risk", "global_planner", "smoothing", "local_planner", "supervisor",
                       "rrtstar", "hybrid_astar", "dwa"}
 _CONTROL_SECTIONS = {"tracker", "fuzzy", "pid", "mpc", "pso"}
+# A robot held by the collision monitor counts as stalled until it has got this far
+# from where the hold began.
+_STALL_PROGRESS_M = 0.3
 # The clearance metric is exact (python-fcl) wherever the robot is closer than this to a wall.
 _EXACT_CLEARANCE_BELOW_M = 0.5
 
@@ -120,7 +123,8 @@ class Episode:
         plan_fn = make_plan_fn(self.spec, cfg)
         self.supervisor = Supervisor(cfg, plan_fn, self.rng, local_reconstruction=self.spec.local_reconstruction,
                                      local_plan_fn=local_plan_fn() if self.spec.local_reconstruction else None,
-                                     mover_block_horizon_s=self.spec.mover_block_horizon_s)
+                                     mover_block_horizon_s=self.spec.mover_block_horizon_s,
+                                     keep_margins=self.spec.keep_margins)
         self.controller = make_controller(self.spec.controller, cfg)
         self.ctrl_state = None
         self.reference: Trajectory | None = None
@@ -144,7 +148,8 @@ class Episode:
         self._trigger = None
         self._planning_time_s = float("nan")
         self._v_cap = math.inf
-        self._held_since = None
+        self._held_since = None  # when the collision monitor first held the robot in this spot
+        self._held_xy = (0.0, 0.0)
         self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf, "max_lat": 0.0}
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
@@ -448,10 +453,13 @@ class Episode:
                                              max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2),
                                              robot_vw=(sensed.v_mps, sensed.w_radps))
         self.command = Command(float(command.v_mps), float(command.w_radps))
-        if not self.stopped:
+        if self.stopped and self._held_since is None:
+            self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
+        elif (not self.stopped and self._held_since is not None
+              and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
+            # Released and away: a robot that is let go and held again on the spot
+            # (stop and go against a wall) is still stalled.
             self._held_since = None
-        elif self._held_since is None:
-            self._held_since = true.t_s
         err, lat = self._tracking_error(true)
         clear = self._clearance(true)
         L = self.log

@@ -50,18 +50,21 @@ class MethodSpec:
     # Plan on obstacles grown this much (None: the shared inflation). move_base's navfn runs
     # on an inflated costmap that keeps its path as far out as the local planner needs.
     guide_inflation_m: float | None = None
+    # Move references toward the preferred clearance where the free space allows
+    # (workbench.core.margins): eq. 8's occupancy risk acting on the reference.
+    keep_margins: bool = False
     description: str = ""
 
 
 METHODS: dict[str, MethodSpec] = {
-    "ipc": MethodSpec("ipc", "ipc", "adaptive", True, 1.0, description="guided RRT* + risk field + supervisor + adaptive tracker"),
+    "ipc": MethodSpec("ipc", "ipc", "adaptive", True, 1.0, keep_margins=True, description="guided RRT* + risk field + supervisor + adaptive tracker"),
     "rrtstar-pid": MethodSpec("rrtstar-pid", "rrtstar", "pid", False, 0.0, guide_inflation_m=0.40,
                               description="RRT* + PID, replan on blockage"),
     "hybrid-astar-mpc": MethodSpec("hybrid-astar-mpc", "hybrid-astar", "mpc", False, 0.0, guide_inflation_m=0.40,
                                    description="Hybrid A* + MPC, replan on blockage"),
     "dwa-fixed": MethodSpec("dwa-fixed", "astar", "fixed", False, 0.0, dwa_follow=True, guide_inflation_m=0.55,
                             description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
-    "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "adaptive", True, 1.0, description="ipc with online gain adjustment off"),
+    "ipc-no-adapt": MethodSpec("ipc-no-adapt", "ipc", "adaptive", True, 1.0, keep_margins=True, description="ipc with online gain adjustment off"),
     "ipc-no-risk": MethodSpec("ipc-no-risk", "ipc", "adaptive", True, 1.0, description="ipc without the risk cost term"),
 }
 
