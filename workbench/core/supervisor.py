@@ -59,6 +59,10 @@ _JOIN_SPACING_M = 0.5
 _LEAD_IN_M = 0.3
 # The first metres of a reconstruction may lie inside the inflation (where the robot is).
 _FREE_START_M = 0.5
+# Added to the eq. 12 cost of a local candidate that leaves a mover conflict in place.
+_UNRESOLVED_COST = 1e3
+# The collision monitor's substitute speed when it must not let the command through.
+_CREEP_MPS = 0.2
 
 
 @dataclass(frozen=True)
@@ -236,7 +240,12 @@ class Supervisor:
         skip = cfg.supervisor.centre_ramp_m
         before, low_before = clearance_deficit(traj, fields, cfg, skip_m=skip, discs=discs)
         after, low_after = clearance_deficit(cand, fields, cfg, skip_m=skip, discs=discs)
-        return cand if after < before and low_after >= low_before - 0.005 else traj
+        if after >= before or low_after < low_before - 0.005:
+            return traj
+        if movers and mover_conflicts(cand, 0, None, movers, cfg) is not None and \
+                mover_conflicts(traj, 0, None, movers, cfg) is None:
+            return traj  # the move would walk into a mover's predicted way
+        return cand
 
     def _global_replan(self, t_s, robot: RobotState, fields: StaticFields, movers, reason: str) -> bool:
         m = self.m
@@ -323,7 +332,7 @@ class Supervisor:
             slow = yield_by_timing(ref, arc, m.index, robot, movers, self.config)
             if slow is not None:
                 n_extra += 1
-                cost = joint_cost(slow, robot, fields, movers, self.config)
+                cost = joint_cost(slow, robot, fields, movers, self.config) + self._unresolved(slow, robot, movers)
                 if cost < best_cost:
                     best, best_cost, best_sec, best_name = slow, cost, None, "slow down"
             # Yield in place: stop short of the crossing until it clears.
@@ -338,7 +347,7 @@ class Supervisor:
             traj = self._join(sec, r, robot, fields)
             if traj is None or not _reference_clear(traj, fields, movers, robot, self.config):
                 continue
-            cost = joint_cost(traj, robot, fields, movers, self.config)
+            cost = joint_cost(traj, robot, fields, movers, self.config) + self._unresolved(traj, robot, movers)
             if cost < best_cost:
                 best, best_cost, best_sec, best_name = traj, cost, sec, name
         dt = time.perf_counter() - t0
@@ -357,6 +366,13 @@ class Supervisor:
             m.previous_section_xy = best_sec
         self._event(t_s, "replan_end", f"local ok ({best_name}, J={best_cost:.2f}, {n} candidates, {dt:.3f} s)")
         return True
+
+    def _unresolved(self, candidate: Trajectory, robot: RobotState, movers) -> float:
+        """Extra eq. 12 cost of a candidate along which a mover would trigger again at once:
+        any candidate that resolves the conflict beats every one that does not."""
+        if movers and mover_conflicts(candidate, 0, robot, movers, self.config) is not None:
+            return _UNRESOLVED_COST
+        return 0.0
 
     def _rollout_sections(self, robot: RobotState, fields, movers, ref: Trajectory, arc: np.ndarray):
         """Sections from the two best valid rollouts of the velocity-space planner (eq. 11)."""
@@ -537,11 +553,14 @@ def yield_by_timing(reference: Trajectory, arc_m: np.ndarray, index: int, robot:
     t_clear = float(tau[np.flatnonzero(busy)[-1]]) + dt
     tail = Trajectory(*(a[index:].copy() for a in (reference.t_s, reference.x_m, reference.y_m,
                                                     reference.psi_rad, reference.v_mps, reference.kappa_1pm)))
-    before = (arc_m[index:] - arc_m[index]) < (arc_m[index + first] - arc_m[index])
+    s = arc_m[index:] - arc_m[index]
+    before = s < s[first]
     v0 = max(float(robot.v_mps), 0.0)
+    # The robot brakes to the cap at a_max; it cannot be there at once.
+    braking = np.sqrt(np.maximum(v0**2 - 2.0 * rb.a_max_mps2 * s, 0.0))
 
     def arrival(cap: float) -> tuple[float, Trajectory]:
-        cand = retimed(tail, config, np.where(before, cap, np.inf), v0)
+        cand = retimed(tail, config, np.where(before, np.maximum(cap, braking), np.inf), v0)
         return float(cand.t_s[first] - cand.t_s[0]), cand
 
     t_fast, _ = arrival(rb.v_max_mps)
@@ -771,14 +790,18 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     lag, then the robot brakes; the footprint must keep ``stop_margin_m`` plus the
     sensed pose's noise (2 sigma of position, and of heading at the half length) from
     every wall, and only motion that gets closer than the robot is now counts (so it can
-    leave a tight spot). Failing that, a turn on the spot, then a stop. With ``checker``
+    leave a tight spot). Failing that, the first wall-safe substitute of: creeping on at
+    0.2 m/s with the command's turn rate or a quarter or half of w_max either way
+    (nearest to the command first; not when the robot is inside the margin already),
+    turning on the spot likewise, backing off a little
+    (standing in a tight spot), a stop. With ``checker``
     (a workbench.core.footprint FootprintChecker of the fields' grid) wall gaps are exact
     footprint distances; without it they come from the clearance field (about a cell of
     error). Movers: over the next ``mover_horizon`` the command is compared with braking,
-    backing away and driving on straight; if the command comes within
-    ``mover_stop_margin_m`` of a mover's predicted disc, the wall-safe candidate keeping the
-    widest gap wins (stopping is not always safer: a mover crossing behind would walk
-    into a stopped robot). ``max_travel_m``: the robot is yielding and will stop within
+    driving on straight and backing away; if the command comes within
+    ``mover_stop_margin_m`` of a mover's predicted disc, the first wall-safe one of these
+    that keeps the margin wins, and when none does, the one keeping the widest gap
+    (stopping is not always safer: a mover crossing behind would walk into a stopped robot). ``max_travel_m``: the robot is yielding and will stop within
     this distance, so going on is predicted to end there. Returns (command, changed)::
 
         cmd, held = safe_command(Command(0.5, 0.0), (x, y, psi), fields, movers, cfg, robot_vw=(v, w))
@@ -862,10 +885,21 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
 
     chosen, changed = command, False
     if not wall_safe(np.array([[v, command.w_radps]]), np.array([max_travel_m]))[0]:
-        turn = Command(0.0, command.w_radps)
         back = Command(-0.25 * rb.v_max_mps, 0.0)
-        if abs(command.w_radps) > 1e-6 and wall_safe(np.array([[0.0, command.w_radps]]))[0]:
-            chosen = turn
+        # Substitutes, the command's own turn rate first: creep on at a walking pace while
+        # turning (a robot a few centimetres off a wall and pointing slightly at it gets
+        # away by turning as it goes; stopping there leaves it stuck), then turn on the spot.
+        turn_rates = [command.w_radps] + sorted(
+            (float(w) for w in rb.w_max_radps * np.array([-0.5, -0.25, 0.25, 0.5])),
+            key=lambda w: abs(w - command.w_radps))
+        # Inside the margin already (closer than the pose noise can tell), creeping on is a
+        # walk along the wall on noise: only turning or backing off there.
+        inside = limit < sv.stop_margin_m + noise_m - 1e-9
+        creep = 0.0 if inside else min(max(v, 0.0), _CREEP_MPS)
+        subs = [(creep, w) for w in turn_rates if creep > 0.0] + [(0.0, w) for w in turn_rates if abs(w) > 1e-6]
+        ok = wall_safe(np.array(subs), np.full(len(subs), max_travel_m)) if subs else np.zeros(0, bool)
+        if ok.any():
+            chosen = Command(*subs[int(np.argmax(ok))])
         elif (v > 0.0 and abs(vw_now[0]) < 0.05 and limit < sv.stop_margin_m + noise_m
               and wall_safe(np.array([[back.v_mps, 0.0]]))[0]):
             # Standing in a tight spot (a push or noise put it there) with the way ahead
@@ -879,7 +913,7 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     # Movers: hold each candidate over the horizon; keep the chosen one unless it comes too close.
     back_v = -0.5 * rb.v_max_mps
     straight_v = max(abs(v), abs(vw_now[0]), 0.3 * rb.v_max_mps)
-    cands = [chosen, Command(0.0, 0.0), Command(back_v, 0.0), Command(straight_v, 0.0)]
+    cands = [chosen, Command(0.0, 0.0), Command(straight_v, 0.0), Command(back_v, 0.0)]
     goals = np.array([[c.v_mps, c.w_radps] for c in cands])
     travel = np.array([max_travel_m if c is command else math.inf for c in cands])
     xs, ys, ps, t_s = actuated_rollout(robot_xyp, vw_now, goals, np.full(len(cands), horizon), horizon, config,
@@ -888,8 +922,14 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     if gaps[0] >= sv.mover_stop_margin_m:
         return chosen, changed
     ok = np.concatenate([[True], wall_safe(goals[1:])])
-    # Prefer the chosen command and then stopping on ties: escape only when it widens the gap.
-    best = int(np.argmax(np.where(ok, gaps - 1e-3 * np.arange(len(cands)), -math.inf)))
+    enough = ok & (gaps >= sv.mover_stop_margin_m)
+    if enough.any():
+        # The least change that keeps the margin: stop, else drive on, else back away
+        # (backing away from a mover that stopping already avoids only costs the path).
+        best = int(np.argmax(enough))
+    else:
+        # Nothing keeps the margin: the widest gap, the chosen command and then stopping on ties.
+        best = int(np.argmax(np.where(ok, gaps - 1e-3 * np.arange(len(cands)), -math.inf)))
     if best == 0:
         return chosen, changed
     return cands[best], True
