@@ -166,7 +166,8 @@ def test_collision_monitor_lets_a_robot_pointing_slightly_at_a_wall_creep_on_tur
     f = _fields(occ)
     checker = checker_for(f.grid, CFG.robot, f.clearance_m)
     y = 3.1 - 0.5 * CFG.robot.width_m - 0.06  # 6 cm beside it, driving at 0.5 m/s, nose 0.05 rad toward it
-    cmd, held = safe_command(Command(0.8, 0.0), (3.0, y, 0.05), f, (), CFG, checker=checker, robot_vw=(0.5, 0.0))
+    # the tracker steers back to the path beside the wall: not enough to keep off it at speed
+    cmd, held = safe_command(Command(0.8, -0.1), (3.0, y, 0.05), f, (), CFG, checker=checker, robot_vw=(0.5, 0.0))
     assert held and 0.0 < cmd.v_mps <= 0.2 + 1e-9 and cmd.w_radps < 0.0
     # Parallel to the wall the command goes through.
     cmd, held = safe_command(Command(0.8, 0.0), (3.0, y, 0.0), f, (), CFG, checker=checker, robot_vw=(0.5, 0.0))

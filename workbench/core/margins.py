@@ -45,6 +45,9 @@ _SHIFT_COST = 0.05
 _MIN_USEFUL_SHIFT_M = 0.015
 # The last metres before the goal keep the goal exactly.
 _END_RAMP_M = 0.5
+# Footprint gap (disc model, which reads about 3 cm low beside a wall) at and below
+# which the narrow-passage speed applies in full.
+_NARROW_GAP_LO_M = 0.05
 
 
 @functools.lru_cache(maxsize=4)
@@ -143,11 +146,13 @@ def centred_waypoints(traj: Trajectory, fields: StaticFields, config: Config,
     offsets = _OFFSET_STEP_M * np.arange(-half, half + 1)
     cand = p[:, None, :] + offsets[None, :, None] * normal[:, None, :]  # (N, J, 2)
     gap = footprint_gap(fields, cand, np.broadcast_to(heading[:, None], cand.shape[:2]), config, discs)
-    # Free space connected to the point itself, walking out from offset 0 each way.
-    free = fields.is_free(cand)
+    # Offsets connected to the point itself, walking out from offset 0 each way through
+    # places where the robot's width fits (a reference inside the inflation, as in a
+    # passage one free cell wide, may still move; it never crosses an obstacle).
+    free = surface_distance(fields, cand) > 0.5 * config.robot.width_m
     if discs is not None and len(discs):
         to_disc = np.hypot(cand[..., 0, None] - discs[:, 0], cand[..., 1, None] - discs[:, 1]) - discs[:, 2]
-        free &= to_disc.min(axis=-1) > fields.inflation_radius_m
+        free &= to_disc.min(axis=-1) > 0.5 * config.robot.width_m
     left = np.logical_and.accumulate(free[:, half::-1], axis=1)[:, ::-1]
     right = np.logical_and.accumulate(free[:, half:], axis=1)
     reachable = np.hstack([left[:, :-1], right])
@@ -190,3 +195,16 @@ def clearance_deficit(traj: Trajectory, fields: StaticFields, config: Config, sk
     ds = np.append(seg, 0.0)[keep]
     deficit = np.maximum(_target_gap_m(fields, config) - gap, 0.0)
     return float(np.sum(deficit * ds)), float(gap.min())
+
+
+def narrow_speed_cap(traj: Trajectory, fields: StaticFields, config: Config,
+                     discs: np.ndarray | None = None) -> np.ndarray:
+    """Speed cap per sample from the footprint gap: ``supervisor.narrow_speed_mps`` where the
+    gap (disc model) is at most 5 cm, rising linearly to v_max at
+    ``narrow_gap_m`` (section 3.1's "narrow channel low-speed" stage: where a few
+    centimetres decide, the tracker gets the time to hold them)."""
+    sv, rb = config.supervisor, config.robot
+    gap = footprint_gap(fields, traj.xy, traj.psi_rad, config, discs)
+    span = max(sv.narrow_gap_m - _NARROW_GAP_LO_M, 1e-6)
+    share = np.clip((gap - _NARROW_GAP_LO_M) / span, 0.0, 1.0)
+    return sv.narrow_speed_mps + (rb.v_max_mps - sv.narrow_speed_mps) * share

@@ -7,8 +7,10 @@ differ only in the pieces below::
     m.planner, m.controller, m.local_reconstruction
 
 - ``ipc``: guided RRT* on the risk field (eq. 8-10), the Fig. 4 supervisor with local
-  reconstruction (windowed replans, eq. 11 rollouts, eq. 12 choice; movers' predictions
-  marked for 1 s and in the risk field), and the adaptive tracker (eq. 3-7).
+  reconstruction (windowed replans, eq. 11 rollouts, slowing down for a crossing, eq. 12
+  choice; movers' predictions marked for 1 s and in the risk field), references moved
+  toward the free space and slowed in narrow passages (workbench.core.margins), and the
+  adaptive tracker (eq. 3-7).
 - ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
   replans globally from the current pose with the movers marked where they are now (a
   costmap's obstacle layer), the standard replan-on-blockage policy. Its planner sees
@@ -26,7 +28,9 @@ differ only in the pieces below::
 - ``ipc-no-adapt``: ipc with the online gain adjustment of eq. 6 off: the adaptive
   tracker with Lambda = 0, so its gains stay at their PSO values; feedforward,
   disturbance observer and jump hand-over stay on (the paper's "without adaptation").
-- ``ipc-no-risk``: ipc without the risk term: lambda2 = lambda3 = 0 and beta = 0.
+- ``ipc-no-risk``: ipc without the risk term: lambda2 = lambda3 = 0 and beta = 0, and its
+  references are not moved away from walls (``keep_margins``: the occupancy risk acting
+  on the reference).
 """
 
 from __future__ import annotations
