@@ -117,3 +117,22 @@ def test_running_frame_metrics_end_equal_to_the_episode_metrics():
     live = ep.frame().metrics
     for key in ("mean_tracking_error_m", "max_lateral_error_m", "recovery_time_s", "min_clearance_m"):
         assert live[key] == pytest.approx(result.metrics[key], abs=1e-9), key
+
+
+def test_stop_and_go_on_the_spot_counts_as_one_hold(short_scenario):
+    from workbench.core.types import RobotState
+
+    ep = Episode(short_scenario, "ipc", Config(), seed=0, display=False)
+
+    def at(t, x, stopped):
+        ep.stopped = stopped
+        ep._note_hold(RobotState(t, x, 1.0, 0.0, 0.0, 0.0))
+
+    at(1.0, 2.0, True)
+    at(1.5, 2.05, False)  # let go, creeps 5 cm ...
+    at(2.0, 2.1, True)  # ... and is held again: the same hold
+    assert ep._held_since == 1.0
+    at(2.5, 2.45, False)  # let go and got away
+    assert ep._held_since is None
+    at(3.0, 2.5, True)
+    assert ep._held_since == 3.0

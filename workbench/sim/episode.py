@@ -453,13 +453,7 @@ class Episode:
                                              max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2),
                                              robot_vw=(sensed.v_mps, sensed.w_radps))
         self.command = Command(float(command.v_mps), float(command.w_radps))
-        if self.stopped and self._held_since is None:
-            self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
-        elif (not self.stopped and self._held_since is not None
-              and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
-            # Released and away: a robot that is let go and held again on the spot
-            # (stop and go against a wall) is still stalled.
-            self._held_since = None
+        self._note_hold(true)
         err, lat = self._tracking_error(true)
         clear = self._clearance(true)
         L = self.log
@@ -474,6 +468,16 @@ class Episode:
         ok = ref is not None and not self.stopped and self._trigger is None
         self.recovery.on_sample(true.t_s, err, ok)
         self.events.extend(self.recovery.pop_events())
+
+    def _note_hold(self, true: RobotState) -> None:
+        """When the current hold began (``_held_since``): a robot that is let go and held
+        again before it got ``_STALL_PROGRESS_M`` away (stop and go against a wall) is
+        still in the same hold."""
+        if self.stopped and self._held_since is None:
+            self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
+        elif (not self.stopped and self._held_since is not None
+              and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
+            self._held_since = None
 
     def _tracking_error(self, true: RobotState) -> tuple[float, float]:
         """Distance from the true position to the reference polyline near its closest sample.
