@@ -237,7 +237,7 @@ class SupervisorConfig:
     lookahead_m: float = bounded(4.0, 0.5, 100.0, "triggers inspect the reference this far ahead of the robot")
     gap_narrowing_m: float = bounded(0.1, 0.0, 10.0, "clearance ahead falling this much below the planned one triggers")
     mover_safety_m: float = bounded(0.45, 0.0, 10.0, "predicted mover surface closer than this to the robot's path triggers (Table 3)")
-    tracking_error_trigger_m: float = bounded(0.35, 0.01, 10.0, "predicted tracking error above this triggers a rejoin (near walls: half the reference's footprint gap, if less)")
+    tracking_error_trigger_m: float = bounded(0.35, 0.01, 10.0, "predicted tracking error above this triggers a rejoin")
     rejoin_ahead_m: float = bounded(1.5, 0.1, 50.0, "a local reconstruction rejoins the main path this far past the blockage")
     local_window_margin_m: float = bounded(2.0, 0.2, 50.0, "margin of the local planning window around the blocked section")
     local_candidates: int = bounded(3, 1, 20, "candidate reconnections compared by eq. 12")
@@ -258,8 +258,6 @@ class SupervisorConfig:
     local_time_budget_s: float = bounded(1.0, 0.01, 60.0, "wall-clock budget of a windowed local replan")
     centre_search_m: float = bounded(0.4, 0.0, 5.0, "ipc: a reference point closer to a wall than global_planner.preferred_clearance_m may move this far sideways toward more clearance (0 = off)")
     centre_ramp_m: float = bounded(1.5, 0.0, 50.0, "ipc: that sideways shift grows from 0 at the robot to full over this much of the reference")
-    narrow_speed_mps: float = bounded(0.4, 0.05, 20.0, "ipc: speed where the footprint passes within 5 cm of a wall (rising to v_max at narrow_gap_m)")
-    narrow_gap_m: float = bounded(0.25, 0.05, 10.0, "ipc: footprint gap from which on the reference may go at full speed")
     yield_horizon_s: float = bounded(6.0, 0.5, 60.0, "movers are predicted this far ahead when the robot slows down to let them cross first")
 
 

@@ -90,12 +90,3 @@ def test_movers_discs_count_as_obstacles():
     gap = footprint_gap(f, pts[k], np.float64(0.0), CFG, np.array([[6.0, 3.2, 0.3]]))
     assert gap > footprint_gap(f, ref.xy[110], np.float64(0.0), CFG, np.array([[6.0, 3.2, 0.3]]))
 
-
-def test_narrow_passages_get_the_narrow_speed_and_open_space_full_speed():
-    from workbench.core.margins import narrow_speed_cap
-
-    narrow = narrow_speed_cap(_straight(2.4), _corridor(upper_bottom_m=2.8), CFG)  # 0.8 m: 11 cm per side
-    inside = slice(40, 180)
-    assert np.all(narrow[inside] <= CFG.supervisor.narrow_speed_mps + 0.3 * (CFG.robot.v_max_mps - CFG.supervisor.narrow_speed_mps))
-    wide = narrow_speed_cap(_straight(2.6), _corridor(lower_top_m=0.5, upper_bottom_m=4.7), CFG)
-    assert np.all(wide[inside] == pytest.approx(CFG.robot.v_max_mps))

@@ -158,22 +158,6 @@ def test_yield_by_timing_gives_up_on_a_mover_coming_along_the_path():
     assert yield_by_timing(ref, _arc(ref), 0, _robot(v=1.0), (head_on,), CFG) is None
 
 
-def test_collision_monitor_lets_a_robot_pointing_slightly_at_a_wall_creep_on_turning_away():
-    occ = np.zeros((50, 100), bool)
-    occ[31:, :] = True  # wall surface at y = 3.1
-    from workbench.core.footprint import checker_for
-
-    f = _fields(occ)
-    checker = checker_for(f.grid, CFG.robot, f.clearance_m)
-    y = 3.1 - 0.5 * CFG.robot.width_m - 0.06  # 6 cm beside it, driving at 0.5 m/s, nose 0.05 rad toward it
-    # the tracker steers back to the path beside the wall: not enough to keep off it at speed
-    cmd, held = safe_command(Command(0.8, -0.1), (3.0, y, 0.05), f, (), CFG, checker=checker, robot_vw=(0.5, 0.0))
-    assert held and 0.0 < cmd.v_mps <= 0.2 + 1e-9 and cmd.w_radps < 0.0
-    # Parallel to the wall the command goes through.
-    cmd, held = safe_command(Command(0.8, 0.0), (3.0, y, 0.0), f, (), CFG, checker=checker, robot_vw=(0.5, 0.0))
-    assert not held
-
-
 def test_collision_monitor_stops_for_a_crossing_mover_rather_than_backing_away():
     crossing = Mover((4.2, 0.6), (0.0, 0.8), 0.3)  # walks across 1.4 m ahead of the robot's front
     cmd, held = safe_command(Command(1.0, 0.0), (2.0, 2.5, 0.0), _fields(), (crossing,), CFG, robot_vw=(1.0, 0.0))

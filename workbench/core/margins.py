@@ -45,9 +45,6 @@ _SHIFT_COST = 0.05
 _MIN_USEFUL_SHIFT_M = 0.015
 # The last metres before the goal keep the goal exactly.
 _END_RAMP_M = 0.5
-# Footprint gap (disc model, which reads about 3 cm low beside a wall) at and below
-# which the narrow-passage speed applies in full.
-_NARROW_GAP_LO_M = 0.05
 
 
 @functools.lru_cache(maxsize=4)
@@ -196,15 +193,3 @@ def clearance_deficit(traj: Trajectory, fields: StaticFields, config: Config, sk
     deficit = np.maximum(_target_gap_m(fields, config) - gap, 0.0)
     return float(np.sum(deficit * ds)), float(gap.min())
 
-
-def narrow_speed_cap(traj: Trajectory, fields: StaticFields, config: Config,
-                     discs: np.ndarray | None = None) -> np.ndarray:
-    """Speed cap per sample from the footprint gap: ``supervisor.narrow_speed_mps`` where the
-    gap (disc model) is at most 5 cm, rising linearly to v_max at
-    ``narrow_gap_m`` (section 3.1's "narrow channel low-speed" stage: where a few
-    centimetres decide, the tracker gets the time to hold them)."""
-    sv, rb = config.supervisor, config.robot
-    gap = footprint_gap(fields, traj.xy, traj.psi_rad, config, discs)
-    span = max(sv.narrow_gap_m - _NARROW_GAP_LO_M, 1e-6)
-    share = np.clip((gap - _NARROW_GAP_LO_M) / span, 0.0, 1.0)
-    return sv.narrow_speed_mps + (rb.v_max_mps - sv.narrow_speed_mps) * share

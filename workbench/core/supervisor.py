@@ -12,9 +12,7 @@ Three triggers start a local replan (section 3.2):
   ``mover_safety_m`` of the robot's footprint (its circumscribed disc) as the robot
   advances along the reference over the prediction horizon;
 - ``tracking_error``: the lateral error predicted half a second ahead exceeds
-  ``tracking_error_trigger_m``, or half the footprint's gap to the walls at the
-  reference there (at least 4 cm) if that is less: in a narrow passage a slide of a
-  few centimetres already calls for a reconstruction from where the robot is.
+  ``tracking_error_trigger_m``.
 
 A local reconstruction replaces the affected section: candidates are a local plan of
 the method's own planner inside a window around the section (movers' near-future discs
@@ -46,7 +44,7 @@ from workbench.config import Config
 from workbench.core.fields import Mover, StaticFields
 from workbench.core.footprint import checker_for
 from workbench.core.grid import OccupancyGrid
-from workbench.core.margins import centred_waypoints, clearance_deficit, footprint_gap, narrow_speed_cap
+from workbench.core.margins import centred_waypoints, clearance_deficit
 from workbench.core.planners.base import PlanProblem, PlanResult
 from workbench.core.trajectory import Trajectory, retimed, smooth_path
 from workbench.core.types import Command, RobotState
@@ -61,12 +59,8 @@ _JOIN_SPACING_M = 0.5
 _LEAD_IN_M = 0.3
 # The first metres of a reconstruction may lie inside the inflation (where the robot is).
 _FREE_START_M = 0.5
-# The tracking-error trigger's threshold never falls below this (pose noise, lag).
-_MIN_ERROR_TRIGGER_M = 0.04
 # Added to the eq. 12 cost of a local candidate that leaves a mover conflict in place.
 _UNRESOLVED_COST = 1e3
-# The collision monitor's substitute speed when it must not let the command through.
-_CREEP_MPS = 0.2
 
 
 @dataclass(frozen=True)
@@ -214,13 +208,11 @@ class Supervisor:
 
     def _adopt(self, reference: Trajectory, fields: StaticFields, movers=(), centre: bool = True) -> None:
         """Hand ``reference`` to the tracker. ipc first moves it toward the preferred
-        clearance and slows it where the footprint passes walls closely, unless ``centre``
-        is False (a re-timed copy of the current reference, which has both already)."""
+        clearance, unless ``centre`` is False (a re-timed copy of the current reference,
+        which has been moved already)."""
         m = self.m
         if self.keep_margins and centre:
             reference = self._with_margins(reference, fields, movers)
-            reference = retimed(reference, self.config, narrow_speed_cap(reference, fields, self.config),
-                                max(float(reference.v_mps[0]), 0.0))
         m.reference = reference
         m.arc_m = _arc(reference)
         m.planned_clearance_m = fields.clearance_at(reference.xy)
@@ -460,12 +452,8 @@ def detect_trigger(reference: Trajectory, arc_m: np.ndarray, index: int, planned
             first, last, gap = hit
             return Trigger("mover_ahead", first, last, f"predicted gap {gap:.2f} m")
     predicted = e_y + robot.v_mps * math.sin(e_psi) * 0.5
-    # Beside a wall a push that leaves the robot a few centimetres off its path already
-    # matters: the threshold shrinks with the room the reference leaves there.
-    room = float(footprint_gap(fields, reference.xy[index], reference.psi_rad[index], config))
-    threshold = min(sv.tracking_error_trigger_m, max(0.5 * room, _MIN_ERROR_TRIGGER_M))
-    if abs(predicted) > threshold:
-        return Trigger("tracking_error", index, index, f"predicted e_y {predicted:+.2f} m (threshold {threshold:.2f} m)")
+    if abs(predicted) > sv.tracking_error_trigger_m:
+        return Trigger("tracking_error", index, index, f"predicted e_y {predicted:+.2f} m")
     return None
 
 
@@ -805,11 +793,7 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     lag, then the robot brakes; the footprint must keep ``stop_margin_m`` plus the
     sensed pose's noise (2 sigma of position, and of heading at the half length) from
     every wall, and only motion that gets closer than the robot is now counts (so it can
-    leave a tight spot). Failing that, the first wall-safe substitute of: creeping on at
-    0.2 m/s with the command's turn rate or, the same way, a quarter or half of w_max
-    (not when the robot is inside the margin already), turning on the spot at the
-    command's rate, backing off a little
-    (standing in a tight spot), a stop. With ``checker``
+    leave a tight spot). Failing that, a turn on the spot, then a stop. With ``checker``
     (a workbench.core.footprint FootprintChecker of the fields' grid) wall gaps are exact
     footprint distances; without it they come from the clearance field (about a cell of
     error). Movers: over the next ``mover_horizon`` the command is compared with braking,
@@ -900,23 +884,10 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
 
     chosen, changed = command, False
     if not wall_safe(np.array([[v, command.w_radps]]), np.array([max_travel_m]))[0]:
+        turn = Command(0.0, command.w_radps)
         back = Command(-0.25 * rb.v_max_mps, 0.0)
-        # Substitutes, the command's own turn rate first: creep on at a walking pace turning
-        # as the command does, or harder the same way (a robot a few centimetres off a wall
-        # and pointing slightly at it gets away by turning as it goes; stopping there leaves
-        # it stuck), then turn on the spot as the command does. Never the other way: that
-        # turns a robot in a corner to and fro, or away from its path.
-        w_cmd = float(command.w_radps)
-        turn_rates = [w_cmd] + [math.copysign(f * rb.w_max_radps, w_cmd) for f in (0.25, 0.5)
-                                if abs(w_cmd) > 1e-3 and f * rb.w_max_radps > abs(w_cmd)]
-        # Inside the margin already (closer than the pose noise can tell), creeping on is a
-        # walk along the wall on noise: only turning or backing off there.
-        inside = limit < sv.stop_margin_m + noise_m - 1e-9
-        creep = 0.0 if inside else min(max(v, 0.0), _CREEP_MPS)
-        subs = [(creep, w) for w in turn_rates if creep > 0.0] + ([(0.0, w_cmd)] if abs(w_cmd) > 1e-6 else [])
-        ok = wall_safe(np.array(subs), np.full(len(subs), max_travel_m)) if subs else np.zeros(0, bool)
-        if ok.any():
-            chosen = Command(*subs[int(np.argmax(ok))])
+        if abs(command.w_radps) > 1e-6 and wall_safe(np.array([[0.0, command.w_radps]]))[0]:
+            chosen = turn
         elif (v > 0.0 and abs(vw_now[0]) < 0.05 and limit < sv.stop_margin_m + noise_m
               and wall_safe(np.array([[back.v_mps, 0.0]]))[0]):
             # Standing in a tight spot (a push or noise put it there) with the way ahead
