@@ -164,6 +164,22 @@ def _pick_mode(app, page, mode):
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name=mode, exact=True).click()
     assert _wait(lambda: app.editing.mode.value == mode)
+    # The mode switches the page's drag between rect-select and the camera by a message
+    # back to the page; the server cannot see when the page has applied it.
+    page.wait_for_timeout(1000)
+
+
+def _slow_drag(page, start_px, end_px, steps=24):
+    """A left drag that spans many of the page's animation frames (a few per second in
+    software rendering): pointer handling that runs per frame sees it whatever the load."""
+    (x0, y0), (x1, y1) = start_px, end_px
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for f in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        page.mouse.move(x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+        page.wait_for_timeout(40)
+    page.wait_for_timeout(300)
+    page.mouse.up()
 
 
 def test_a_drag_paints_the_dragged_rectangle_and_one_undo_takes_it_back(app, page):
@@ -178,10 +194,8 @@ def test_a_drag_paints_the_dragged_rectangle_and_one_undo_takes_it_back(app, pag
     cx, cy = grid.cell_to_world((ix, iy))
     half = 0.6 * clearance[iy, ix]
     x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
-    page.mouse.move(*world_to_pixel(app, (x0, y1)))  # the top-left corner on the screen
-    page.mouse.down()
-    page.mouse.move(*world_to_pixel(app, (x1, y0)), steps=12)
-    page.mouse.up()
+    # from the top-left corner on the screen to the bottom-right one
+    _slow_drag(page, world_to_pixel(app, (x0, y1)), world_to_pixel(app, (x1, y0)))
     assert _wait(lambda: (app.current_grid().occupied & ~before).sum() > 100)
     after = app.current_grid().occupied
     centers = grid.cell_to_world(np.stack(np.meshgrid(np.arange(grid.width), np.arange(grid.height)), axis=-1))
@@ -202,10 +216,7 @@ def test_a_drag_paints_the_dragged_rectangle_and_one_undo_takes_it_back(app, pag
     _pick_mode(app, page, "view")
     client = next(iter(app.server.get_clients().values()))
     camera_before, look_at_before = np.array(client.camera.position), np.array(client.camera.look_at)
-    page.mouse.move(*world_to_pixel(app, (x0, y0)))
-    page.mouse.down()
-    page.mouse.move(*world_to_pixel(app, (x1, y1)), steps=12)
-    page.mouse.up()
+    _slow_drag(page, world_to_pixel(app, (x0, y0)), world_to_pixel(app, (x1, y1)))
     assert _wait(lambda: np.linalg.norm(np.array(client.camera.position) - camera_before) > 0.05)
     assert np.array_equal(app.current_grid().occupied, before)
     client.camera.look_at = look_at_before  # back to the opening view for the tests after this one
