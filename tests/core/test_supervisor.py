@@ -7,7 +7,7 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.fields import Mover, static_fields
 from workbench.core.grid import OccupancyGrid
-from workbench.core.supervisor import _arc, actuated_rollout, detect_trigger, joint_cost, safe_command
+from workbench.core.supervisor import actuated_rollout, detect_trigger, joint_cost, safe_command
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.sim.episode import Episode
@@ -33,7 +33,7 @@ def _robot(x=1.0, y=2.5, v=1.0):
 def _trigger(fields, movers=(), e_y=0.0, ref=None):
     ref = ref or _line()
     planned = _fields().clearance_at(ref.xy)
-    return detect_trigger(ref, _arc(ref), 0, planned, _robot(), fields, movers, e_y, 0.0, CFG)
+    return detect_trigger(ref, ref.arc_m, 0, planned, _robot(), fields, movers, e_y, 0.0, CFG)
 
 
 def test_no_trigger_on_a_clear_path():
@@ -137,7 +137,7 @@ def test_yield_by_timing_reaches_the_crossing_after_the_mover_has_left_it():
 
     ref = _line(x0=1.0, x1=15.0, v=1.0, n=281)
     crossing = Mover((6.0, 0.5), (0.0, 0.6), 0.3)  # crosses the line y = 2.5 at x = 6 around t = 3.3 s
-    slow = yield_by_timing(ref, _arc(ref), 0, _robot(v=1.0), (crossing,), CFG)
+    slow = yield_by_timing(ref, ref.arc_m, 0, _robot(v=1.0), (crossing,), CFG)
     assert slow is not None
     np.testing.assert_array_equal(slow.xy, ref.xy)
     # Along the slowed reference the robot never comes within the mover_ahead reach of the mover.
@@ -155,7 +155,7 @@ def test_yield_by_timing_gives_up_on_a_mover_coming_along_the_path():
 
     ref = _line(x0=1.0, x1=15.0, v=1.0, n=281)
     head_on = Mover((9.0, 2.5), (-0.5, 0.0), 0.3)
-    assert yield_by_timing(ref, _arc(ref), 0, _robot(v=1.0), (head_on,), CFG) is None
+    assert yield_by_timing(ref, ref.arc_m, 0, _robot(v=1.0), (head_on,), CFG) is None
 
 
 def test_collision_monitor_stops_for_a_crossing_mover_rather_than_backing_away():

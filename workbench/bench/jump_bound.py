@@ -44,7 +44,6 @@ from workbench.sim.tracking import run_tracking
 
 HORIZON_S = 3.0  # long enough for any sensible controller to have settled on the new line
 STARTS = 4  # SLSQP starts: a bang-bang guess and perturbations of it
-WINDOW_M = (-0.5, 6.0)  # reference samples around the step that can be the closest ones
 
 
 @dataclass(frozen=True)
@@ -89,8 +88,7 @@ def optimal_jump_response(cfg: Config, free_speed: bool = False, horizon_s: floa
     latency = cfg.disturbance.sensor_latency_s if cfg.disturbance.enabled else 0.0
     delay = int(math.ceil(latency / period - 1e-9))
     at = int(np.searchsorted(ref.x_m, JUMP_AT_M, side="right")) - 1  # last sample before the step
-    near = (ref.x_m >= ref.x_m[at] + WINDOW_M[0]) & (ref.x_m <= ref.x_m[at] + WINDOW_M[1])
-    polyline = _drop_collinear(ref.xy[near])
+    polyline = _drop_collinear(ref.xy)
     x0, psi0, v0 = ref.xy[at], float(ref.psi_rad[at]), float(ref.v_mps[at])
 
     def area(z: np.ndarray) -> float:
@@ -142,13 +140,14 @@ def main() -> None:
         ref, runs = measured_runs(cfg, controller, args.seeds)
         errors = [project_on_polyline(np.column_stack([r.x_m, r.y_m]), ref.xy).distance_m for r in runs]
         durations += [len(e) / cfg.sim.control_hz for e in errors]
-        rows.append((f"{controller} (tuned, default disturbances, mean of {args.seeds} seeds)",
-                     float(np.mean([e.mean() for e in errors]))))
+        mean_error = float(np.mean([e.mean() for e in errors]))
+        if controller == "fixed":
+            fixed = mean_error
+        rows.append((f"{controller} (tuned, default disturbances, mean of {args.seeds} seeds)", mean_error))
         start = [int(np.argmax(r.x_m > JUMP_AT_M)) for r in runs]
         n = int(HORIZON_S * cfg.sim.control_hz)
         curves[controller] = np.mean([e[i : i + n] for e, i in zip(errors, start) if len(e) >= i + n], axis=0)
     duration = float(np.mean(durations))
-    fixed = dict(rows)[next(k for k, _ in rows if k.startswith("fixed"))]
     for free_speed in (False, True):
         opt = optimal_jump_response(cfg, free_speed=free_speed)
         label = "optimum, perfect knowledge, no noise" + (", speed free within limits" if free_speed else ", reference speed")

@@ -85,6 +85,17 @@ def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
     return np.maximum(best, 0.0).reshape(xy.shape[:-1])
 
 
+def _disc_distance(points: np.ndarray, discs: np.ndarray) -> np.ndarray:
+    """Distance from points (..., 2) to the nearest of the discs (K, 3: x, y, radius), negative inside."""
+    d = np.hypot(points[..., 0, None] - discs[:, 0], points[..., 1, None] - discs[:, 1]) - discs[:, 2]
+    return d.min(axis=-1)
+
+
+def _disc_radius(robot) -> float:
+    """Radius of each of the three discs that cover the robot's rectangle (see footprint_gap)."""
+    return float(np.hypot(robot.length_m / 6.0, 0.5 * robot.width_m))
+
+
 def _smoothstep(u: np.ndarray) -> np.ndarray:
     u = np.clip(u, 0.0, 1.0)
     return u * u * (3.0 - 2.0 * u)
@@ -100,9 +111,7 @@ def footprint_gap(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config:
     the front or rear is where it matters, which a centre clearance misses. ``discs``
     (K, 3) rows of x, y, radius are further obstacles (movers where they are predicted).
     """
-    rb = config.robot
-    third = rb.length_m / 3.0
-    radius = float(np.hypot(0.5 * third, 0.5 * rb.width_m))
+    third = config.robot.length_m / 3.0
     xy = np.asarray(xy, dtype=float)
     heading = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
     gaps = []
@@ -110,17 +119,14 @@ def footprint_gap(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config:
         centre = xy + k * third * heading
         d = surface_distance(fields, centre)
         if discs is not None and len(discs):
-            to_disc = np.hypot(centre[..., 0, None] - discs[:, 0], centre[..., 1, None] - discs[:, 1]) - discs[:, 2]
-            d = np.minimum(d, np.maximum(to_disc.min(axis=-1), 0.0))
+            d = np.minimum(d, np.maximum(_disc_distance(centre, discs), 0.0))
         gaps.append(d)
-    return np.minimum.reduce(gaps) - radius
+    return np.minimum.reduce(gaps) - _disc_radius(config.robot)
 
 
 def _target_gap_m(fields: StaticFields, config: Config) -> float:
     """The preferred clearance (centre to cell centre) as a footprint gap of the disc model."""
-    rb = config.robot
-    radius = float(np.hypot(rb.length_m / 6.0, 0.5 * rb.width_m))
-    return config.global_planner.preferred_clearance_m - 0.5 * fields.grid.resolution_m - radius
+    return config.global_planner.preferred_clearance_m - 0.5 * fields.grid.resolution_m - _disc_radius(config.robot)
 
 
 def centred_waypoints(traj: Trajectory, fields: StaticFields, config: Config,
@@ -132,8 +138,7 @@ def centred_waypoints(traj: Trajectory, fields: StaticFields, config: Config,
     """
     sv = config.supervisor
     target = _target_gap_m(fields, config)
-    xy, psi = traj.xy, traj.psi_rad
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    xy, psi, arc = traj.xy, traj.psi_rad, traj.arc_m
     if arc[-1] < 2 * WAYPOINT_SPACING_M or sv.centre_search_m <= 0:
         return None
     idx = np.unique(np.append(np.searchsorted(arc, np.arange(0.0, arc[-1], WAYPOINT_SPACING_M)), len(xy) - 1))
@@ -148,8 +153,7 @@ def centred_waypoints(traj: Trajectory, fields: StaticFields, config: Config,
     # passage one free cell wide, may still move; it never crosses an obstacle).
     free = surface_distance(fields, cand) > 0.5 * config.robot.width_m
     if discs is not None and len(discs):
-        to_disc = np.hypot(cand[..., 0, None] - discs[:, 0], cand[..., 1, None] - discs[:, 1]) - discs[:, 2]
-        free &= to_disc.min(axis=-1) > 0.5 * config.robot.width_m
+        free &= _disc_distance(cand, discs) > 0.5 * config.robot.width_m
     left = np.logical_and.accumulate(free[:, half::-1], axis=1)[:, ::-1]
     right = np.logical_and.accumulate(free[:, half:], axis=1)
     reachable = np.hstack([left[:, :-1], right])
@@ -182,13 +186,12 @@ def clearance_deficit(traj: Trajectory, fields: StaticFields, config: Config, sk
                       discs: np.ndarray | None = None) -> tuple[float, float]:
     """(integral of max(preferred gap - footprint gap, 0) ds in m^2, smallest footprint gap)
     of the reference past ``skip_m`` of arc (disc model of ``footprint_gap``)."""
-    xy = traj.xy
-    seg = np.hypot(*np.diff(xy, axis=0).T)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    arc = traj.arc_m
     keep = arc >= skip_m
     if not keep.any():
         return 0.0, float("inf")
-    gap = footprint_gap(fields, xy[keep], traj.psi_rad[keep], config, discs)
+    seg = np.hypot(np.diff(traj.x_m), np.diff(traj.y_m))
+    gap = footprint_gap(fields, traj.xy[keep], traj.psi_rad[keep], config, discs)
     ds = np.append(seg, 0.0)[keep]
     deficit = np.maximum(_target_gap_m(fields, config) - gap, 0.0)
     return float(np.sum(deficit * ds)), float(gap.min())

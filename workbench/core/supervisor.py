@@ -214,7 +214,7 @@ class Supervisor:
         if self.keep_margins and centre:
             reference = self._with_margins(reference, fields, movers)
         m.reference = reference
-        m.arc_m = _arc(reference)
+        m.arc_m = reference.arc_m
         m.planned_clearance_m = fields.clearance_at(reference.xy)
         m.index = 0
         m.plan_count += 1
@@ -474,7 +474,7 @@ def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers
     tau = np.arange(n + 1) * sv.prediction_dt_s
     t_ref = reference.t_s[index] + tau
     if stop_arc_m is not None:
-        arc_m = _arc(reference) if arc_m is None else arc_m
+        arc_m = reference.arc_m if arc_m is None else arc_m
         k = int(min(np.searchsorted(arc_m, stop_arc_m), len(arc_m) - 1))
         t_ref = np.minimum(t_ref, max(reference.t_s[k], reference.t_s[index]))
     rx = np.interp(t_ref, reference.t_s, reference.x_m)
@@ -550,8 +550,7 @@ def yield_by_timing(reference: Trajectory, arc_m: np.ndarray, index: int, robot:
         return None
     first = int(np.argmax(rows))
     t_clear = float(tau[np.flatnonzero(busy)[-1]]) + dt
-    tail = Trajectory(*(a[index:].copy() for a in (reference.t_s, reference.x_m, reference.y_m,
-                                                    reference.psi_rad, reference.v_mps, reference.kappa_1pm)))
+    tail = Trajectory.from_array(reference.as_array()[index:])
     s = arc_m[index:] - arc_m[index]
     before = s < s[first]
     v0 = max(float(robot.v_mps), 0.0)
@@ -680,7 +679,7 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
     r_robot = robot_radius_m(config)
     idx = 0
     total = 0.0
-    arc = _arc(candidate)
+    arc = candidate.arc_m
     for k in range(1, sv.prediction_steps + 1):
         idx = _closest(candidate, x, y, idx)
         pr = candidate.psi_rad[idx]
@@ -926,10 +925,6 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
 # --- small geometry -------------------------------------------------------------------------
 
 
-def _arc(traj: Trajectory) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x_m), np.diff(traj.y_m)))])
-
-
 def _closest(traj: Trajectory, x: float, y: float, prev: int | None) -> int:
     """Nearest sample; near ``prev`` first (window of ~6 m ahead, 0.5 m behind) so loops don't confuse it."""
     n = len(traj.x_m)
@@ -1000,5 +995,5 @@ def _reference_clear(traj: Trajectory, fields: StaticFields, movers, robot: Robo
     The start may sit inside the inflation (the robot was pushed close to a wall); mover
     conflicts are judged by the eq. 12 prediction, which rejects contacts.
     """
-    arc = _arc(traj)
+    arc = traj.arc_m
     return bool(fields.is_free(traj.xy[arc > _FREE_START_M]).all())

@@ -61,6 +61,11 @@ class Trajectory:
         return cls(*(a[:, i].copy() for i in range(6)))
 
     @property
+    def arc_m(self) -> np.ndarray:
+        """Cumulative arc length at each sample (0 at the first), along the sample polyline."""
+        return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(self.x_m), np.diff(self.y_m)))])
+
+    @property
     def length_m(self) -> float:
         """Arc length of the sampled curve."""
         return float(np.hypot(np.diff(self.x_m), np.diff(self.y_m)).sum())
@@ -205,7 +210,7 @@ def retimed(traj: Trajectory, config, v_cap_mps: np.ndarray, v_start_mps: float)
     profile (``velocity_profile`` with the smoothing limits) and times redone from
     ``v_start_mps``; it ends at the original's last speed."""
     sm = config.smoothing
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x_m), np.diff(traj.y_m)))])
+    s = traj.arc_m
     v = velocity_profile(s, traj.kappa_1pm, config.robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
                          v_end_mps=float(traj.v_mps[-1]), turn_rate_share=sm.turn_rate_share,
                          turn_accel_share=sm.turn_accel_share, v_cap_mps=v_cap_mps)

@@ -9,8 +9,7 @@ differ only in the pieces below::
 - ``ipc``: guided RRT* on the risk field (eq. 8-10), the Fig. 4 supervisor with local
   reconstruction (windowed replans, eq. 11 rollouts, slowing down for a crossing, eq. 12
   choice; movers' predictions marked for 1 s and in the risk field), references moved
-  toward the free space and slowed in narrow passages (workbench.core.margins), and the
-  adaptive tracker (eq. 3-7).
+  toward the free space (workbench.core.margins), and the adaptive tracker (eq. 3-7).
 - ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
   replans globally from the current pose with the movers marked where they are now (a
   costmap's obstacle layer), the standard replan-on-blockage policy. Its planner sees
