@@ -100,19 +100,26 @@ def _slider_box(page, label):
 
 
 def test_page_shows_the_map(app, page):
-    time.sleep(2.0)  # a few software-rendered frames
-    shot = ARTIFACTS / "browser-map.png"
-    page.screenshot(path=str(shot))
     from PIL import Image
 
-    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    shot = ARTIFACTS / "browser-map.png"
     wall_xy, floor_xy = _deep_cells(app.current_grid())
-    # Deep inside an obstacle the page is dark; far from every obstacle it is near-white
-    # (medians of a patch, so a thin tree line crossing it does not matter).
-    u, v = world_to_pixel(app, wall_xy)
-    wall = np.median(img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].reshape(-1, 3), axis=0)
-    u, v = world_to_pixel(app, floor_xy)
-    floor = np.median(img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].reshape(-1, 3), axis=0)
+
+    def patch(img, xy):
+        # medians of a patch, so a thin tree line crossing it does not matter
+        u, v = world_to_pixel(app, xy)
+        return np.median(img[int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3].reshape(-1, 3), axis=0)
+
+    def drawn():
+        page.screenshot(path=str(shot))
+        img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+        return patch(img, wall_xy), patch(img, floor_xy)
+
+    # The map image is encoded, sent and decoded at a few software-rendered frames per
+    # second: look until it is drawn (or the wait runs out), then judge the last screenshot.
+    _wait(lambda: (lambda w, f: w.max() < 110 and f.min() > 180)(*drawn()), timeout=20.0)
+    wall, floor = drawn()
+    # Deep inside an obstacle the page is dark; far from every obstacle it is near-white.
     assert wall.max() < 110, f"no obstacle drawn at {wall_xy}: {wall}"
     assert floor.min() > 180, f"no free floor drawn at {floor_xy}: {floor}"
 
