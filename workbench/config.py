@@ -170,7 +170,7 @@ class FuzzyConfig:
     rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
     per_channel: bool = bounded(False, doc="false: one Delta lambda from the lateral error, scaled per gain by Lambda (eq. 6); true: one inference per error channel")
     band: float = bounded(0.3, 0.0, 10.0, "the scheduled gains stay within K_nom*(1 -+ band) (and Omega): a small correction near the PSO values, as section 3.1 has it")
-    relax_in_steady_state: bool = bounded(True, doc="true: e_n spans all of Table 2 (|e| = 0 -> PB column), so small steady errors lower the gains below the PSO value (noise rejection) and large ones raise them; false: e_n = -|e|/e_scale uses only the NB..ZO half (raise or hold)")
+    relax_in_steady_state: bool = bounded(False, doc="false (the paper: near-zero error and rate -> output near zero): e_n = -|e|/e_scale uses the NB..ZO half, so the gains rise with large or growing error and fall back to the PSO value; true: e_n spans all of Table 2 (|e| = 0 -> PB column), so small steady errors also lower the gains below the PSO value")
     e_scale_range: tuple[float, float] = bounded((0.02, 1.0), 1e-6, 100.0, "PSO range of e_scale (adaptive law only)")
     ec_scale_range: tuple[float, float] = bounded((0.05, 5.0), 1e-6, 100.0, "PSO range of ec_scale (adaptive law only)")
     lambda_y_range: tuple[float, float] = bounded((0.0, 0.5), 0.0, 10.0, "PSO range of lambda_y (adaptive law only)")

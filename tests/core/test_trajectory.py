@@ -132,3 +132,19 @@ def test_retimed_keeps_the_path_and_caps_the_speed():
     assert np.all(slow.v_mps[traj.x_m < 6.0] <= 0.3 + 1e-12)
     assert slow.v_mps.max() == pytest.approx(CFG.robot.v_max_mps)
     assert slow.duration_s > traj.duration_s
+
+
+def test_dense_waypoints_of_a_gentle_arc_give_its_curvature_at_every_sample():
+    # Waypoints every 0.25 m on a circle of radius 5 m (what the side-margin pass hands
+    # over): each small bend is rounded over a centimetre or two, between two samples.
+    # The reference's curvature must still carry the whole turn at every sample, or the
+    # feedforward misses it and the robot runs a steady lateral lag.
+    radius = 5.0
+    ang = np.arange(0.0, 1.2, 0.25 / radius)
+    pts = np.column_stack([1.0 + radius * np.sin(ang), 1.0 + radius * (1.0 - np.cos(ang))])
+    traj = smooth_path(pts, _fields(np.zeros((100, 100), dtype=bool)), CFG)
+    per_bend = np.convolve(traj.kappa_1pm, np.ones(5) / 5, mode="valid")[20:-20]  # 5 samples = 0.25 m
+    assert np.allclose(per_bend, 1.0 / radius, rtol=0.1)
+    turn = np.sum(0.5 * (traj.kappa_1pm[1:] + traj.kappa_1pm[:-1]) * np.diff(traj.arc_m))
+    assert turn == pytest.approx(np.unwrap(traj.psi_rad)[-1] - traj.psi_rad[0], abs=0.02)
+    _check_limits(traj)

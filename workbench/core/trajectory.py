@@ -153,10 +153,14 @@ def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     xy = spline(u)
     xy[0], xy[-1] = spline.c[0], spline.c[-1]
     d1 = spline(u, 1)
-    d2 = spline(u, 2)
     psi = np.arctan2(d1[:, 1], d1[:, 0])
-    speed = np.maximum(np.hypot(d1[:, 0], d1[:, 1]), 1e-12)
-    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
+    # Curvature as the heading's change across the neighbouring samples, not the spline's
+    # pointwise value: a small bend of a dense waypoint list is rounded over a centimetre
+    # or two, between two samples, and its pointwise curvature spike is missed by every
+    # sample. The feedforward then never turns there and the feedback has to, with a
+    # steady lateral lag (4 cm along a wall on random-nav 35% seed 15). The difference
+    # keeps each bend's whole turn; on a wide curve it equals the pointwise value.
+    kappa = np.gradient(np.unwrap(psi), s) if n > 2 else np.zeros(n)
     return u, s, xy, psi, kappa
 
 

@@ -18,9 +18,11 @@ therefore feeds each channel (y, psi, v) with
 
 and uses the output as Delta lambda > 0 = "increase the gain". Read through that
 mapping, Table 2 says: large or growing error -> increase (PB/PM), small and steady ->
-hold (ZO), small and shrinking -> relax (NM). See :func:`gain_scheduler_inputs`; with
-``fuzzy.relax_in_steady_state`` (the default) e_n spans the whole table, so that small
-steady errors (sensor noise) also lower the gains below their PSO values.
+hold (ZO), small and shrinking -> relax (NM). That is the paper's reading too: "when the
+error is already close to zero and the change rate is small, the output falls back to
+near zero". See :func:`gain_scheduler_inputs`; with ``fuzzy.relax_in_steady_state = true``
+(off by default) e_n spans the whole table, so that small steady errors (sensor noise)
+also lower the gains below their PSO values.
 
 By default (``fuzzy.per_channel = false``) the tracker draws ONE correction factor from
 the lateral error e_y and lets the diagonal Lambda of eq. 6 scale it per gain; with
