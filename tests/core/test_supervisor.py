@@ -7,7 +7,8 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.fields import Mover, static_fields
 from workbench.core.grid import OccupancyGrid
-from workbench.core.supervisor import actuated_rollout, detect_trigger, joint_cost, safe_command
+from workbench.core.monitor import actuated_rollout, safe_command
+from workbench.core.supervisor import detect_trigger, joint_cost
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.sim.episode import Episode
@@ -133,7 +134,8 @@ def test_supervisor_triggers_and_recovers_in_unknown_intrusion():
 
 
 def test_yield_by_timing_reaches_the_crossing_after_the_mover_has_left_it():
-    from workbench.core.supervisor import robot_radius_m, yield_by_timing
+    from workbench.core.footprint import robot_radius_m
+    from workbench.core.supervisor import yield_by_timing
 
     ref = _line(x0=1.0, x1=15.0, v=1.0, n=281)
     crossing = Mover((6.0, 0.5), (0.0, 0.6), 0.3)  # crosses the line y = 2.5 at x = 6 around t = 3.3 s

@@ -14,13 +14,15 @@ the grid's rounding) cannot collide and skip fcl; only the rest are queried.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import weakref
 
 import fcl
 import numpy as np
 from scipy import ndimage
 
-from workbench.config import RobotConfig
+from workbench.config import Config, RobotConfig
 from workbench.core.grid import OccupancyGrid, merged_boxes
 
 
@@ -149,10 +151,21 @@ class FootprintChecker:
 _CACHE: "weakref.WeakKeyDictionary[OccupancyGrid, dict]" = weakref.WeakKeyDictionary()
 
 
-def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None) -> FootprintChecker:
-    """The FootprintChecker of ``grid`` for this robot, built once and reused while the grid lives."""
+def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None,
+                margin_m: float = 0.0) -> FootprintChecker:
+    """The FootprintChecker of ``grid`` for this robot, built once and reused while the grid lives.
+
+    ``margin_m`` > 0 checks a footprint grown by that much on every side: a pose it
+    calls collision-free keeps at least that gap to every obstacle.
+    """
     per_grid = _CACHE.setdefault(grid, {})
-    key = (robot.length_m, robot.width_m)
+    key = (robot.length_m, robot.width_m, margin_m)
     if key not in per_grid:
-        per_grid[key] = FootprintChecker(grid, robot, clearance_m)
+        grown = dataclasses.replace(robot, length_m=robot.length_m + 2 * margin_m, width_m=robot.width_m + 2 * margin_m)
+        per_grid[key] = FootprintChecker(grid, grown, clearance_m)
     return per_grid[key]
+
+
+def robot_radius_m(config: Config) -> float:
+    """Circumscribed radius of the footprint: a mover closer than this plus a margin may touch it."""
+    return 0.5 * math.hypot(config.robot.length_m, config.robot.width_m)

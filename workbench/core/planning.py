@@ -33,6 +33,7 @@ from functools import lru_cache
 import numpy as np
 
 from workbench.core.footprint import checker_for
+from workbench.core.monitor import reference_checker
 from workbench.core.plan_metrics import curvature_change_rate, min_clearance_m, path_length_m, points_free
 from workbench.core.planners import get_planner
 from workbench.core.planners.base import PlanProblem, PlanResult
@@ -117,8 +118,7 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     if not raw.success or len(raw.path_xy) == 0:
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
-    checker = checker_for(problem.fields.grid, config.robot, problem.fields.clearance_m)
-    traj = smooth_path(raw.path_xy, problem.fields, config, footprint=checker)
+    traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
     reason = validate(traj, problem, config)
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
