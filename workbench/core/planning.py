@@ -32,6 +32,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from workbench.core.braking import brake_safe
 from workbench.core.footprint import checker_for
 from workbench.core.monitor import reference_checker
 from workbench.core.plan_metrics import curvature_change_rate, min_clearance_m, path_length_m, points_free
@@ -119,6 +120,7 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
     traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
+    traj = brake_safe(traj, problem.fields, config)
     reason = validate(traj, problem, config)
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))

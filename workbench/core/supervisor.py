@@ -41,6 +41,7 @@ from typing import Callable
 import numpy as np
 
 from workbench.config import Config
+from workbench.core.braking import brake_safe
 from workbench.core.fields import Mover, StaticFields
 from workbench.core.footprint import checker_for, robot_radius_m
 from workbench.core.grid import OccupancyGrid
@@ -232,8 +233,8 @@ class Supervisor:
             return traj
         checker = checker_for(fields.grid, cfg.robot, fields.clearance_m)
         try:
-            cand = smooth_path(pts, fields, cfg, v_start_mps=max(float(traj.v_mps[0]), 0.0),
-                               footprint=reference_checker(fields, cfg))
+            cand = brake_safe(smooth_path(pts, fields, cfg, v_start_mps=max(float(traj.v_mps[0]), 0.0),
+                                          footprint=reference_checker(fields, cfg)), fields, cfg)
         except Exception:
             return traj
         if len(cand) < 2 or not _reference_clear(cand, fields, (), None, cfg) or checker.collides(cand.xy, cand.psi_rad).any():
@@ -775,7 +776,7 @@ def _ahead_of(points: np.ndarray, xy: np.ndarray, psi: float) -> np.ndarray:
 
 def _resmooth(waypoints: np.ndarray, fields: StaticFields, config: Config, v_start: float) -> Trajectory | None:
     try:
-        traj = smooth_path(waypoints, fields, config, v_start_mps=max(float(v_start), 0.0))
+        traj = brake_safe(smooth_path(waypoints, fields, config, v_start_mps=max(float(v_start), 0.0)), fields, config)
     except Exception:
         return None
     if len(traj) < 2 or not _reference_clear(traj, fields, (), None, config):
