@@ -1,7 +1,7 @@
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.braking import brake_safe, brake_speed_cap, reaction_time_s
+from workbench.core.braking import CREEP_MPS, brake_safe, brake_speed_cap, reaction_time_s
 from workbench.core.fields import static_fields
 from workbench.core.grid import OccupancyGrid
 from workbench.core.trajectory import Trajectory
@@ -19,7 +19,7 @@ def test_speed_toward_a_wall_ahead_is_capped_to_what_braking_allows():
     occ = np.zeros((60, 100), dtype=bool)
     occ[:, 80:] = True  # wall from x = 8 m
     fields = static_fields(OccupancyGrid(occ, 0.1), CFG)
-    traj = _line(1.0, 7.0, 3.0, CFG.robot.v_max_mps)
+    traj = _line(1.0, 7.55, 3.0, CFG.robot.v_max_mps)
     cap = brake_speed_cap(traj, fields, CFG)
     assert np.isinf(cap[0])  # 7 m from the wall: nothing within a full-speed stop
     nose = traj.x_m + 0.5 * CFG.robot.length_m
@@ -28,7 +28,9 @@ def test_speed_toward_a_wall_ahead_is_capped_to_what_braking_allows():
     # the capped speed stops within the free run: reaction travel plus braking distance
     t_r, a = reaction_time_s(CFG), CFG.robot.a_max_mps2
     stop_m = cap * t_r + cap**2 / (2 * a)
-    assert np.all(stop_m[np.isfinite(cap)] <= 8.0 - nose[np.isfinite(cap)] + 0.05)
+    fits = np.isfinite(cap) & (cap > CREEP_MPS)
+    assert np.all(stop_m[fits] <= 8.0 - nose[fits] + 0.05)
+    assert cap.min() == CREEP_MPS  # at the wall: creep, never a reference that stops itself
     safe = brake_safe(traj, fields, CFG)
     assert np.all(safe.v_mps <= np.minimum(cap, traj.v_mps) + 1e-9)
     assert np.allclose(safe.xy, traj.xy)

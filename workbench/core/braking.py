@@ -18,6 +18,7 @@ import numpy as np
 
 from workbench.config import Config
 from workbench.core.fields import StaticFields
+from workbench.core.footprint import robot_radius_m
 from workbench.core.margins import footprint_gap
 from workbench.core.monitor import wall_margin_m
 from workbench.core.trajectory import Trajectory, retimed
@@ -26,6 +27,10 @@ from workbench.core.trajectory import Trajectory, retimed
 _PROBE_STEP_M = 0.05
 # A probe counts as blocked only this much below the floor (the disc model's rounding).
 _SLACK_M = 0.005
+# The cap never goes below this: a reference that stops itself stalls the tracker (its
+# feedforward reads zero speed at the robot's own position), while from a creep the
+# monitor turns the robot on the spot or holds it where going on is unsafe.
+CREEP_MPS = 0.1
 
 
 def reaction_time_s(config: Config) -> float:
@@ -38,22 +43,34 @@ def reaction_time_s(config: Config) -> float:
 
 def brake_speed_cap(traj: Trajectory, fields: StaticFields, config: Config) -> np.ndarray:
     """(N,) the highest speed at each sample from which reaction and braking end before
-    the free run straight ahead does (inf where nothing is within a full-speed stop)."""
+    the free run straight ahead does (inf where nothing is within a full-speed stop),
+    at least ``CREEP_MPS``."""
     rb = config.robot
     t_r, a = reaction_time_s(config), rb.a_max_mps2
     reach = rb.v_max_mps * t_r + rb.v_max_mps**2 / (2.0 * a)
     steps = _PROBE_STEP_M * np.arange(1, int(np.ceil(reach / _PROBE_STEP_M)) + 1)
-    xy, psi = traj.xy, traj.psi_rad
+    cap = np.full(len(traj), np.inf)
+    # Samples farther from every wall than a full-speed stop plus the footprint's reach
+    # cannot be capped; only the rest are probed.
+    near = np.flatnonzero(fields.clearance_at(traj.xy) < reach + robot_radius_m(config) + 2 * fields.grid.resolution_m)
+    if len(near) == 0:
+        return cap
+    xy, psi = traj.xy[near], traj.psi_rad[near]
     heading = np.column_stack([np.cos(psi), np.sin(psi)])
     ahead = xy[:, None, :] + steps[None, :, None] * heading[:, None, :]
-    here = footprint_gap(fields, xy, psi, config)
-    gaps = footprint_gap(fields, ahead, np.broadcast_to(psi[:, None], ahead.shape[:2]), config)
-    blocked = gaps < (np.minimum(wall_margin_m(config), here) - _SLACK_M)[:, None]
-    free_m = np.where(blocked.any(axis=1), steps[np.argmax(blocked, axis=1)] - _PROBE_STEP_M, np.inf)
+    floor = np.minimum(wall_margin_m(config), footprint_gap(fields, xy, psi, config)) - _SLACK_M
+    # A probe whose centre is farther from walls than the footprint's reach above the
+    # floor cannot be blocked; the exact disc gaps are computed for the rest only.
+    slack = fields.clearance_at(ahead) - robot_radius_m(config) - 2 * fields.grid.resolution_m
+    check = slack < floor[:, None]
+    rows, cols = np.nonzero(check)
+    blocked = np.zeros(check.shape, bool)
+    blocked[rows, cols] = footprint_gap(fields, ahead[rows, cols], psi[rows], config) < floor[rows]
+    hit = blocked.any(axis=1)
+    free_m = steps[np.argmax(blocked[hit], axis=1)] - _PROBE_STEP_M
     # v t_r + v^2 / (2 a) <= free  ->  v <= a (sqrt(t_r^2 + 2 free / a) - t_r)
-    with np.errstate(invalid="ignore"):
-        cap = a * (np.sqrt(t_r**2 + 2.0 * np.maximum(free_m, 0.0) / a) - t_r)
-    return np.where(np.isfinite(free_m), cap, np.inf)
+    cap[near[hit]] = np.maximum(a * (np.sqrt(t_r**2 + 2.0 * np.maximum(free_m, 0.0) / a) - t_r), CREEP_MPS)
+    return cap
 
 
 def brake_safe(traj: Trajectory, fields: StaticFields, config: Config) -> Trajectory:
