@@ -50,9 +50,14 @@ from workbench.core.monitor import reference_checker
 from workbench.core.planners.base import PlanProblem, PlanResult
 from workbench.core.trajectory import Trajectory, retimed, smooth_path
 from workbench.core.types import RobotState
+from workbench.errors import InputError, PlanningError
 
 PlanFn = Callable[[PlanProblem, np.random.Generator, Config], PlanResult]
 
+# What building one candidate reference may raise (bad waypoints, a planner's complaint,
+# scipy on a degenerate spline). A candidate that fails drops out; anything else is a bug
+# and surfaces.
+_CANDIDATE_ERRORS = (InputError, PlanningError, ValueError)
 # Arc-length spacing of the remaining main path when it is re-smoothed after a join:
 # dense enough to keep its shape, sparse enough that smoothing stays cheap.
 _JOIN_SPACING_M = 0.5
@@ -235,7 +240,7 @@ class Supervisor:
         try:
             cand = brake_safe(smooth_path(pts, fields, cfg, v_start_mps=max(float(traj.v_mps[0]), 0.0),
                                           footprint=reference_checker(fields, cfg)), fields, cfg)
-        except Exception:
+        except _CANDIDATE_ERRORS:  # no smooth curve through the moved points: keep the reference
             return traj
         if len(cand) < 2 or not _reference_clear(cand, fields, (), None, cfg) or checker.collides(cand.xy, cand.psi_rad).any():
             return traj
@@ -264,7 +269,7 @@ class Supervisor:
         t0 = time.perf_counter()
         try:
             result = self.plan_fn(problem, self.rng, self.config)
-        except Exception as exc:  # a planner's input complaint (start in obstacle) is a failed replan here
+        except _CANDIDATE_ERRORS as exc:  # a planner's input complaint (start in obstacle) is a failed replan here
             result = PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=str(exc))
         m.plan = result
         traj = result.trajectory if result.success else None
@@ -307,7 +312,7 @@ class Supervisor:
                                   start_heading_rad=robot.psi_rad, movers=movers)
             try:
                 res = self.plan_fn(problem, self.rng, self.window_config)
-            except Exception:
+            except _CANDIDATE_ERRORS:  # this window has no local plan; the other candidates remain
                 continue
             if res.success and len(res.path_xy) >= 2:
                 m.plan = res
@@ -384,7 +389,7 @@ class Supervisor:
             lp = self.local_plan_fn((robot.x_m, robot.y_m, robot.psi_rad), robot.v_mps, robot.w_radps, fields,
                                     self.config, target_xy=tuple(target), reference_xy=ref.xy,
                                     reference_psi=ref.psi_rad, movers=movers)
-        except Exception:
+        except _CANDIDATE_ERRORS:  # no rollout candidates this time; the other candidates remain
             return []
         m.local = lp
         scores = np.where(np.asarray(lp.valid), np.asarray(lp.scores, float), -np.inf)
@@ -777,7 +782,7 @@ def _ahead_of(points: np.ndarray, xy: np.ndarray, psi: float) -> np.ndarray:
 def _resmooth(waypoints: np.ndarray, fields: StaticFields, config: Config, v_start: float) -> Trajectory | None:
     try:
         traj = brake_safe(smooth_path(waypoints, fields, config, v_start_mps=max(float(v_start), 0.0)), fields, config)
-    except Exception:
+    except _CANDIDATE_ERRORS:  # degenerate joined waypoints: this candidate drops out
         return None
     if len(traj) < 2 or not _reference_clear(traj, fields, (), None, config):
         return None

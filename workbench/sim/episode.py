@@ -37,7 +37,7 @@ from workbench.core.monitor import footprint_points, safe_command
 from workbench.core.supervisor import Supervisor
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
-from workbench.errors import InputError
+from workbench.errors import InputError, PlanningError
 from workbench.sim import commands as cmd
 from workbench.sim.methods import local_plan_fn, make_plan_fn, method_config, method_spec
 from workbench.sim.metrics import project_on_polyline
@@ -428,7 +428,7 @@ class Episode:
             self._last_local = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps,
                                           self.fields, self.config, target_xy=None,
                                           reference_xy=ref.xy, reference_psi=ref.psi_rad, movers=movers)
-        except Exception:
+        except (InputError, PlanningError, ValueError):  # display only: no rollouts to show this tick
             self._last_local = None
 
     def _control_step(self, movers) -> None:
