@@ -13,7 +13,8 @@ from workbench.core.plan_metrics import points_free
 from workbench.core.planners.base import PlanProblem
 from workbench.core.planning import solve, validate
 from workbench.core.reachability import reachable
-from workbench.core.trajectory import Trajectory
+from workbench.core.monitor import reference_checker
+from workbench.core.trajectory import Trajectory, smooth_path
 from workbench.errors import InputError
 
 CFG = Config()
@@ -103,3 +104,16 @@ def test_registry_names_and_errors(monkeypatch):
     monkeypatch.setitem(registry._SOURCES, "ghost", ("no_such_module", ("plan",)))
     with pytest.raises(InputError, match="ghost"):
         registry._load("ghost")
+
+
+def test_a_turn_the_grown_footprint_cannot_repair_is_repaired_against_the_exact_one():
+    # 25% map 57: a 0.7 m passage right after the start, and a turn just past its exit
+    # where only the robot's own rectangle (not the one grown by the monitor's margin)
+    # can be fitted.
+    cfg = CFG
+    fields = static_fields(random_density_map(0.25, seed=57), cfg)
+    problem = PlanProblem(fields=fields, start_xy=(2.0, 2.0), goal_xy=(55.0, 54.0), start_heading_rad=0.785)
+    result = solve(problem, "ipc", cfg, np.random.default_rng(57))
+    assert result.success, result.reason
+    grown = smooth_path(result.path_xy, fields, cfg, footprint=reference_checker(fields, cfg))
+    assert "footprint touches" in validate(grown, problem, cfg)

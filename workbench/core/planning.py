@@ -120,8 +120,14 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
     traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
-    traj = brake_safe(traj, problem.fields, config)
     reason = validate(traj, problem, config)
+    if reason:
+        # Where the grown footprint's repairs cannot fit (a turn into a passage barely
+        # wider than the robot), the exact footprint's may still.
+        exact = checker_for(problem.fields.grid, config.robot, problem.fields.clearance_m)
+        traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
+        reason = validate(traj, problem, config)
+    traj = brake_safe(traj, problem.fields, config)
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
     if not reason and elapsed > config.global_planner.time_budget_s:
