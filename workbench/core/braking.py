@@ -20,7 +20,7 @@ from workbench.config import Config
 from workbench.core.fields import StaticFields
 from workbench.core.footprint import robot_radius_m
 from workbench.core.margins import footprint_gap
-from workbench.core.monitor import wall_margin_m
+from workbench.core.monitor import command_hold_s, wall_margin_m
 from workbench.core.trajectory import Trajectory, retimed
 
 # Spacing of the probes straight ahead of each sample.
@@ -36,9 +36,7 @@ CREEP_MPS = 0.1
 def reaction_time_s(config: Config) -> float:
     """How long the monitor's rollout drives on before braking bites: one control period
     plus the sensing age, then the actuator lag (counted three times, as the monitor does)."""
-    ds = config.disturbance
-    age_s = ds.sensor_latency_s + ds.sampling_jitter_s if ds.enabled else 0.0
-    return 1.0 / config.sim.control_hz + age_s + 3.0 * config.robot.actuator_tau_s
+    return command_hold_s(config) + 3.0 * config.robot.actuator_tau_s
 
 
 def brake_speed_cap(traj: Trajectory, fields: StaticFields, config: Config) -> np.ndarray:

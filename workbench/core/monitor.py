@@ -32,6 +32,14 @@ def wall_margin_m(config: Config) -> float:
     return config.supervisor.stop_margin_m + noise_m
 
 
+def command_hold_s(config: Config) -> float:
+    """How long a command acts before the next one can replace it, counted from the
+    sensed state: one control period plus the sensed state's age (latency and jitter)."""
+    ds = config.disturbance
+    age_s = ds.sensor_latency_s + ds.sampling_jitter_s if ds.enabled else 0.0
+    return 1.0 / config.sim.control_hz + age_s
+
+
 def reference_checker(fields: StaticFields, config: Config) -> FootprintChecker:
     """The footprint references are smoothed against: the robot grown by the collision
     monitor's wall margin. A reference that passes a wall closer than the monitor lets
@@ -123,14 +131,13 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
 
         cmd, held = safe_command(Command(0.5, 0.0), (x, y, psi), fields, movers, cfg, robot_vw=(v, w))
     """
-    sv, rb, ds = config.supervisor, config.robot, config.disturbance
+    sv, rb = config.supervisor, config.robot
     outline = footprint_points(config) if outline is None else outline
     v = float(command.v_mps)
     vw_now = (v, float(command.w_radps)) if robot_vw is None else (float(robot_vw[0]), float(robot_vw[1]))
     # The command acts until the next control period, and the sensed state is already
     # this old (latency plus jitter): the robot is further along than sensed.
-    age_s = ds.sensor_latency_s + ds.sampling_jitter_s if ds.enabled else 0.0
-    hold_s = 1.0 / config.sim.control_hz + age_s
+    hold_s = command_hold_s(config)
     reaction = hold_s + rb.actuator_tau_s
     v_peak = max(abs(v), abs(vw_now[0]))
     w_peak = max(abs(command.w_radps), abs(vw_now[1]))
