@@ -2,7 +2,7 @@ import numpy as np
 
 from workbench.bench.jump_bound import _drop_collinear, _rollout, optimal_jump_response
 from workbench.config import Config
-from workbench.core.references import builtin_reference
+from workbench.core.control.references import builtin_reference
 from workbench.sim.metrics import project_on_polyline
 
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from workbench.config import RobotConfig
 from workbench.core.footprint import FootprintChecker, checker_for
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 
 
 def _wall_grid():

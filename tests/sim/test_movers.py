@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from workbench.config import Config
-from workbench.core.fields import Mover
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.fields import Mover
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.types import Command
 from workbench.errors import InputError
 from workbench.sim.disturbances import disturbances_off

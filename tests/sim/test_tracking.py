@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from workbench.config import Config, with_value
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command
 from workbench.errors import InputError

@@ -14,8 +14,8 @@ import threading
 import numpy as np
 
 from workbench.config import Config, with_value
-from workbench.core.fields import static_fields
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.fields import static_fields
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.sim import commands as C
 
 

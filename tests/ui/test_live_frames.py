@@ -104,7 +104,7 @@ def test_layers_resend_a_plan_only_when_its_arrays_change():
 
 
 def test_a_replan_in_the_session_publishes_the_growing_tree(monkeypatch):
-    from workbench.core.planners import guided_rrtstar
+    from workbench.core.planning.planners import guided_rrtstar
     from workbench.sim.episode import Episode
     from workbench.sim.scenario import load_scenario
 

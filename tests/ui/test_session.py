@@ -450,7 +450,7 @@ def test_map_export_is_a_ros_zip_of_the_edited_grid(tmp_path):
     import io
     import zipfile
 
-    from workbench.core.mapio import load_map
+    from workbench.core.maps.mapio import load_map
     from workbench.ui.app import WorkbenchApp
 
     class Event:

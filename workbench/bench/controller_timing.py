@@ -18,7 +18,7 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.control.factory import CONTROLLER_NAMES, make_controller
 from workbench.core.control.tuned_configs import tuned_path, with_tuned
-from workbench.core.references import builtin_reference
+from workbench.core.control.references import builtin_reference
 from workbench.core.types import RobotState
 
 

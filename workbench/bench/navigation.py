@@ -44,8 +44,8 @@ def parse_methods(text: str) -> list[str]:
 def navigation_trial(spec: dict) -> dict:
     """One method on one random-nav map: a result row (module level: picklable for the pool)."""
     from workbench.config import parse_toml
-    from workbench.core.fields import static_fields
-    from workbench.core.reachability import reachable
+    from workbench.core.maps.fields import static_fields
+    from workbench.core.maps.reachability import reachable
     from workbench.sim.episode import Episode
     from workbench.sim.scenario import load_scenario
 

@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def available_planners() -> list[str]:
-    from workbench.core.planners import planner_names
+    from workbench.core.planning.planners import planner_names
 
     return list(planner_names())
 
@@ -39,8 +39,8 @@ def available_planners() -> list[str]:
 def reference_length_m(problem, config) -> float:
     """Length of the any-angle shortest path on the inflated grid (raw, not smoothed:
     a reference for length, not a trajectory the robot must follow)."""
-    from workbench.core.plan_metrics import path_length_m
-    from workbench.core.planners import get_planner
+    from workbench.core.planning.metrics import path_length_m
+    from workbench.core.planning.planners import get_planner
 
     ref = get_planner(REFERENCE_PLANNER)(problem, config, np.random.default_rng(0))
     return path_length_m(ref.path_xy) if ref.success else float("nan")
@@ -49,11 +49,11 @@ def reference_length_m(problem, config) -> float:
 def plan_trial(spec: dict) -> list[dict]:
     """Run every planner of ``spec`` on one random map; one row per planner."""
     from workbench.config import config_from_dict
-    from workbench.core.fields import static_fields
-    from workbench.core.mapgen import random_density_map
-    from workbench.core.planners.base import PlanProblem
-    from workbench.core.planning import solve
-    from workbench.core.reachability import reachable
+    from workbench.core.maps.fields import static_fields
+    from workbench.core.maps.mapgen import random_density_map
+    from workbench.core.planning.planners.base import PlanProblem
+    from workbench.core.planning.pipeline import solve
+    from workbench.core.maps.reachability import reachable
 
     config = config_from_dict(spec["config"])
     density, map_seed = spec["density"], spec["map_seed"]

@@ -23,7 +23,7 @@ import numpy as np
 from workbench.config import Config, get_value, with_value
 from workbench.core.control.factory import make_controller
 from workbench.core.control.pso import pso_minimize, tracking_cost
-from workbench.core.references import builtin_reference
+from workbench.core.control.references import builtin_reference
 from workbench.errors import InputError
 
 TUNING_REFERENCES = ("straight", "curve", "s-curve", "jump")

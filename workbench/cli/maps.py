@@ -68,8 +68,8 @@ def _finite_positive(value: float, name: str) -> float:
 
 
 def _random(args) -> int:
-    from workbench.core.mapgen import random_density_map
-    from workbench.core.mapio import save_map
+    from workbench.core.maps.mapgen import random_density_map
+    from workbench.core.maps.mapio import save_map
 
     d = args.density
     if not math.isfinite(d) or not 0.0 < d <= MAX_DENSITY:
@@ -95,7 +95,7 @@ def _random(args) -> int:
 def _summary(grid, config_path, unknown=None) -> dict:
     """The numbers `maps info` reports, from a grid and the config's inflation radius."""
     from workbench.config import load_config
-    from workbench.core.grid import inflate
+    from workbench.core.maps.grid import inflate
 
     cfg = load_config(config_path)
     inflation = cfg.map.inflation_radius_m
@@ -128,7 +128,7 @@ def _line(s: dict) -> str:
 
 
 def _info(args) -> int:
-    from workbench.core.mapio import ROS_EXTENSIONS, load_map, load_ros_map_layers
+    from workbench.core.maps.mapio import ROS_EXTENSIONS, load_map, load_ros_map_layers
 
     path = Path(args.path)
     _finite_positive(args.resolution, "--resolution")
@@ -142,8 +142,8 @@ def _info(args) -> int:
         raise InputError("--start and --goal go together")
     if args.start is not None:
         from workbench.config import load_config
-        from workbench.core.fields import static_fields
-        from workbench.core.reachability import check_endpoints, reachable
+        from workbench.core.maps.fields import static_fields
+        from workbench.core.maps.reachability import check_endpoints, reachable
 
         fields = static_fields(grid, load_config(args.config))
         check_endpoints(fields, args.start, args.goal)  # InputError naming start or goal
@@ -159,7 +159,7 @@ def _info(args) -> int:
 
 
 def _convert(args) -> int:
-    from workbench.core.mapio import load_map, save_map
+    from workbench.core.maps.mapio import load_map, save_map
 
     _finite_positive(args.resolution, "--resolution")
     src, dst = Path(args.src), Path(args.dst)
@@ -172,8 +172,8 @@ def _convert(args) -> int:
 
 
 def _builtin(args) -> int:
-    from workbench.core.mapgen import BUILTIN_MAPS, builtin_map
-    from workbench.core.mapio import save_ros_map
+    from workbench.core.maps.mapgen import BUILTIN_MAPS, builtin_map
+    from workbench.core.maps.mapio import save_ros_map
 
     names = args.only or list(BUILTIN_MAPS)
     for name in names:

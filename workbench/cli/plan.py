@@ -21,7 +21,7 @@ WAYPOINT_SPACING_M = 0.25
 
 
 def register(sub, help_text: str) -> None:
-    from workbench.core.planners import planner_names
+    from workbench.core.planning.planners import planner_names
 
     p = sub.add_parser("plan", help=help_text)
     p.add_argument("--map", required=True, metavar="M.yaml", help="ROS map_server YAML (+PGM/PNG) or MovingAI .map")
@@ -53,11 +53,11 @@ def _check_point(name: str, xy) -> tuple[float, float]:
 
 def run(args) -> int:
     from workbench.config import load_config
-    from workbench.core.fields import static_fields
-    from workbench.core.mapio import load_map
-    from workbench.core.planners.base import PlanProblem
-    from workbench.core.planning import solve
-    from workbench.core.reachability import check_endpoints, reachable
+    from workbench.core.maps.fields import static_fields
+    from workbench.core.maps.mapio import load_map
+    from workbench.core.planning.planners.base import PlanProblem
+    from workbench.core.planning.pipeline import solve
+    from workbench.core.maps.reachability import check_endpoints, reachable
 
     config = load_config(args.config)
     start = _check_point("start", args.start)

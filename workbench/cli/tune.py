@@ -11,7 +11,6 @@ against iteration) next to it. All three are written atomically.
 from __future__ import annotations
 
 import io
-import sys
 from pathlib import Path
 
 from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, print_json

@@ -23,7 +23,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.config import Config, RobotConfig
-from workbench.core.grid import OccupancyGrid, merged_boxes
+from workbench.core.maps.grid import OccupancyGrid, merged_boxes
 
 
 def _transform(x: float, y: float, psi: float) -> fcl.Transform:

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command
 from workbench.sim.movers import MoverSpec

@@ -23,18 +23,18 @@ from __future__ import annotations
 import math
 import queue
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.config import Config, config_to_dict, get_value, with_value
+from workbench.config import Config, with_value
 from workbench.core.control.base import closest_index
 from workbench.core.control.factory import make_controller
-from workbench.core.fields import Mover, StaticFields, static_fields
+from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.footprint import checker_for, robot_radius_m
-from workbench.core.grid import OccupancyGrid
-from workbench.core.monitor import footprint_points, safe_command
-from workbench.core.supervisor import Supervisor
+from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.navigation.monitor import footprint_points, safe_command
+from workbench.core.navigation.supervisor import Supervisor
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError, PlanningError

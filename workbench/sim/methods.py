@@ -9,7 +9,7 @@ differ only in the pieces below::
 - ``ipc``: guided RRT* on the risk field (eq. 8-10), the Fig. 4 supervisor with local
   reconstruction (windowed replans, eq. 11 rollouts, slowing down for a crossing, eq. 12
   choice; movers' predictions marked for 1 s and in the risk field), references moved
-  toward the free space (workbench.core.margins), and the adaptive tracker (eq. 3-7).
+  toward the free space (workbench.core.planning.margins), and the adaptive tracker (eq. 3-7).
 - ``rrtstar-pid``: RRT* (uniform sampling, length cost) + PID; on a blocked path it
   replans globally from the current pose with the movers marked where they are now (a
   costmap's obstacle layer), the standard replan-on-blockage policy. Its planner sees
@@ -36,7 +36,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 
 from workbench.config import Config, with_value
 from workbench.errors import InputError
@@ -45,7 +44,7 @@ from workbench.errors import InputError
 @dataclass(frozen=True)
 class MethodSpec:
     name: str
-    planner: str  # a name of workbench.core.planners.PLANNERS (via workbench.core.planning.solve)
+    planner: str  # a name of workbench.core.planning.planners.PLANNERS (via workbench.core.planning.pipeline.solve)
     controller: str  # adaptive | fixed | pid | mpc
     local_reconstruction: bool  # Fig. 4 local replans (True) or global replan on every trigger
     mover_block_horizon_s: float  # how much of a mover's prediction replans treat as obstacle
@@ -54,7 +53,7 @@ class MethodSpec:
     # on an inflated costmap that keeps its path as far out as the local planner needs.
     guide_inflation_m: float | None = None
     # Move references toward the preferred clearance where the free space allows
-    # (workbench.core.margins): eq. 8's occupancy risk acting on the reference.
+    # (workbench.core.planning.margins): eq. 8's occupancy risk acting on the reference.
     keep_margins: bool = False
     description: str = ""
 
@@ -104,9 +103,9 @@ def make_plan_fn(spec: MethodSpec, config: Config):
     """``plan(problem, rng, config) -> PlanResult`` with a smoothed, validated trajectory."""
     from dataclasses import replace
 
-    from workbench.core.fields import static_fields
-    from workbench.core.planning import solve
-    from workbench.core.reachability import reachable
+    from workbench.core.maps.fields import static_fields
+    from workbench.core.planning.pipeline import solve
+    from workbench.core.maps.reachability import reachable
 
     def plan(problem, rng, cfg=None):
         cfg = cfg or config
@@ -124,9 +123,9 @@ def make_plan_fn(spec: MethodSpec, config: Config):
 
 
 def local_plan_fn():
-    """The eq. 11 velocity-space planner (workbench.core.local_planner.plan_local), None if absent."""
+    """The eq. 11 velocity-space planner (workbench.core.planning.local_planner.plan_local), None if absent."""
     try:
-        from workbench.core.local_planner import plan_local
+        from workbench.core.planning.local_planner import plan_local
     except ImportError:
         return None
     return plan_local

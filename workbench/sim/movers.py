@@ -14,7 +14,7 @@ position + velocity, or position + waypoints + speed).
 Kinematic bodies have infinite mass and are never pushed back; so that one never crushes
 the robot into a wall, a mover heading into the robot turns round when they touch
 (straight, bounce) or waits until the robot is clear (loop). The contact itself is the
-episode's collision. The planners see movers as ``workbench.core.fields.Mover``::
+episode's collision. The planners see movers as ``workbench.core.maps.fields.Mover``::
 
     mover = MovingObstacle(space, MoverSpec.bounce((1, 1), (6, 1), 0.5), is_blocked)
     mover.step(0.005)
@@ -30,7 +30,7 @@ from typing import Callable
 import numpy as np
 import pymunk
 
-from workbench.core.fields import Mover
+from workbench.core.maps.fields import Mover
 from workbench.errors import InputError
 from workbench.sim.contacts import MOVER
 

@@ -22,7 +22,7 @@ from typing import Iterable
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.types import Command, RobotState
 from workbench.sim.clock import SimClock
 from workbench.sim.contacts import Collision

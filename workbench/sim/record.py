@@ -162,7 +162,7 @@ class Recording:
 
     def grid(self):
         """The /map message as an OccupancyGrid."""
-        from workbench.core.grid import OccupancyGrid
+        from workbench.core.maps.grid import OccupancyGrid
 
         m = self.messages["/map"][0]
         bits = np.unpackbits(np.frombuffer(base64.b64decode(m["occupied_b64"]), np.uint8))[: m["width"] * m["height"]]

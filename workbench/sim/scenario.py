@@ -46,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.errors import InputError
 from workbench.fileio import read_toml
 
@@ -207,14 +207,14 @@ def _map_grid(m: dict, base_dir: Path, label: str, density: float | None, seed: 
     if not isinstance(m, dict):
         raise InputError(f"scenario {label}: [map] must be a table")
     if "file" in m:
-        from workbench.core.mapio import load_map
+        from workbench.core.maps.mapio import load_map
 
         return load_map(base_dir / str(m["file"])), {}
     if "generator" in m:
         gen = m["generator"]
         if gen != "random_density":
             raise InputError(f"scenario {label}: unknown map.generator '{gen}' (valid: random_density)")
-        from workbench.core import mapgen
+        from workbench.core.maps import mapgen
 
         d = density if density is not None else _number(_need(m, "density", label, "map."), label, "map.density", 0.0)
         size = _point(m.get("size_m", mapgen.PAPER_SIZE_M), label, "map.size_m")
@@ -311,7 +311,7 @@ def parse_scenario(data: dict, base_dir: Path = SCENARIO_DIR, label: str = "scen
 
 
 def _clear_disks(grid: OccupancyGrid, points) -> OccupancyGrid:
-    from workbench.core import mapgen
+    from workbench.core.maps import mapgen
 
     mask = mapgen.disk_mask(grid.shape, grid.resolution_m, points, mapgen.DEFAULT_CLEAR_RADIUS_M, grid.origin_xy)
     return OccupancyGrid(grid.occupied & ~mask, grid.resolution_m, grid.origin_xy)
@@ -319,7 +319,7 @@ def _clear_disks(grid: OccupancyGrid, points) -> OccupancyGrid:
 
 def _from_plain_map(path: Path) -> Scenario:
     """A plain map file as a scenario: start and goal must be set afterwards (SetStart/SetGoal)."""
-    from workbench.core.mapio import load_map
+    from workbench.core.maps.mapio import load_map
 
     grid = load_map(path)
     free = np.argwhere(~grid.occupied)

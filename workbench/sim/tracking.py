@@ -29,7 +29,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command
 from workbench.errors import InputError, PlanningError

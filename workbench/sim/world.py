@@ -22,8 +22,8 @@ import pymunk
 from scipy import ndimage
 
 from workbench.config import Config
-from workbench.core.fields import Mover
-from workbench.core.grid import OccupancyGrid, merged_boxes
+from workbench.core.maps.fields import Mover
+from workbench.core.maps.grid import OccupancyGrid, merged_boxes
 from workbench.errors import InputError
 from workbench.sim.contacts import MAP_BORDER, STATIC_OBSTACLE, Collision, ContactMonitor
 from workbench.sim.movers import MoverSpec, MovingObstacle
@@ -210,7 +210,7 @@ class World:
             self.movers[index].robot_contact(robot_shape)
 
     def mover_states(self) -> list[Mover]:
-        """Movers as the planners see them (``workbench.core.fields.Mover``)."""
+        """Movers as the planners see them (``workbench.core.maps.fields.Mover``)."""
         return [m.as_field_mover() for m in self.movers]
 
     # --- contacts ---------------------------------------------------------------------------

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.core.fields import Mover, dynamic_risk
-from workbench.core.grid import merged_boxes
+from workbench.core.maps.fields import Mover, dynamic_risk
+from workbench.core.maps.grid import merged_boxes
 
 LAYER_NAMES = ("grid", "risk", "tree", "path", "trajectory", "rollouts", "robot", "movers", "markers")
 FIELD_CHOICES = ("Phi", "O", "D", "S")

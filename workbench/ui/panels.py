@@ -330,7 +330,7 @@ class Panels:
         _client(self.server, event).send_file_download("workbench-config.toml", text.encode(), save_immediately=True)
 
     def _on_export_map(self, event) -> None:
-        from workbench.core.mapio import ros_map_zip_bytes
+        from workbench.core.maps.mapio import ros_map_zip_bytes
 
         grid = self.current_grid()
         data = ros_map_zip_bytes(grid, "workbench-map")

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.config import Config, parse_toml
-from workbench.core.fields import static_fields
+from workbench.core.maps.fields import static_fields
 from workbench.errors import InputError
 from workbench.sim.commands import Frame
 

@@ -25,7 +25,7 @@ misses no control step even when the pump draws only the newest frame.
 
 While a tree planner searches (in the sim thread), each tree it reports is published
 at once as the last frame with that tree in place, so the page shows the tree growing
-before the new path arrives (:func:`workbench.core.planning.tree_progress`).
+before the new path arrives (:func:`workbench.core.planning.pipeline.tree_progress`).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from typing import Callable
 import numpy as np
 
 from workbench.config import Config, config_to_dict, get_value, with_value
-from workbench.core.planning import tree_progress
+from workbench.core.planning.pipeline import tree_progress
 from workbench.errors import InputError
 from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMethod, SetParam
 

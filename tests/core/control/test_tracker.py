@@ -1,0 +1,144 @@
+import numpy as np
+import pytest
+
+from unicycle_sim import constant_speed_line, simulate
+from workbench.config import Config, with_value
+from workbench.core.control.base import tracking_error
+from workbench.core.control.factory import make_controller
+from workbench.core.control.tracker import AdaptiveTracker, error_model
+from workbench.core.control.references import builtin_reference
+from workbench.core.types import RobotState
+from workbench.errors import InputError
+
+
+def test_error_state_signs():
+    ref = constant_speed_line()
+    err = tracking_error(ref, RobotState(0.0, 2.0, 0.1, 0.2, 1.0, 0.0))
+    assert err.e_y == pytest.approx(0.1)  # left of the reference
+    assert err.e_psi == pytest.approx(0.2)
+    assert err.e_v == pytest.approx(0.2)
+    assert err.x_ref == pytest.approx(2.0)
+
+
+def test_error_model_matches_linearised_unicycle():
+    A, B = error_model(1.0, 0.5, 0.02, 0.1)
+    assert A[0, 1] == pytest.approx(0.02) and A[1, 2] == pytest.approx(-0.01)
+    assert B[1, 0] == pytest.approx(0.02) and 0 < B[2, 1] < 1
+
+
+def test_projection_keeps_gains_inside_omega():
+    cfg = with_value(Config(), "fuzzy.lambda_y", 5.0)
+    cfg = with_value(cfg, "fuzzy.lambda_psi", 5.0)
+    cfg = with_value(cfg, "fuzzy.lambda_v", 5.0)
+    ctrl = AdaptiveTracker(cfg)
+    ref = constant_speed_line()
+    state = ctrl.initial_state(ref)
+    rng = np.random.default_rng(1)
+    lo, hi = np.array(ctrl.k_lo), np.array(ctrl.k_hi)
+    for k in range(400):  # wild, jumping errors in both directions
+        rs = RobotState(k * 0.02, 0.02 * k, rng.uniform(-1, 1), rng.uniform(-1.5, 1.5), rng.uniform(0, 1.2), 0.0)
+        _, state = ctrl.step(state, rs, ref)
+        g = np.array(state.gains)
+        assert np.all(g >= lo - 1e-12) and np.all(g <= hi + 1e-12)
+
+
+def test_gains_outside_bounds_rejected():
+    with pytest.raises(InputError, match="k_y"):
+        AdaptiveTracker(with_value(Config(), "tracker.k_y", 5.0))
+
+
+@pytest.mark.parametrize("name", ["adaptive", "fixed"])
+def test_error_converges_and_v_does_not_grow(name):
+    cfg = Config()
+    ref = constant_speed_line()
+    run = simulate(make_controller(name, cfg), ref, cfg, 20.0, start=(0.0, 0.3, -0.2), v0=0.8)
+    assert abs(run["e_y"][-1]) < 0.005 and abs(run["e_psi"][-1]) < 0.005
+    V = run["V"]
+    after = V[int(len(V) * 0.3):]  # past the transient (6 s)
+    assert np.all(np.diff(after) <= 1e-9 + 1e-3 * after[0])
+    assert after[-1] < 1e-3 * V[0]
+
+
+def test_tracks_builtin_curve_closely():
+    cfg = Config()
+    ref = builtin_reference("curve", cfg)
+    run = simulate(make_controller("adaptive", cfg), ref, cfg, ref.duration_s)
+    assert np.max(np.abs(run["e_y"])) < 0.05
+
+
+def test_observer_converges_to_constant_disturbance():
+    cfg = Config()
+    ref = constant_speed_line(40.0)
+    T = 1.0 / cfg.sim.control_hz
+    yaw_d, drift = 0.2, 0.05
+    ad = simulate(make_controller("adaptive", cfg), ref, cfg, 40.0, v0=0.8, yaw_disturbance_radps=yaw_d,
+                  lateral_drift_mps=drift)
+    fx = simulate(make_controller("fixed", cfg), ref, cfg, 40.0, v0=0.8, yaw_disturbance_radps=yaw_d,
+                  lateral_drift_mps=drift)
+    assert ad["d_hat_psi"][-1] == pytest.approx(yaw_d * T, rel=0.1)
+    assert ad["d_hat_y"][-1] == pytest.approx(drift * T, rel=0.15)
+    assert abs(ad["e_y"][-1]) < 0.01
+    assert abs(fx["e_y"][-1]) > 5 * abs(ad["e_y"][-1])  # the fixed law keeps an offset
+
+
+def test_reference_replacement_is_absorbed():
+    cfg = Config()
+    old = constant_speed_line()
+    new = constant_speed_line(y0=0.4)
+    runs = {n: simulate(make_controller(n, cfg), old, cfg, 20.0, v0=0.8, replace_at_s=5.0, replacement=new)
+            for n in ("adaptive", "fixed")}
+    ad = runs["adaptive"]
+    assert ad["jumps"][-1] == 1
+    k = int(5.0 * cfg.sim.control_hz)
+    assert abs(ad["d_hat_y"][k]) < 1e-3  # the jump did not go into the disturbance estimate
+    assert abs(ad["jump_offset_y"][k] + 0.4) < 0.02
+    assert abs(ad["y"][-1] - 0.4) < 0.01  # it ends on the new reference
+    # handed over as a feedforward lane change: onto the new reference sooner, without overshoot
+    area = {n: np.abs(r["y"][k:] - 0.4).sum() for n, r in runs.items()}
+    assert area["adaptive"] < area["fixed"]
+    assert ad["y"].max() - 0.4 < 0.02
+    assert np.max(np.abs(np.diff(ad["w_cmd"]))) <= cfg.robot.alpha_max_radps2 / cfg.sim.control_hz + 1e-9
+
+
+def test_handover_plan_runs_from_offset_to_zero_within_the_limits():
+    from workbench.core.control.tracker import handover, handover_duration_s
+
+    w_cap, alpha_cap, v = 1.05, 2.1, 1.0
+    D = handover_duration_s(-0.4, v, w_cap, alpha_cap)
+    t = np.linspace(0.0, D, 2001)
+    plan = np.array([handover(-0.4, tt, D, v) for tt in t])
+    assert plan[0, 0] == pytest.approx(-0.4) and abs(plan[-1, 0]) < 1e-9
+    assert np.all(np.diff(plan[:, 0]) >= -1e-12)  # moves monotonically onto the new line
+    assert np.all(plan[:, 1] >= 0.0)  # heads left (towards it) all the way
+    # its heading is consistent with its lateral motion: de_y/dt = v sin(e_psi)
+    np.testing.assert_allclose(np.gradient(plan[:, 0], t), v * np.sin(plan[:, 1]), atol=2e-3)
+    # and its yaw rate and yaw acceleration stay within the caps (small-angle design)
+    assert np.max(np.abs(plan[:, 2])) <= w_cap * 1.001
+    assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= alpha_cap * 1.02
+    # the same offset at a smaller share of the limits takes longer
+    assert handover_duration_s(-0.4, v, 0.5 * w_cap, 0.5 * alpha_cap) > D
+    assert handover(-0.4, D + 0.1, D, v) == (0.0, 0.0, 0.0)
+
+
+def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
+    cfg = with_value(Config(), "fuzzy.relax_in_steady_state", True)
+    ctrl = make_controller("adaptive", cfg)
+    run = simulate(ctrl, constant_speed_line(), cfg, 20.0, start=(0.0, 0.2, 0.0), v0=0.8)
+    k_nom, k_lo = cfg.tracker.k_y, cfg.tracker.k_y_range[0]
+    assert k_lo <= run["k_y"][-1] < k_nom  # no error left: the gains relax (noise rejection)
+    assert run["k_y"][-1] == pytest.approx(ctrl.k_ideal[0], abs=1e-3)
+    assert np.max(run["k_y"]) > k_nom  # the transient raised them above the PSO value
+    assert run["V"][-1] < 1e-3 * run["V"][0]  # K_tilde is measured from the relaxed fixed point
+    off = make_controller("adaptive", with_value(cfg, "fuzzy.relax_in_steady_state", False))
+    assert off.k_ideal == off.k_nom
+
+
+@pytest.mark.parametrize("band", [0.3, 10.0])
+def test_projection_set_is_omega_cut_to_the_band_around_the_pso_gains(band):
+    cfg = with_value(Config(), "fuzzy.band", band)
+    ctrl = AdaptiveTracker(cfg)
+    tr = cfg.tracker
+    for i, (k, rng_) in enumerate(((tr.k_y, tr.k_y_range), (tr.k_psi, tr.k_psi_range), (tr.k_v, tr.k_v_range))):
+        assert ctrl.k_lo[i] == pytest.approx(max(rng_[0], k * (1 - band)))
+        assert ctrl.k_hi[i] == pytest.approx(min(rng_[1], k * (1 + band)))
+        assert rng_[0] <= ctrl.k_lo[i] <= k <= ctrl.k_hi[i] <= rng_[1]

@@ -1,0 +1,141 @@
+"""The IPC planner: guided-sampling RRT* with the eq. 10 cost."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from workbench.config import Config, with_value
+from workbench.core.maps.fields import risk_field, static_fields
+from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.maps.mapgen import random_density_map
+from workbench.core.planning.metrics import polyline_free
+from workbench.core.planning.planners import guided_rrtstar as G
+from workbench.core.planning.planners.base import PlanProblem
+from workbench.core.maps.reachability import reachable
+
+CFG = Config()
+START, GOAL = (1.5, 1.5), (13.5, 13.5)
+
+
+def _problem(seed: int, density: float = 0.2) -> PlanProblem:
+    grid = random_density_map(density, seed, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    return PlanProblem(static_fields(grid, CFG), START, GOAL)
+
+
+def _density(problem):
+    return G.cost_density(problem.fields, risk_field(problem.fields, [], CFG.risk), CFG.global_planner)
+
+
+def test_finds_a_free_path_from_start_to_goal_with_tree_and_stats():
+    problem = _problem(1)
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert result.success, result.reason
+    p = result.path_xy
+    assert np.allclose(p[0], START) and np.allclose(p[-1], GOAL)
+    assert polyline_free(problem.fields.inflated, problem.fields.grid, p)
+    assert result.tree_edges.ndim == 3 and result.tree_edges.shape[1:] == (2, 2)
+    assert result.stats["nodes"] == len(result.tree_edges) + 1 <= CFG.global_planner.max_nodes
+    assert result.stats["first_solution_s"] is not None
+    assert result.stats["best_cost"] <= result.stats["tree_cost"] + 1e-9
+
+
+def test_same_seed_same_path():
+    problem = _problem(1)
+    a = G.plan(problem, CFG, np.random.default_rng(5))
+    b = G.plan(problem, CFG, np.random.default_rng(5))
+    assert a.success and np.array_equal(a.path_xy, b.path_xy)
+    assert np.array_equal(a.tree_edges, b.tree_edges)
+
+
+def test_node_cap_is_respected():
+    cfg = with_value(CFG, "global_planner.max_nodes", 40)
+    result = G.plan(_problem(3), cfg, np.random.default_rng(0))
+    assert result.stats["nodes"] <= 40
+
+
+def test_cost_density_is_infinite_on_inflated_cells_and_the_map_edge():
+    problem = _problem(4)
+    d = _density(problem)
+    f = problem.fields
+    assert np.all(np.isinf(d[f.inflated]))
+    assert np.all(np.isinf(d[0, :])) and np.all(np.isinf(d[:, -1]))
+    finite = np.isfinite(d)
+    assert np.all(d[finite] >= CFG.global_planner.alpha)
+
+
+def test_coarse_guide_connects_start_and_goal():
+    problem = _problem(5)
+    guide = G.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3)
+    if guide is None:  # only passages narrower than a coarse cell: the pooled guide finds them
+        guide = G.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3, pooled=True)
+    assert guide is not None
+    assert np.allclose(guide[0], START) and np.allclose(guide[-1], GOAL)
+    assert np.all(np.hypot(*np.diff(guide[1:-1], axis=0).T) <= 0.3 * np.sqrt(2) + 1e-9)
+
+
+@given(st.integers(0, 10_000))
+@settings(max_examples=15, deadline=None)
+def test_refinement_never_raises_the_cost_and_stays_free(seed):
+    problem = _problem(seed % 50)
+    if not reachable(problem.fields, START, GOAL):
+        return
+    density = _density(problem)
+    guide = G.coarse_guide(problem.fields, density, START, GOAL, 0.3)
+    edge_cost = G.EdgeCost(problem.fields.grid, density)
+    if guide is None or not np.isfinite(G.path_cost(guide, edge_cost, CFG.global_planner.gamma)):
+        return
+    gamma = CFG.global_planner.gamma
+    refined = G.refine_path(guide, edge_cost, gamma, CFG.global_planner.shortcut_window)
+    assert G.path_cost(refined, edge_cost, gamma) <= G.path_cost(guide, edge_cost, gamma) + 1e-9
+    assert np.allclose(refined[0], START) and np.allclose(refined[-1], GOAL)
+    assert polyline_free(problem.fields.inflated, problem.fields.grid, refined)
+
+
+def test_blocked_goal_fails_with_a_reason():
+    occ = np.zeros((100, 100), dtype=bool)
+    occ[40:60, 40:60] = True
+    problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (1.0, 1.0), (5.0, 5.0))
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert not result.success and "goal" in result.reason
+
+
+def test_walled_off_goal_fails_within_the_node_cap():
+    occ = np.zeros((100, 100), dtype=bool)
+    occ[:, 50:53] = True  # a full wall
+    cfg = with_value(CFG, "global_planner.max_nodes", 300)
+    problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), cfg), (2.0, 5.0), (8.0, 5.0))
+    result = G.plan(problem, cfg, np.random.default_rng(0))
+    assert not result.success and "not reachable" in result.reason
+
+
+def _door_problem(first_row: int, door_cells: int) -> PlanProblem:
+    """A wall across a 10 m x 6 m map with one door of ``door_cells`` cells from ``first_row``."""
+    occ = np.zeros((60, 100), dtype=bool)
+    occ[:, 48:52] = True
+    occ[first_row : first_row + door_cells, 48:52] = False
+    return PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (2.0, 3.0), (8.0, 3.0))
+
+
+def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
+    # Inflated, the 0.8 m door leaves rows 35-36 free; the 0.3 m coarse cells sample rows 34 and 37.
+    problem = _door_problem(32, 8)
+    f = problem.fields
+    density = _density(problem)
+    assert G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m) is None
+    pooled = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m, pooled=True)
+    band = G.corridor_guide(f, density, (2.0, 3.0), (8.0, 3.0), pooled, CFG.global_planner.corridor_half_width_m)
+    whole = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), f.grid.resolution_m)
+    assert band is not None and polyline_free(f.inflated, f.grid, band)
+    # Within the band the full-resolution search finds the same shortest path as on the whole map.
+    assert np.hypot(*np.diff(band, axis=0).T).sum() == pytest.approx(np.hypot(*np.diff(whole, axis=0).T).sum())
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert result.success and result.stats["guide"] == "corridor"
+    assert polyline_free(f.inflated, f.grid, result.path_xy)
+
+
+def test_a_closed_door_is_proved_unreachable_before_any_tree_growth():
+    problem = _door_problem(30, 6)  # a 0.6 m door: closed once inflated by 0.35 m on both sides
+    assert not reachable(problem.fields, (2.0, 3.0), (8.0, 3.0))
+    result = G.plan(problem, CFG, np.random.default_rng(0))
+    assert not result.success and "not reachable" in result.reason
+    assert result.stats["nodes"] == 1

@@ -1,0 +1,197 @@
+"""Clearance (EDT) and the fused risk field of eq. 8, vectorized, with local updates.
+
+    Phi_t(p) = lambda1*O(p) + lambda2*D_t(p) + lambda3*S(p)
+
+- O: static occupancy risk, 1 on (inflated) obstacles, decaying as exp(-c/decay)
+  with the clearance c of the inflated free space.
+- D_t: dynamic risk from movers, each predicted at constant velocity over the horizon;
+  a Gaussian blob per prediction step whose spread grows with look-ahead time.
+- S: passage difficulty, rising in a band next to boundaries and in passages narrower
+  than ``narrow_passage_width_m`` (local width estimated as twice the clearance at the
+  medial ridge, propagated to the passage by a max filter).
+
+``StaticFields`` holds everything that depends on the static map only; painting cells
+recomputes it inside a window around the edit (``updated``). ``dynamic_risk`` is
+recomputed for movers each planning tick and touches only the cells near them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from workbench.config import Config, RiskConfig
+from workbench.core.maps.grid import OccupancyGrid
+
+
+@dataclass(frozen=True, eq=False)
+class Mover:
+    """A moving obstacle as the planner sees it: disc of ``radius_m`` at constant velocity."""
+
+    position_xy: tuple[float, float]
+    velocity_xy: tuple[float, float]
+    radius_m: float = 0.3
+
+
+@dataclass(frozen=True, eq=False)
+class StaticFields:
+    grid: OccupancyGrid
+    inflated: np.ndarray  # bool, obstacles grown by the inflation radius
+    clearance_m: np.ndarray  # distance from each cell centre to the nearest occupied cell
+    occupancy_risk: np.ndarray  # O in [0, 1]
+    passage_risk: np.ndarray  # S in [0, 1]
+    inflation_radius_m: float
+
+    @property
+    def free_clearance_m(self) -> np.ndarray:
+        """Clearance of the inflated free space (0 on inflated obstacles)."""
+        return np.maximum(self.clearance_m - self.inflation_radius_m, 0.0)
+
+    def clearance_at(self, xy) -> np.ndarray:
+        """Clearance in metres at world points (0 off the map)."""
+        return self.grid.lookup(self.clearance_m, xy, outside=0.0)
+
+    def is_free(self, xy) -> np.ndarray:
+        """True where points lie on the map outside the inflated obstacles."""
+        return self.grid.lookup(~self.inflated, xy, outside=False).astype(bool)
+
+    def static_risk(self, risk: RiskConfig) -> np.ndarray:
+        """lambda1*O + lambda3*S: the part of Phi that movers do not change."""
+        return risk.lambda1 * self.occupancy_risk + risk.lambda3 * self.passage_risk
+
+    def updated(self, grid: OccupancyGrid, rows: np.ndarray, cols: np.ndarray, config: Config) -> "StaticFields":
+        """Fields for ``grid``, which differs from ``self.grid`` only at (rows, cols).
+
+        Recomputes a window around the changed cells; the window is wide enough that no
+        cell outside it can see a different nearest obstacle (see ``_influence_m``).
+        """
+        if len(rows) == 0:
+            return self
+        reach = _influence_m(self, config) / grid.resolution_m
+        pad = int(np.ceil(reach)) + 2
+        r0, r1 = max(int(rows.min()) - pad, 0), min(int(rows.max()) + pad + 1, grid.height)
+        c0, c1 = max(int(cols.min()) - pad, 0), min(int(cols.max()) + pad + 1, grid.width)
+        # Compute on a larger context so the EDT inside the window sees every obstacle
+        # that can be nearest to a window cell; keep only the window.
+        ctx = pad
+        R0, R1 = max(r0 - ctx, 0), min(r1 + ctx, grid.height)
+        C0, C1 = max(c0 - ctx, 0), min(c1 + ctx, grid.width)
+        at_border = (R0 == 0, R1 == grid.height, C0 == 0, C1 == grid.width)
+        sub = _compute(grid.occupied[R0:R1, C0:C1], grid.resolution_m, config, at_border)
+        win = (slice(r0 - R0, r1 - R0), slice(c0 - C0, c1 - C0))
+        arrays = {}
+        for name, value in sub.items():
+            full = getattr(self, name).copy()
+            full[r0:r1, c0:c1] = value[win]
+            arrays[name] = full
+        return StaticFields(grid=grid, inflation_radius_m=self.inflation_radius_m, **arrays)
+
+
+def _influence_m(fields: StaticFields, config: Config) -> float:
+    """How far a change of one cell can change a field value.
+
+    Exact for inflation and for clearances below the cap: O and S saturate at
+    ``_clearance_cap_m`` so changes beyond that distance are invisible to them.
+    """
+    return _clearance_cap_m(config) * 2.0
+
+
+def _clearance_cap_m(config: Config) -> float:
+    """Beyond this clearance every field is saturated (O ~ 0, S = 0)."""
+    r = config.risk
+    return config.map.inflation_radius_m + max(r.narrow_passage_width_m, r.boundary_band_m, 5 * r.occupancy_decay_m)
+
+
+def _clearance(occupied: np.ndarray, resolution_m: float, at_border: tuple[bool, bool, bool, bool]) -> np.ndarray:
+    """EDT to the nearest occupied cell, the map's edge counting as a wall.
+
+    ``at_border`` says which sides (bottom row, top row, left col, right col) of this
+    array are the map's edge; the others border more map (a window of a local update).
+    """
+    bottom, top, left, right = at_border
+    walled = np.pad(occupied, 1, constant_values=False)
+    walled[0, :] |= bottom
+    walled[-1, :] |= top
+    walled[:, 0] |= left
+    walled[:, -1] |= right
+    if not walled.any():
+        return np.full(occupied.shape, np.inf)
+    return ndimage.distance_transform_edt(~walled)[1:-1, 1:-1] * resolution_m
+
+
+def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
+             at_border: tuple[bool, bool, bool, bool] = (True, True, True, True)) -> dict[str, np.ndarray]:
+    r = config.risk
+    inflation = config.map.inflation_radius_m
+    clearance = _clearance(occupied, resolution_m, at_border)
+    # Cap so that local updates are exact (fields saturate beyond the cap anyway).
+    clearance = np.minimum(clearance, _clearance_cap_m(config))
+    inflated = clearance <= inflation + 1e-9
+    free_c = np.maximum(clearance - inflation, 0.0)
+    occupancy = np.where(inflated, 1.0, np.exp(-free_c / r.occupancy_decay_m))
+    boundary = np.clip(1.0 - free_c / r.boundary_band_m, 0.0, 1.0)
+    # Local passage width: on the medial ridge clearance is a local maximum and the
+    # passage width is about twice it; spread that ridge value over the passage.
+    window = max(int(round(r.narrow_passage_width_m / resolution_m)) | 1, 3)
+    ridge = ndimage.maximum_filter(clearance, size=window, mode="nearest")
+    width_m = 2.0 * ridge
+    if r.narrow_passage_width_m > 0:
+        narrow = np.clip(1.0 - width_m / (r.narrow_passage_width_m + 2 * inflation), 0.0, 1.0)
+    else:
+        narrow = np.zeros_like(width_m)
+    passage = np.where(inflated, 1.0, np.maximum(boundary, narrow))
+    return {
+        "inflated": inflated,
+        "clearance_m": clearance,
+        "occupancy_risk": occupancy,
+        "passage_risk": passage,
+    }
+
+
+def static_fields(grid: OccupancyGrid, config: Config) -> StaticFields:
+    """All static fields of ``grid`` (inflation, clearance, O, S) in one vectorized pass."""
+    arrays = _compute(grid.occupied, grid.resolution_m, config)
+    return StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m, **arrays)
+
+
+def dynamic_risk(grid: OccupancyGrid, movers: list[Mover], risk: RiskConfig) -> np.ndarray:
+    """D_t in [0, 1]: max over movers and look-ahead steps of a growing Gaussian blob.
+
+    Each blob is evaluated only in a window of 3 sigma around it, so the cost scales
+    with the movers, not with the map.
+    """
+    out = np.zeros(grid.shape)
+    if not movers:
+        return out
+    steps = np.arange(0.0, risk.prediction_horizon_s + 1e-9, risk.prediction_step_s)
+    res = grid.resolution_m
+    ox, oy = grid.origin_xy
+    for m in movers:
+        p = np.asarray(m.position_xy) + np.outer(steps, m.velocity_xy)
+        sigma = m.radius_m + risk.mover_sigma_m + risk.mover_sigma_growth_mps * steps
+        # Weight later predictions less: they are less certain to happen.
+        weight = np.exp(-steps / max(risk.prediction_horizon_s, 1e-6))
+        reach = 3.0 * sigma.max()
+        lo = np.floor((p.min(axis=0) - reach - (ox, oy)) / res).astype(int)
+        hi = np.ceil((p.max(axis=0) + reach - (ox, oy)) / res).astype(int) + 1
+        c0, r0 = max(lo[0], 0), max(lo[1], 0)
+        c1, r1 = min(hi[0], grid.width), min(hi[1], grid.height)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        xs = ox + (np.arange(c0, c1) + 0.5) * res
+        ys = oy + (np.arange(r0, r1) + 0.5) * res
+        dx = xs[None, None, :] - p[:, 0, None, None]
+        dy = ys[None, :, None] - p[:, 1, None, None]
+        blob = weight[:, None, None] * np.exp(-(dx * dx + dy * dy) / (2.0 * sigma[:, None, None] ** 2))
+        np.maximum(out[r0:r1, c0:c1], blob.max(axis=0), out=out[r0:r1, c0:c1])
+    return out
+
+
+def risk_field(fields: StaticFields, movers: list[Mover], risk: RiskConfig) -> np.ndarray:
+    """Phi of eq. 8 on the whole grid."""
+    phi = fields.static_risk(risk)
+    if movers and risk.lambda2 > 0:
+        phi = phi + risk.lambda2 * dynamic_risk(fields.grid, movers, risk)
+    return phi

@@ -1,0 +1,144 @@
+"""The one pipeline every planner goes through: plan -> smooth -> validate -> measure.
+
+    result = solve(problem, "ipc", config, np.random.default_rng(0))
+    result.success, result.trajectory, result.stats["path_length_m"]
+
+Every planner's waypoints are smoothed by the same cubic B-spline
+(:func:`workbench.core.planning.smoothing.smooth_path`), validated the same way and measured by
+the same functions (:mod:`workbench.core.planning.metrics`), so a benchmark compares
+planners, not post-processing. ``planning_time_s`` is the wall clock from the request to
+the validated trajectory. Success means: the planner found waypoints, the smoothed
+trajectory starts at the start, ends at the goal, stays off the inflated grid, the
+robot's oriented footprint (python-fcl) touches no real obstacle along it, all within
+``global_planner.time_budget_s``.
+
+Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
+gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
+``solve`` only through other code (the closed loop plans through its supervisor) sets
+the callback for everything planned in its thread instead::
+
+    with tree_progress(show_tree):
+        episode.tick()
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import time
+from contextlib import contextmanager
+from contextvars import ContextVar
+from functools import lru_cache
+
+import numpy as np
+
+from workbench.core.planning.braking import brake_safe
+from workbench.core.footprint import checker_for
+from workbench.core.safety import reference_checker
+from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m, path_length_m, points_free
+from workbench.core.planning.planners import get_planner
+from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.smoothing import smooth_path
+from workbench.core.trajectory import Trajectory
+
+# Poses of the trajectory checked with the exact footprint, at most this far apart.
+FOOTPRINT_SPACING_M = 0.05
+
+# The progress callback of the plans solved in this context (a thread has its own).
+_TREE_PROGRESS: ContextVar = ContextVar("tree_progress", default=None)
+
+
+@contextmanager
+def tree_progress(callback):
+    """Within the block, every tree planner that ``solve`` runs in this thread reports its
+    tree to ``callback(edges)`` (an explicit ``progress`` argument wins)."""
+    token = _TREE_PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        _TREE_PROGRESS.reset(token)
+
+
+@lru_cache(maxsize=None)
+def _reports_progress(planner) -> bool:
+    return "progress" in inspect.signature(planner).parameters
+
+
+def validate(traj: Trajectory, problem: PlanProblem, config) -> str:
+    """'' if the trajectory is valid for the problem, else a one-line reason."""
+    fields = problem.fields
+    xy = traj.xy
+    tol = 1e-6
+    if np.hypot(*(xy[0] - problem.start_xy)) > tol:
+        return f"trajectory does not start at the start ({xy[0, 0]:.2f}, {xy[0, 1]:.2f})"
+    if np.hypot(*(xy[-1] - problem.goal_xy)) > tol:
+        return f"trajectory does not end at the goal ({xy[-1, 0]:.2f}, {xy[-1, 1]:.2f})"
+    free = points_free(fields.inflated, fields.grid, xy)
+    if not free.all():
+        x, y = xy[np.flatnonzero(~free)[0]]
+        return f"smoothed trajectory enters the inflated obstacles at ({x:.2f}, {y:.2f})"
+    step = max(int(round(FOOTPRINT_SPACING_M / config.smoothing.sample_spacing_m)), 1)
+    idx = np.unique(np.append(np.arange(0, len(traj), step), len(traj) - 1))
+    checker = checker_for(fields.grid, config.robot, fields.clearance_m)
+    hits = checker.collides(xy[idx], traj.psi_rad[idx])
+    if hits.any():
+        x, y = xy[idx[np.flatnonzero(hits)[0]]]
+        return f"robot footprint touches an obstacle at ({x:.2f}, {y:.2f})"
+    return ""
+
+
+def measure(traj: Trajectory, problem: PlanProblem) -> dict:
+    """The paper's 4.1 path metrics of a trajectory (see plan_metrics for definitions)."""
+    return {
+        "path_length_m": path_length_m(traj.xy),
+        "min_clearance_m": min_clearance_m(traj.xy, problem.fields),
+        "curvature_change_rate": curvature_change_rate(traj),
+        "duration_s": traj.duration_s,
+        "max_abs_kappa_1pm": float(np.max(np.abs(traj.kappa_1pm))),
+    }
+
+
+def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Generator, progress=None) -> PlanResult:
+    """Run planner ``planner_name`` on ``problem``; smooth, validate and measure its path.
+
+    Returns a PlanResult whose ``trajectory`` is the smoothed reference (also on a
+    validation failure, for display), whose ``stats`` hold the planner's own statistics
+    plus ``path_length_m``, ``min_clearance_m``, ``curvature_change_rate`` and
+    ``planner_time_s``, and whose ``planning_time_s`` covers the whole pipeline.
+    ``progress(edges)`` sees the tree of a tree planner while it searches (the other
+    planners ignore it).
+    """
+    t0 = time.perf_counter()
+    planner = get_planner(planner_name)
+    progress = progress if progress is not None else _TREE_PROGRESS.get()
+    if progress is not None and _reports_progress(planner):
+        raw = planner(problem, config, rng, progress=progress)
+    else:
+        raw = planner(problem, config, rng)
+    stats = dict(raw.stats)
+    stats["planner_time_s"] = raw.planning_time_s
+    if not raw.success or len(raw.path_xy) == 0:
+        return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
+                                   reason=raw.reason or "planner returned no path", stats=stats)
+    traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
+    reason = validate(traj, problem, config)
+    if reason:
+        # Where the grown footprint's repairs cannot fit (a turn into a passage barely
+        # wider than the robot), the exact footprint's may still.
+        exact = checker_for(problem.fields.grid, config.robot, problem.fields.clearance_m)
+        traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
+        reason = validate(traj, problem, config)
+    traj = brake_safe(traj, problem.fields, config)
+    elapsed = time.perf_counter() - t0
+    stats.update(measure(traj, problem))
+    if not reason and elapsed > config.global_planner.time_budget_s:
+        reason = f"over the time budget: {elapsed:.2f} s > {config.global_planner.time_budget_s:g} s"
+    return PlanResult(
+        success=not reason,
+        path_xy=np.asarray(raw.path_xy, dtype=float),
+        planning_time_s=elapsed,
+        reason=reason,
+        tree_edges=raw.tree_edges,
+        trajectory=traj,
+        stats=stats,
+    )

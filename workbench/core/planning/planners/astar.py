@@ -1,0 +1,176 @@
+"""8-connected grid A* on the inflated grid, and its any-angle variant (shortest-length reference).
+
+    result = plan_astar(problem, config, rng)        # optimal 8-connected cell path
+    result = plan_theta_star(problem, config, rng)   # the same, pulled taut by line of sight
+
+The 8-connected search runs as scipy's C Dijkstra on a sparse graph built with array
+operations (no Python loop over cells). Dijkstra from the start returns exactly the path
+A* with the (admissible, consistent) octile heuristic returns; on a 600 x 600 grid the C
+search takes ~0.07 s where a Python heapq A* would take seconds. Diagonal moves are
+allowed only when both orthogonal neighbours are free, so no step cuts an obstacle corner.
+
+``plan_theta_star`` is the any-angle reference: the A* path reduced to its turning points,
+then shortened by greedy line-of-sight shortcuts (from each kept vertex jump to the
+farthest later vertex that is visible), densified and shortcut again until the length
+stops improving. Every shortcut replaces a sub-path by a straight visible segment, so the
+result is never longer than the A* path (triangle inequality) and stays collision-free.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.planners.edge_check import FreeSpace, endpoint_problem, path_length_m
+
+# Half of the 8 neighbour offsets (dy, dx); the graph is undirected.
+_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
+
+
+def grid_graph(free: np.ndarray, resolution_m: float) -> csr_matrix:
+    """Undirected 8-connected graph over the cells of ``free`` (H, W), weights in metres.
+
+    Node id of cell (iy, ix) is iy*W + ix. A diagonal edge needs both orthogonal
+    neighbours free (no corner cutting).
+    """
+    h, w = free.shape
+    ids = np.arange(h * w).reshape(h, w)
+    rows, cols, weights = [], [], []
+    for dy, dx in _OFFSETS:
+        # Source cells (iy, ix) and destination cells (iy+dy, ix+dx), both on the map.
+        x0, x1 = max(0, -dx), w - max(0, dx)
+        src = (slice(0, h - dy), slice(x0, x1))
+        dst = (slice(dy, h), slice(x0 + dx, x1 + dx))
+        ok = free[src] & free[dst]
+        if dy and dx:
+            ok &= free[(slice(0, h - dy), slice(x0 + dx, x1 + dx))] & free[(slice(dy, h), slice(x0, x1))]
+        rows.append(ids[src][ok])
+        cols.append(ids[dst][ok])
+        weights.append(np.full(int(ok.sum()), resolution_m * np.hypot(dx, dy)))
+    r, c, wt = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    return csr_matrix((wt, (r, c)), shape=(h * w, h * w))
+
+
+def distances_from(free: np.ndarray, resolution_m: float, cell_ixy, return_predecessors: bool = False):
+    """Shortest 8-connected distances (m) from one cell to all cells, reshaped (H, W).
+
+    Unreachable cells are ``inf``. With ``return_predecessors``, also the flat predecessor
+    array (-9999 where none).
+    """
+    h, w = free.shape
+    graph = grid_graph(free, resolution_m)
+    source = int(cell_ixy[1]) * w + int(cell_ixy[0])
+    if return_predecessors:
+        dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+        return dist.reshape(h, w), pred
+    return dijkstra(graph, directed=False, indices=source).reshape(h, w)
+
+
+def turning_points(xy: np.ndarray) -> np.ndarray:
+    """The polyline without its interior collinear vertices (same geometry, fewer points)."""
+    if len(xy) <= 2:
+        return xy
+    d = np.diff(xy, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = (d[:-1] * d[1:]).sum(axis=1)
+    keep = np.ones(len(xy), dtype=bool)
+    keep[1:-1] = (np.abs(cross) > 1e-12) | (dot < 0)
+    return xy[keep]
+
+
+def grid_path(problem: PlanProblem) -> tuple[np.ndarray | None, str, dict]:
+    """Optimal 8-connected path (N, 2) from start to goal on the inflated grid, or None."""
+    fields = problem.fields
+    reason = endpoint_problem(FreeSpace(fields), problem.start_xy, problem.goal_xy)
+    if reason:
+        return None, reason, {}
+    grid = fields.grid
+    free = ~fields.inflated
+    s = grid.world_to_cell(problem.start_xy)
+    g = grid.world_to_cell(problem.goal_xy)
+    dist, pred = distances_from(free, grid.resolution_m, s, return_predecessors=True)
+    goal_id = int(g[1]) * grid.width + int(g[0])
+    if not np.isfinite(dist.flat[goal_id]):
+        return None, "goal not reachable from start in the inflated grid", {}
+    # Walk the predecessor chain back from the goal (a few hundred steps, C-level indexing).
+    chain = [goal_id]
+    start_id = int(s[1]) * grid.width + int(s[0])
+    while chain[-1] != start_id:
+        chain.append(int(pred[chain[-1]]))
+    ids = np.array(chain[::-1])
+    cells = np.column_stack([ids % grid.width, ids // grid.width])
+    xy = grid.cell_to_world(cells)
+    # Exact endpoints: each lies in its own (free) cell, so the joining step stays free.
+    xy[0] = problem.start_xy
+    xy[-1] = problem.goal_xy
+    if len(xy) == 1:
+        xy = np.array([problem.start_xy, problem.goal_xy], dtype=float)
+    stats = {"grid_length_m": float(dist.flat[goal_id]), "cells_on_path": int(len(ids))}
+    return turning_points(xy), "", stats
+
+
+def plan_astar(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
+    """Planner protocol: the optimal 8-connected path on the inflated grid."""
+    t0 = time.perf_counter()
+    xy, reason, stats = grid_path(problem)
+    elapsed = time.perf_counter() - t0
+    if xy is None:
+        return PlanResult(False, np.zeros((0, 2)), elapsed, reason=reason, stats=stats)
+    stats["path_length_m"] = path_length_m(xy)
+    return PlanResult(True, xy, elapsed, stats=stats)
+
+
+def _greedy_shortcut(free: FreeSpace, xy: np.ndarray) -> np.ndarray:
+    """From each kept vertex, jump to the farthest later vertex in line of sight."""
+    out = [0]
+    i, n = 0, len(xy)
+    while i < n - 1:
+        cand = np.arange(i + 1, n)
+        ok = free.segments(np.broadcast_to(xy[i], (len(cand), 2)), xy[cand])
+        # Vertex i+1 is always visible (it is the next vertex of a free polyline).
+        ok[0] = True
+        i = int(cand[np.flatnonzero(ok)[-1]])
+        out.append(i)
+    return xy[out]
+
+
+def _densify(xy: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Insert points along each segment so none is longer than ``spacing_m``."""
+    seg = np.diff(xy, axis=0)
+    n = np.maximum(np.ceil(np.hypot(*seg.T) / spacing_m).astype(int), 1)
+    idx = np.repeat(np.arange(len(seg)), n)
+    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    pts = xy[idx] + seg[idx] * (k / n[idx])[:, None]
+    return np.vstack([pts, xy[-1:]])
+
+
+def any_angle_shortcut(fields, xy: np.ndarray, max_rounds: int = 4) -> np.ndarray:
+    """Line-of-sight shortening of a collision-free polyline; never longer than ``xy``."""
+    free = FreeSpace(fields)
+    best = _greedy_shortcut(free, xy)
+    spacing = 4.0 * fields.grid.resolution_m
+    for _ in range(max_rounds):
+        # Densified vertices let the next pass cut across the middle of long edges.
+        cand = _greedy_shortcut(free, _densify(best, spacing))
+        cand = turning_points(cand)
+        if path_length_m(cand) >= path_length_m(best) - 1e-6:
+            break
+        best = cand
+    return best
+
+
+def plan_theta_star(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
+    """Planner protocol: any-angle reference (A* path pulled taut by line of sight)."""
+    t0 = time.perf_counter()
+    xy, reason, stats = grid_path(problem)
+    if xy is None:
+        return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason, stats=stats)
+    astar_length = path_length_m(xy)
+    taut = any_angle_shortcut(problem.fields, xy)
+    elapsed = time.perf_counter() - t0
+    stats.update(astar_length_m=astar_length, path_length_m=path_length_m(taut))
+    return PlanResult(True, taut, elapsed, stats=stats)

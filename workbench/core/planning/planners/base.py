@@ -1,0 +1,42 @@
+"""The planning problem, the result, and the protocol every global planner follows.
+
+Any planner runs on any problem (OMPL's split of problem, validity and planner):
+
+    result = PLANNERS["ipc"](problem, config, rng)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from workbench.core.maps.fields import Mover, StaticFields
+
+
+@dataclass(frozen=True, eq=False)
+class PlanProblem:
+    fields: StaticFields
+    start_xy: tuple[float, float]
+    goal_xy: tuple[float, float]
+    start_heading_rad: float | None = None  # None: free (planners that need one face the goal)
+    movers: tuple[Mover, ...] = ()
+    # The fused risk Phi of eq. 8 on the grid; None means "compute from fields and movers".
+    risk: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    success: bool
+    path_xy: np.ndarray  # (N, 2) raw waypoints, start first, goal last; empty on failure
+    planning_time_s: float
+    reason: str = ""
+    # (M, 2, 2) tree edges for display, parent -> child
+    tree_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    trajectory: object | None = None  # workbench.core.trajectory.Trajectory when smoothed
+    stats: dict = field(default_factory=dict)
+
+
+class Planner(Protocol):
+    def __call__(self, problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult: ...

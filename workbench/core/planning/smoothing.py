@@ -1,0 +1,395 @@
+"""Every planner's waypoints become a :class:`~workbench.core.trajectory.Trajectory` here:
+cubic B-spline smoothing (``smooth_path``) and the speed profile (``velocity_profile``,
+``retimed``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from scipy.interpolate import BSpline
+from scipy.spatial import cKDTree
+
+from workbench.core.planning.metrics import densify, edge_samples, polyline_free, segments_free
+from workbench.core.trajectory import Trajectory
+from workbench.errors import InputError
+
+
+# --- smoothing: waypoints -> cubic B-spline -> velocity profile -> samples ---------------
+#
+# The B-spline's control polygon is the waypoint polyline with two extra control points
+# per corner, at distance r before and after it on the adjacent segments. Four collinear
+# control points give a straight curve piece, so the curve follows the (collision-checked)
+# polyline exactly along segments and deviates only inside a corner, by about r/6 of the
+# turn. Cutting a corner into an obstacle is repaired by shrinking r there: as r -> 0
+# the curve tends to the polyline, so repair always converges to a free curve.
+
+
+def _clean_polyline(path_xy) -> np.ndarray:
+    """Drop repeated points and collinear vertices (they carry no corner)."""
+    p = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+    if len(p) == 0 or not np.all(np.isfinite(p)):
+        raise InputError("a path to smooth needs finite waypoints")
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:] = np.hypot(*np.diff(p, axis=0).T) > 1e-9
+    p = p[keep]
+    if len(p) < 3:
+        return p
+    d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = np.einsum("ij,ij->i", d[:-1], d[1:])
+    turn = np.abs(np.arctan2(cross, dot))
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:-1] = turn > 1e-4
+    return p[keep]
+
+
+def _corner_turns(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit directions in/out of each interior vertex, and segment lengths."""
+    d = np.diff(p, axis=0)
+    seg = np.hypot(d[:, 0], d[:, 1])
+    u = d / seg[:, None]
+    return u[:-1], u[1:], seg
+
+
+def _control_points(p: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Control polygon for corner offsets ``r`` (one per interior vertex) and each corner's P index."""
+    if len(p) == 2:
+        # A straight line: 4 collinear control points.
+        return np.array([p[0], p[0] + (p[1] - p[0]) / 3, p[0] + 2 * (p[1] - p[0]) / 3, p[1]]), np.zeros(0, dtype=int)
+    u_in, u_out, _ = _corner_turns(p)
+    mid = p[1:-1]
+    corners = np.stack([mid - r[:, None] * u_in, mid, mid + r[:, None] * u_out], axis=1).reshape(-1, 2)
+    ctrl = np.vstack([p[:1], corners, p[-1:]])
+    return ctrl, 2 + 3 * np.arange(len(mid))
+
+
+def _clamped_knots(n_ctrl: int) -> np.ndarray:
+    inner = np.arange(1, n_ctrl - 3) / (n_ctrl - 3)
+    return np.concatenate([np.zeros(4), inner, np.ones(4)])
+
+
+def _dense_params(ctrl: np.ndarray, knots: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Curve parameters dense enough for arc length: per knot span, by its control length."""
+    spans = len(ctrl) - 3
+    seg = np.hypot(*np.diff(ctrl, axis=0).T)
+    # The control polygon of span i is ctrl[i:i+4]; its length bounds the curve's length.
+    span_len = np.convolve(seg, np.ones(3), mode="valid")[:spans]
+    n = np.ceil(span_len / spacing_m).astype(int) + 4
+    lo, hi = knots[3 : 3 + spans], knots[4 : 4 + spans]
+    idx = np.repeat(np.arange(spans), n)
+    local = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    u = lo[idx] + local * (hi - lo)[idx]
+    return np.append(u, 1.0)
+
+
+def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
+    """(u, s, xy, psi, kappa) at fixed arc-length spacing, both ends included exactly."""
+    # Arc length from chords a quarter of the spacing long: the chord error at the
+    # curvatures allowed here (|kappa| < 2 /m) is below 1e-5 of the spacing.
+    u_dense = _dense_params(spline.c, spline.t, 0.25 * spacing_m)
+    xy_dense = spline(u_dense)
+    s_dense = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy_dense, axis=0).T))])
+    total = s_dense[-1]
+    n = max(int(np.ceil(total / spacing_m)), 1) + 1
+    s = np.linspace(0.0, total, n)
+    u = np.interp(s, s_dense, u_dense)
+    xy = spline(u)
+    xy[0], xy[-1] = spline.c[0], spline.c[-1]
+    d1 = spline(u, 1)
+    psi = np.arctan2(d1[:, 1], d1[:, 0])
+    # Curvature as the heading's change across the neighbouring samples, not the spline's
+    # pointwise value: a small bend of a dense waypoint list is rounded over a centimetre
+    # or two, between two samples, and its pointwise curvature spike is missed by every
+    # sample. The feedforward then never turns there and the feedback has to, with a
+    # steady lateral lag (4 cm along a wall on random-nav 35% seed 15). The difference
+    # keeps each bend's whole turn; on a wide curve it equals the pointwise value.
+    kappa = np.gradient(np.unwrap(psi), s) if n > 2 else np.zeros(n)
+    return u, s, xy, psi, kappa
+
+
+# Length over which curvature is averaged before its rate of change limits the speed.
+_TURN_ACCEL_SIGMA_M = 0.15
+
+
+def velocity_profile(s_m: np.ndarray, kappa_1pm: np.ndarray, robot, a_lat_max_mps2: float,
+                     v_start_mps: float = 0.0, v_end_mps: float = 0.0, turn_rate_share: float = 1.0,
+                     turn_accel_share: float = 0.0, v_cap_mps: np.ndarray | None = None) -> np.ndarray:
+    """Speeds along arc length: curvature limits, then acceleration limits both ways.
+
+    v <= v_max, v <= share_w * w_max/|kappa|, v <= sqrt(a_lat/|kappa|), and (with
+    ``turn_accel_share`` > 0) v <= sqrt(share_alpha * alpha_max / |dkappa/ds|): the turn
+    rate v*kappa changes at v^2*dkappa/ds, and a corner that asks more of it than the
+    robot's angular acceleration is cut by every controller. The shares leave the
+    tracker headroom for its feedback. ``v_cap_mps`` (per sample) caps further (a
+    reference slowed to let a mover cross). Then a forward pass v_i^2 <= v_j^2 + 2 a (s_i - s_j)
+    for all j <= i, written as a running minimum so it is vectorized (likewise backward
+    for braking)::
+
+        v = velocity_profile(s, kappa, config.robot, 0.8)
+    """
+    k = np.abs(kappa_1pm)
+    with np.errstate(divide="ignore"):
+        v_lim = np.minimum.reduce([
+            np.full_like(k, robot.v_max_mps),
+            turn_rate_share * robot.w_max_radps / k,
+            np.sqrt(a_lat_max_mps2 / k),
+        ])
+        if turn_accel_share > 0 and len(s_m) > 2:
+            # Curvature averaged over a few centimetres first: a short spike turns the
+            # heading little, and the robot's lag averages it anyway.
+            step = max(float(s_m[-1] - s_m[0]) / (len(s_m) - 1), 1e-6)
+            smooth_k = ndimage.gaussian_filter1d(np.asarray(kappa_1pm, float), _TURN_ACCEL_SIGMA_M / step, mode="nearest")
+            dk = np.abs(np.gradient(smooth_k, s_m))
+            v_lim = np.minimum(v_lim, np.sqrt(turn_accel_share * robot.alpha_max_radps2 / dk))
+    if v_cap_mps is not None:
+        v_lim = np.minimum(v_lim, np.maximum(np.asarray(v_cap_mps, float), 0.0))
+    v_lim[0] = min(v_lim[0], max(v_start_mps, 0.0))
+    v_lim[-1] = min(v_lim[-1], max(v_end_mps, 0.0))
+    two_a = 2.0 * robot.a_max_mps2
+    fwd = two_a * s_m + np.minimum.accumulate(v_lim**2 - two_a * s_m)
+    rs = s_m[-1] - s_m
+    bwd = two_a * rs + np.minimum.accumulate((v_lim**2 - two_a * rs)[::-1])[::-1]
+    return np.sqrt(np.maximum(np.minimum.reduce([v_lim**2, fwd, bwd]), 0.0))
+
+
+def retimed(traj: Trajectory, config, v_cap_mps: np.ndarray, v_start_mps: float) -> Trajectory:
+    """The same path with its speeds capped by ``v_cap_mps`` (one per sample) and the
+    profile (``velocity_profile`` with the smoothing limits) and times redone from
+    ``v_start_mps``; it ends at the original's last speed."""
+    sm = config.smoothing
+    s = traj.arc_m
+    v = velocity_profile(s, traj.kappa_1pm, config.robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
+                         v_end_mps=float(traj.v_mps[-1]), turn_rate_share=sm.turn_rate_share,
+                         turn_accel_share=sm.turn_accel_share, v_cap_mps=v_cap_mps)
+    return Trajectory(traj.t_s[0] + _times(s, v), traj.x_m, traj.y_m, traj.psi_rad, v, traj.kappa_1pm)
+
+
+def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
+    """Arrival time at each sample for piecewise-constant acceleration (trapezoid rule)."""
+    ds = np.diff(s_m)
+    # Guard the (degenerate) case of two consecutive zero speeds with a crawl speed.
+    mean_v = np.maximum(0.5 * (v_mps[:-1] + v_mps[1:]), 1e-3)
+    return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
+
+
+def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ...]:
+    """The repaired B-spline of one cleaned polyline, sampled: (s, xy, psi, kappa)."""
+    sm, robot = config.smoothing, config.robot
+    blocked = fields.inflated
+    grid = fields.grid
+    if len(p) > 2:
+        u_in, u_out, seg = _corner_turns(p)
+        turn = np.abs(np.arctan2(u_in[:, 0] * u_out[:, 1] - u_in[:, 1] * u_out[:, 0], np.einsum("ij,ij->i", u_in, u_out)))
+        kappa_goal = robot.w_max_radps / robot.v_max_mps
+        # Offset r turns by `turn` over roughly 1.5 r of arc (measured on this control layout).
+        r = np.minimum(turn / (0.75 * kappa_goal), sm.max_corner_radius_m)
+        r = np.minimum(r, 0.45 * np.minimum(seg[:-1], seg[1:]))
+    else:
+        r = np.zeros(0)
+    # Clearance the curve must keep near each part of the polyline: what the polyline
+    # itself keeps there (less a cell of rounding), at most keep_clearance_m.
+    dense = densify(p, 2 * grid.resolution_m)
+    poly_clear = np.minimum(grid.lookup(fields.clearance_m, dense, outside=0.0) - grid.resolution_m, sm.keep_clearance_m)
+    poly_tree = cKDTree(dense)
+    for round_ in range(sm.max_repair_rounds + 1):
+        ctrl, corner_idx = _control_points(p, r)
+        knots = _clamped_knots(len(ctrl))
+        spline = BSpline(knots, ctrl, 3, extrapolate=False)
+        u, s, xy, psi, kappa = _sample_curve(spline, sm.sample_spacing_m)
+        hit = grid.lookup(blocked, xy, outside=True).astype(bool)
+        if len(r):
+            _, nearest = poly_tree.query(xy)
+            hit |= grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest]
+            if footprint is not None and not hit.any():
+                hit = footprint.collides(xy, psi)
+        if not hit.any() or len(r) == 0 or round_ == sm.max_repair_rounds:
+            break
+        # Corner k's control points A, P, B are ctrl[j-1..j+1]; together they influence
+        # the parameter range [t[j-1], t[j+5]] of the clamped cubic.
+        u_hit = u[hit]
+        lo, hi = knots[corner_idx - 1], knots[corner_idx + 5]
+        touched = np.any((u_hit[None, :] >= lo[:, None]) & (u_hit[None, :] <= hi[:, None]), axis=1)
+        if not touched.any():
+            touched[:] = True
+        factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
+        r = np.where(touched, r * factor, r)
+    return s, xy, psi, kappa
+
+
+def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: float) -> np.ndarray | None:
+    """The polyline with the points nearest to ``touch_xy`` moved up the clearance gradient.
+
+    The polyline is densified (0.2 m) so a touch in the middle of a segment moves a point
+    there, not a far vertex. None when no move keeps the polyline off inflated cells.
+    """
+    dense = densify(p, 0.2)
+    _, idx = cKDTree(dense).query(touch_xy)
+    idx = np.unique(idx)
+    idx = idx[(idx > 0) & (idx < len(dense) - 1)]
+    if len(idx) == 0:
+        return None
+    h = fields.grid.resolution_m
+    pts = dense[idx]
+    look = lambda q: fields.grid.lookup(fields.clearance_m, q, outside=0.0)
+    grad = np.column_stack([look(pts + [h, 0]) - look(pts - [h, 0]), look(pts + [0, h]) - look(pts - [0, h])])
+    norm = np.hypot(grad[:, 0], grad[:, 1])
+    ok = norm > 1e-9
+    if not ok.any():
+        return None
+    moved = dense.copy()
+    moved[idx[ok]] += step_m * grad[ok] / norm[ok, None]
+    if not polyline_free(fields.inflated, fields.grid, moved):
+        return None
+    return moved
+
+
+def _relocate_corners(p: np.ndarray, touch_xy: np.ndarray, fields, need_clearance_m: float,
+                      reach_m: float = 0.8) -> np.ndarray | None:
+    """The polyline with the corners nearest to ``touch_xy`` moved to where the robot can turn.
+
+    A rectangle turning about a point sweeps at most the disc of its circumradius, so a
+    corner whose clearance is at least ``need_clearance_m`` (circumradius plus rounding)
+    can be driven with a tight turn whatever the headings are. For each touched corner,
+    candidates on rings up to ``reach_m`` around it (one batched lookup) keep both
+    adjacent segments off the inflated grid; the one adding the least length among those
+    with the needed clearance wins (else the one with the most clearance, if it has more
+    than the corner had). None when no corner moves.
+    """
+    if len(p) < 3:
+        return None
+    _, idx = cKDTree(p[1:-1]).query(touch_xy)
+    idx = np.unique(idx) + 1
+    grid = fields.grid
+    res = grid.resolution_m
+    radii = np.arange(res, reach_m + 1e-9, res)
+    ang = np.arange(16) * (np.pi / 8)
+    offsets = (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(-1, 2)
+    k, m = len(idx), len(offsets)
+    cands = p[idx][:, None, :] + offsets[None]  # (k, m, 2)
+    flat = cands.reshape(-1, 2)
+    prev = np.repeat(p[idx - 1], m, axis=0)
+    nxt = np.repeat(p[idx + 1], m, axis=0)
+    free = segments_free(fields.inflated, grid, prev, flat) & segments_free(fields.inflated, grid, flat, nxt)
+    clear = grid.lookup(fields.clearance_m, flat, outside=0.0)
+    added = np.hypot(*(flat - prev).T) + np.hypot(*(nxt - flat).T)
+    free, clear, added = free.reshape(k, m), clear.reshape(k, m), added.reshape(k, m)
+    here = grid.lookup(fields.clearance_m, p[idx], outside=0.0)
+    good = free & (clear >= need_clearance_m)
+    score = np.where(good, added, np.inf)
+    best = np.argmin(score, axis=1)
+    fallback = np.argmax(np.where(free, clear, -np.inf), axis=1)
+    rows = np.arange(k)
+    use_fallback = ~np.isfinite(score[rows, best]) & free[rows, fallback] & (clear[rows, fallback] > here + 1e-9)
+    choice = np.where(use_fallback, fallback, best)
+    move = np.isfinite(score[rows, best]) | use_fallback
+    if not move.any():
+        return None
+    out = p.copy()
+    out[idx[move]] = cands[rows, choice][move]
+    return out
+
+
+def _polyline_poses(a: np.ndarray, c: np.ndarray, b: np.ndarray, spacing_m: float):
+    """Poses of driving a->c, turning in place at c, then c->b: (xy (N, 2), psi (N,), owner (N,)).
+
+    ``a``, ``c``, ``b`` are (k, 2) batches; ``owner`` tells which of the k corners a pose
+    belongs to. The turn in place is 8 headings from the in- to the out-direction.
+    """
+    pts1, own1, _, _ = edge_samples(a, c, spacing_m)
+    pts2, own2, _, _ = edge_samples(c, b, spacing_m)
+    h_in = np.arctan2(*(c - a).T[::-1])
+    h_out = np.arctan2(*(b - c).T[::-1])
+    turn = (h_out - h_in + np.pi) % (2 * np.pi) - np.pi
+    frac = np.linspace(0.0, 1.0, 8)
+    k = len(c)
+    xy = np.vstack([pts1, np.repeat(c, 8, axis=0), pts2])
+    psi = np.concatenate([h_in[own1], (h_in[:, None] + frac[None] * turn[:, None]).ravel(), h_out[own2]])
+    owner = np.concatenate([own1, np.repeat(np.arange(k), 8), own2])
+    return xy, psi, owner
+
+
+def _relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footprint,
+                            reach_m: float = 0.5, step_m: float = 0.05) -> np.ndarray | None:
+    """Like :func:`_relocate_corners`, but each candidate is checked with the footprint itself.
+
+    For corners in passages too narrow for the clearance rule (the robot cannot turn
+    freely anywhere there, only drive aligned with the passage), candidates are tried
+    in order of added length, in batches; the first whose polyline with a turn in place
+    at the corner keeps the oriented footprint off every obstacle wins. Then the B-spline
+    corner only has to be tight enough, which the spline repair finds.
+    """
+    if len(p) < 3:
+        return None
+    _, idx = cKDTree(p[1:-1]).query(touch_xy)
+    grid = fields.grid
+    radii = np.arange(step_m, reach_m + 1e-9, step_m)
+    ang = np.arange(16) * (np.pi / 8)
+    offsets = np.vstack([[0.0, 0.0], (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(-1, 2)])
+    out = p.copy()
+    moved = False
+    for i in np.unique(idx) + 1:
+        a, b = out[i - 1], out[i + 1]
+        cands = out[i] + offsets
+        ok = segments_free(fields.inflated, grid, np.broadcast_to(a, cands.shape), cands)
+        ok &= segments_free(fields.inflated, grid, cands, np.broadcast_to(b, cands.shape))
+        cands = cands[ok]
+        added = np.hypot(*(cands - a).T) + np.hypot(*(b - cands).T)
+        cands = cands[np.argsort(added, kind="stable")]
+        for lo in range(0, len(cands), 24):
+            batch = cands[lo : lo + 24]
+            n = len(batch)
+            xy, psi, owner = _polyline_poses(np.broadcast_to(a, batch.shape), batch, np.broadcast_to(b, batch.shape), 0.05)
+            bad = np.bincount(owner[footprint.collides(xy, psi)], minlength=n) > 0
+            if not bad.all():
+                best = batch[int(np.argmin(bad))]
+                moved |= bool(np.any(best != out[i]))
+                out[i] = best
+                break
+    return out if moved else None
+
+
+def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
+    """Cubic B-spline through the waypoint corners, repaired against the inflated grid.
+
+        traj = smooth_path(result.path_xy, problem.fields, config)
+
+    The curve starts exactly at the first waypoint and ends exactly at the last. Corner
+    offsets aim at curvature w_max/v_max (full speed through the turn), capped by
+    ``smoothing.max_corner_radius_m`` and by 45% of the adjacent segments; a corner whose
+    curve touches an inflated cell is tightened by ``repair_shrink`` per round, at most
+    ``max_repair_rounds`` rounds (the last round falls back to nearly the polyline).
+    The velocity profile starts at ``v_start_mps`` and stops at the goal. With a
+    ``footprint`` checker (:class:`workbench.core.footprint.FootprintChecker`), corners
+    where the oriented robot rectangle touches an obstacle are tightened the same way,
+    and where the waypoints themselves bring it into contact, the polyline is pushed
+    away from the obstacle (up the clearance gradient, 5 cm per round) and refitted.
+    """
+    sm, robot = config.smoothing, config.robot
+    p = _clean_polyline(path_xy)
+    if len(p) == 1:
+        # Start equals goal: a two-sample standstill reference.
+        x = np.full(2, p[0, 0])
+        y = np.full(2, p[0, 1])
+        return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
+    s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
+    if footprint is not None:
+        need_m = footprint.circumradius_m + np.sqrt(2.0) * fields.grid.resolution_m
+        for round_ in range(min(sm.max_repair_rounds, 6)):
+            hits = footprint.collides(xy, psi)
+            if not hits.any():
+                break
+            # Corners first (the usual contact: turning too early in a narrow passage),
+            # then small pushes up the clearance gradient (contact along a segment).
+            moved = _relocate_corners(p, xy[hits], fields, need_m) if round_ < 3 else None
+            if moved is None:
+                moved = _relocate_corners_exact(p, xy[hits], fields, footprint)
+            if moved is None:
+                moved = _push_from_obstacles(p, xy[hits], fields, 0.05)
+            if moved is None:
+                break
+            p = _clean_polyline(moved)
+            s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
+    v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
+                         turn_rate_share=sm.turn_rate_share, turn_accel_share=sm.turn_accel_share)
+    t = _times(s, v)
+    return Trajectory(t, xy[:, 0].copy(), xy[:, 1].copy(), psi, v, kappa)
