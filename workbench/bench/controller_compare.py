@@ -4,7 +4,7 @@
 
 Default disturbances, the simulated robot, ``tuned/<controller>.toml``; prints the mean
 over seeds of the tracking metrics and the adaptive law's error ratios against the
-others (issue 3's targets). A command, not a test: no thresholds here.
+others. A command, not a test: no thresholds here.
 """
 
 from __future__ import annotations
