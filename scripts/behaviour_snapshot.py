@@ -66,7 +66,7 @@ def normalized(obj):
 
 
 def run_case(args: list[str], config: Path) -> dict:
-    proc = subprocess.run([sys.executable, "-c", "from workbench.cli import main; main()", *args, "--json",
+    proc = subprocess.run([sys.executable, "-c", "from workbench.cli import main; raise SystemExit(main())", *args, "--json",
                            "--config", str(config)], capture_output=True, text=True, cwd=ROOT)
     if proc.returncode not in (0, 1):
         return {"exit_code": proc.returncode, "stderr": proc.stderr.strip().splitlines()[-1:]}
