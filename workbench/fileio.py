@@ -35,6 +35,25 @@ def atomic_path(path: str | Path):
             os.unlink(tmp)
 
 
+def check_writable(path: str | Path, what: str) -> None:
+    """InputError naming ``what`` unless ``atomic_path`` could write ``path``: for outputs
+    written after long work, so a bad path fails before the work, not after it. Leaves
+    nothing behind (missing directories are not created here)."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"cannot write {what} {path}: is a directory")
+    nearest = next(p for p in path.absolute().parents if p.exists())
+    if not nearest.is_dir():
+        raise InputError(f"cannot write {what} {path}: {nearest} is not a directory")
+    # Creating a file is the test that answers for permissions, ACLs and read-only mounts alike.
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=nearest)
+    except OSError as exc:
+        raise InputError(f"cannot write {what} {path}: {exc.strerror}") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)

@@ -11,15 +11,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 
 from workbench.bench.report import line_plot, markdown_table, nanmedian, nanmean, percent, write_csv
 from workbench.bench.args import add_sweep_arguments, parse_densities
+from workbench.bench.ompl_log import log_paths, write_ompl_logs
 from workbench.bench.runner import run_trials
-from workbench.config import Config, load_config
+from workbench.config import Config, load_config, to_toml
 from workbench.errors import InputError
+from workbench.fileio import check_writable
 
 DEFAULT_PLANNERS = "ipc,rrtstar,hybrid-astar,dwa"
 REFERENCE_PLANNER = "theta-star"  # any-angle shortest-length reference
@@ -28,6 +31,8 @@ REFERENCE_PLANNER = "theta-star"  # any-angle shortest-length reference
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_sweep_arguments(p, "out/bench-planning")
     p.add_argument("--planners", default=DEFAULT_PLANNERS, help=f"comma-separated (default {DEFAULT_PLANNERS})")
+    p.add_argument("--ompl-log", metavar="FILE", help="also write OMPL benchmark logs for ompl_benchmark_statistics.py / "
+                   "Planner Arena: FILE for one density, FILE's stem + -density<D> for each of several")
 
 
 def available_planners() -> list[str]:
@@ -149,6 +154,10 @@ def main(args) -> int:
         raise InputError("--trials must be at least 1")
     from workbench.config import config_to_dict
 
+    if args.ompl_log:  # checked now: a bad path must not cost the sweep
+        for path in log_paths(args.ompl_log, densities).values():
+            check_writable(path, "OMPL log")
+    started = datetime.now()
     specs = [
         {
             "density": d,
@@ -179,4 +188,11 @@ def main(args) -> int:
               "Planning success against density (Fig. 5)")
     sys.stdout.write(summary)
     print(f"wrote {out}/planning_trials.csv, planning_summary.md, planning_success.png", file=sys.stderr)
+    if args.ompl_log:
+        setup = (f"workbench bench planning: {args.trials} random maps per density, start {specs[0]['start']}, "
+                 f"goal {specs[0]['goal']}, planners {', '.join(planners)}; every planner on the same maps.\n"
+                 f"config:\n{to_toml(config)}")
+        written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.time_budget_s,
+                                  setup=setup, started=started)
+        print(f"wrote OMPL log(s) {', '.join(map(str, written))}", file=sys.stderr)
     return 0
