@@ -14,7 +14,7 @@ import argparse
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.control.factory import CONTROLLER_NAMES, make_controller
+from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import with_tuned
 from workbench.core.control.references import builtin_reference
 from workbench.sim.metrics import tracking_metrics
@@ -41,14 +41,14 @@ def main() -> None:
         print(f"| {reference} | params | " + " | ".join(COLUMNS) + " | collisions |")
         print("|---|---|" + "---|" * (len(COLUMNS) + 1))
         tuned_error = {}
-        for controller in CONTROLLER_NAMES:
+        for controller in controller_names():
             for tuned in (True, False):
                 m = mean_metrics(controller, tuned, reference, args.seeds)
                 if tuned:
                     tuned_error[controller] = m["mean_tracking_error_m"]
                 values = " | ".join(f"{m[k]:.4f}" for k in COLUMNS)
                 print(f"| {controller} | {'tuned' if tuned else 'default'} | {values} | {m['collisions']} |", flush=True)
-        ratios = ", ".join(f"adaptive/{c} = {tuned_error['adaptive'] / tuned_error[c]:.3f}" for c in CONTROLLER_NAMES if c != "adaptive")
+        ratios = ", ".join(f"adaptive/{c} = {tuned_error['adaptive'] / tuned_error[c]:.3f}" for c in controller_names() if c != "adaptive")
         print(f"\n{reference}, tuned parameters, seeds 0..{args.seeds - 1}: {ratios}\n")
 
 

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.control.factory import CONTROLLER_NAMES, make_controller
+from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import tuned_path, with_tuned
 from workbench.core.control.references import builtin_reference
 from workbench.core.types import RobotState
@@ -48,7 +48,7 @@ def main() -> None:
     p.add_argument("--reference", default="s-curve")
     args = p.parse_args()
     print(f"{'controller':10s} {'median ms':>10s} {'p95 ms':>8s} {'max ms':>8s}   ({args.calls} calls, {args.reference})")
-    for name in CONTROLLER_NAMES:
+    for name in controller_names():
         t = step_times_ms(name, args.reference, args.calls)
         print(f"{name:10s} {np.median(t):10.3f} {np.percentile(t, 95):8.3f} {t.max():8.3f}")
 

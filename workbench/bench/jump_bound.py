@@ -35,7 +35,7 @@ import scipy.optimize
 import scipy.signal
 
 from workbench.config import Config
-from workbench.core.control.factory import CONTROLLER_NAMES, make_controller
+from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import with_tuned
 from workbench.core.control.references import JUMP_AT_M, builtin_reference
 from workbench.fileio import atomic_path
@@ -136,7 +136,7 @@ def main() -> None:
     cfg = Config()
     rows, curves = [], {}
     durations = []
-    for controller in CONTROLLER_NAMES:
+    for controller in controller_names():
         ref, runs = measured_runs(cfg, controller, args.seeds)
         errors = [project_on_polyline(np.column_stack([r.x_m, r.y_m]), ref.xy).distance_m for r in runs]
         durations += [len(e) / cfg.sim.control_hz for e in errors]

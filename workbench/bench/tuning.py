@@ -7,7 +7,8 @@
 Every controller gets the same effort: the same swarm settings, the same references
 (``TUNING_REFERENCES``), the same sim seeds, the same cost J (eq. 4, from the TRUE robot
 state). The swarm's first particle is the configured (default) gains, so the tuned J is
-never worse than the default's on these runs.
+never worse than the default's on these runs. What a controller tunes is its
+registration's ``parameter_space`` (``workbench.core.control.registry``).
 """
 
 from __future__ import annotations
@@ -21,50 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.config import Config, get_value, with_value
-from workbench.core.control.factory import make_controller
 from workbench.core.control.pso import pso_minimize, tracking_cost
 from workbench.core.control.references import builtin_reference
+from workbench.core.control.registry import controller_entry, make_controller, tunable_controller_names
 from workbench.errors import InputError
 
 TUNING_REFERENCES = ("straight", "curve", "s-curve", "jump")
 COLLISION_PENALTY = 1e4
-
-# (parameter, its range in the config) per tunable controller
-PARAMETER_SPACES: dict[str, tuple[tuple[str, str], ...]] = {
-    "adaptive": (
-        ("tracker.k_y", "tracker.k_y_range"),
-        ("tracker.k_psi", "tracker.k_psi_range"),
-        ("tracker.k_v", "tracker.k_v_range"),
-        ("tracker.du_weight", "tracker.du_weight_range"),
-    ),
-    "pid": (
-        ("pid.kp_y", "pid.kp_y_range"),
-        ("pid.ki_y", "pid.ki_y_range"),
-        ("pid.kd_y", "pid.kd_y_range"),
-        ("pid.kp_psi", "pid.kp_psi_range"),
-        ("pid.kd_psi", "pid.kd_psi_range"),
-        ("pid.kp_v", "pid.kp_v_range"),
-        ("pid.ki_v", "pid.ki_v_range"),
-    ),
-}
-PARAMETER_SPACES["mpc"] = tuple((f"mpc.{k}", f"mpc.{k}_range") for k in ("q_y", "q_psi", "q_v", "r_w", "r_v", "rd_w", "rd_v"))
-# The fixed-gain law is the adaptive law with scheduler and observer off: it has only the
-# four gains of the paper. The adaptive law tunes the same four plus its own parameters
-# (the scheduler's input scales and Lambda of eq. 6, the observer gains, the share of the
-# robot's limits the jump hand-over uses): the same
-# swarm and iterations, it simply has more to set.
-PARAMETER_SPACES["fixed"] = PARAMETER_SPACES["adaptive"]
-PARAMETER_SPACES["adaptive"] = PARAMETER_SPACES["adaptive"] + (
-    ("tracker.jump_limit_fraction", "tracker.jump_limit_fraction_range"),
-    ("tracker.observer_gain", "tracker.observer_gain_range"),
-    ("tracker.observer_gain_y", "tracker.observer_gain_y_range"),
-    ("fuzzy.e_scale", "fuzzy.e_scale_range"),
-    ("fuzzy.ec_scale", "fuzzy.ec_scale_range"),
-    ("fuzzy.lambda_y", "fuzzy.lambda_y_range"),
-    ("fuzzy.lambda_psi", "fuzzy.lambda_psi_range"),
-    ("fuzzy.lambda_v", "fuzzy.lambda_v_range"),
-)
-TUNABLE_CONTROLLERS = ("adaptive", "fixed", "pid", "mpc")
 
 
 def tuned_toml(parameters, values, header: str = "") -> str:
@@ -109,14 +73,14 @@ def config_cost(cfg: Config, controller: str, seeds=(0,), references=TUNING_REFE
 
 
 def apply_position(cfg: Config, controller: str, position) -> Config:
-    for (name, _), value in zip(PARAMETER_SPACES[controller], position):
+    for (name, _), value in zip(controller_entry(controller).parameter_space, position):
         cfg = with_value(cfg, name, float(value))
     return cfg
 
 
 def parameter_box(cfg: Config, controller: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lower, upper, current) of the tuned parameters; InputError if a current value is outside."""
-    space = PARAMETER_SPACES[controller]
+    space = controller_entry(controller).parameter_space
     lo = np.array([get_value(cfg, r)[0] for _, r in space], dtype=float)
     hi = np.array([get_value(cfg, r)[1] for _, r in space], dtype=float)
     cur = np.array([get_value(cfg, p) for p, _ in space], dtype=float)
@@ -164,8 +128,8 @@ def tune_controller(
     progress: bool = True,
 ) -> TuneResult:
     """Run the PSO of eq. 5 over the controller's parameter box; see the module doc."""
-    if controller not in PARAMETER_SPACES:
-        raise InputError(f"cannot tune '{controller}' (choose from {', '.join(TUNABLE_CONTROLLERS)})")
+    if controller not in tunable_controller_names():
+        raise InputError(f"cannot tune '{controller}' (choose from {', '.join(tunable_controller_names())})")
     particles = cfg.pso.particles if particles is None else particles
     iterations = cfg.pso.iterations if iterations is None else iterations
     if particles < 1 or iterations < 1:
@@ -222,7 +186,7 @@ def tune_controller(
     tuned = apply_position(cfg, controller, res.best_position)
     return TuneResult(
         controller=controller,
-        parameters=tuple(p for p, _ in PARAMETER_SPACES[controller]),
+        parameters=tuple(p for p, _ in controller_entry(controller).parameter_space),
         best_position=res.best_position,
         best_cost=res.best_cost,
         default_cost=default_cost,

@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 from workbench.cli.common import add_config_arg, add_seed_arg, print_json
-from workbench.core.control.factory import CONTROLLER_NAMES
+from workbench.core.control.registry import controller_names
 
 PRINTED_METRICS = (
     "mean_tracking_error_m",
@@ -25,7 +25,7 @@ def register(sub, help_text: str) -> None:
     p = sub.add_parser("track", help=help_text)
     p.add_argument("--reference", required=True, metavar="straight|curve|s-curve|jump|FILE.csv",
                    help="a built-in reference or a CSV with columns t,x,y,psi,v,kappa")
-    p.add_argument("--controller", default="adaptive", choices=CONTROLLER_NAMES, help="default: adaptive")
+    p.add_argument("--controller", default="adaptive", choices=controller_names(), help="default: adaptive")
     add_config_arg(p)
     add_seed_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -34,7 +34,7 @@ def register(sub, help_text: str) -> None:
 
 def main(args) -> int:
     from workbench.config import load_config
-    from workbench.core.control.factory import make_controller
+    from workbench.core.control.registry import make_controller
     from workbench.core.control.references import reference_by_name
     from workbench.errors import InputError
     from workbench.sim.metrics import tracking_metrics

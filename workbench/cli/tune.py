@@ -17,8 +17,10 @@ from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, 
 
 
 def register(sub, help_text: str) -> None:
+    from workbench.core.control.registry import tunable_controller_names
+
     p = sub.add_parser("tune", help=help_text)
-    p.add_argument("--controller", default="adaptive", choices=("adaptive", "fixed", "pid", "mpc"), help="default: adaptive")
+    p.add_argument("--controller", default="adaptive", choices=tunable_controller_names(), help="default: adaptive")
     p.add_argument("--particles", type=int, default=None, help="swarm size (default: pso.particles, 30)")
     p.add_argument("--iterations", type=int, default=None, help="iterations (default: pso.iterations, 120)")
     add_workers_arg(p)

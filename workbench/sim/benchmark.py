@@ -86,7 +86,7 @@ def main(argv=None) -> int:
     p.add_argument("--boxes", type=int, default=1000)
     args = p.parse_args(argv)
 
-    from workbench.core.control.factory import make_controller
+    from workbench.core.control.registry import make_controller
 
     cfg = Config()
     reference = wavy_reference(60.0)

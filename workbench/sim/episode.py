@@ -29,7 +29,7 @@ import numpy as np
 
 from workbench.config import Config, with_value
 from workbench.core.control.base import closest_index
-from workbench.core.control.factory import make_controller
+from workbench.core.control.registry import make_controller
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.footprint import checker_for, robot_radius_m
 from workbench.core.maps.grid import OccupancyGrid

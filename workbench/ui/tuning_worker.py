@@ -33,10 +33,11 @@ def tune_in_worker(cfg: Config, controller: str, progress, cancel: threading.Eve
 
     Returns ``(tuned_config, best_j)``. ``cancel.set()`` stops the worker.
     """
-    from workbench.bench.tuning import PARAMETER_SPACES, TUNABLE_CONTROLLERS
+    from workbench.core.control.registry import tunable_controller_names
 
-    if controller not in PARAMETER_SPACES:
-        raise InputError(f"the PSO cannot tune the '{controller}' controller (tunable: {', '.join(TUNABLE_CONTROLLERS)})")
+    if controller not in tunable_controller_names():
+        raise InputError(f"the PSO cannot tune the '{controller}' controller "
+                         f"(tunable: {', '.join(tunable_controller_names())})")
     ctx = mp.get_context("spawn")  # a clean interpreter: no copy of the server's threads
     messages = ctx.Queue()
     worker = ctx.Process(target=_worker, args=(cfg, controller, seed, messages), daemon=True, name="workbench-pso")

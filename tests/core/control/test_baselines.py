@@ -3,7 +3,7 @@ import pytest
 
 from unicycle_sim import constant_speed_line, simulate
 from workbench.config import Config, with_value
-from workbench.core.control.factory import make_controller
+from workbench.core.control.registry import make_controller
 from workbench.core.control.references import builtin_reference
 from workbench.errors import InputError
 

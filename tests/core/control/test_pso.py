@@ -68,16 +68,18 @@ def test_tracking_cost_eq4():
 
 
 def test_every_controller_has_a_tuning_space_inside_its_ranges():
-    from workbench.bench.tuning import PARAMETER_SPACES, TUNABLE_CONTROLLERS, apply_position, parameter_box
+    from workbench.bench.tuning import apply_position, parameter_box
+    from workbench.core.control.registry import CONTROLLERS, tunable_controller_names
 
     cfg = Config()
-    assert set(TUNABLE_CONTROLLERS) == {"adaptive", "fixed", "pid", "mpc"}
+    assert set(tunable_controller_names()) == {"adaptive", "fixed", "pid", "mpc"}
+    space = {name: entry.parameter_space for name, entry in CONTROLLERS.items()}
     # the adaptive law tunes the fixed law's four gains plus its own scheduler/observer parameters
-    assert PARAMETER_SPACES["adaptive"][:4] == PARAMETER_SPACES["fixed"]
-    own = {p for p, _ in PARAMETER_SPACES["adaptive"][4:]}
+    assert space["adaptive"][:4] == space["fixed"]
+    own = {p for p, _ in space["adaptive"][4:]}
     assert {"fuzzy.e_scale", "fuzzy.ec_scale", "fuzzy.lambda_y", "tracker.jump_limit_fraction"} <= own
-    assert [p for p, _ in PARAMETER_SPACES["mpc"]][:2] == ["mpc.q_y", "mpc.q_psi"]
-    for name in TUNABLE_CONTROLLERS:
+    assert [p for p, _ in space["mpc"]][:2] == ["mpc.q_y", "mpc.q_psi"]
+    for name in tunable_controller_names():
         lo, hi, cur = parameter_box(cfg, name)
         assert np.all(lo <= cur) and np.all(cur <= hi) and np.all(lo < hi)
         tuned = apply_position(cfg, name, hi)

@@ -1,7 +1,8 @@
 """The PSO-tuned controller parameters kept in the repository's ``tuned/`` directory.
 
-``tuned/<controller>.toml`` (adaptive, fixed, pid, mpc) is a partial config written by
-``workbench tune``: only the keys that controller's PSO tuned. Overlay it on whatever
+``tuned/<file>`` (the ``tuned_file`` of the controller's registration in
+``workbench.core.control.registry``) is a partial config written by ``workbench tune``:
+only the keys that controller's PSO tuned. Overlay it on whatever
 config a run uses, so that each method runs with its own tuned parameters::
 
     cfg = with_tuned(cfg, "adaptive")              # tuned/adaptive.toml over cfg
@@ -17,6 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from workbench.config import Config, config_from_dict, config_to_dict
+from workbench.core.control.registry import controller_entry
 from workbench.errors import InputError
 from workbench.fileio import read_toml
 
@@ -25,11 +27,11 @@ TUNED_DIR = Path(__file__).resolve().parents[3] / "tuned"
 
 def tuned_path(controller: str) -> Path:
     """Where the repository keeps ``controller``'s tuned parameters."""
-    return TUNED_DIR / f"{controller}.toml"
+    return TUNED_DIR / controller_entry(controller).tuned_file
 
 
 def with_tuned(cfg: Config, controller: str, path: str | Path | None = None) -> Config:
-    """``cfg`` with the keys of a partial TOML (default: ``tuned/<controller>.toml``) replaced
+    """``cfg`` with the keys of a partial TOML (default: ``tuned_path(controller)``) replaced
     where ``cfg`` still holds the default: tuned values replace defaults, never a value the
     user chose (a ``--config`` file, a slider in the browser).
 
