@@ -95,16 +95,17 @@ def test_unreachable_goal_fails_with_a_reason():
     assert not result.success and "not reachable" in result.reason
 
 
-def test_registry_names_and_errors(monkeypatch):
+def test_registry_names_and_errors():
     names = registry.planner_names()
     for name in ("ipc", "rrtstar", "hybrid-astar", "dwa", "astar", "theta-star"):
         assert name in names and name in registry.PLANNERS
-    assert callable(registry.PLANNERS["ipc"])
-    with pytest.raises(InputError, match="unknown planner"):
+    for name, entry in registry.PLANNERS.items():
+        assert entry.name == name and callable(entry.plan)
+        assert entry.plan.__name__.startswith("plan_")  # one entry-point name per planner module
+        assert all(hasattr(CFG, section) for section in entry.sections)
+    assert registry.get_planner("ipc") is registry.PLANNERS["ipc"].plan
+    with pytest.raises(InputError, match="unknown planner 'nope'.*ipc"):
         registry.get_planner("nope")
-    monkeypatch.setitem(registry._SOURCES, "ghost", ("no_such_module", ("plan",)))
-    with pytest.raises(InputError, match="ghost"):
-        registry._load("ghost")
 
 
 def test_a_turn_the_grown_footprint_cannot_repair_is_repaired_against_the_exact_one():

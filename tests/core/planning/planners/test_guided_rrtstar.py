@@ -28,7 +28,7 @@ def _density(problem):
 
 def test_finds_a_free_path_from_start_to_goal_with_tree_and_stats():
     problem = _problem(1)
-    result = G.plan(problem, CFG, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
     assert result.success, result.reason
     p = result.path_xy
     assert np.allclose(p[0], START) and np.allclose(p[-1], GOAL)
@@ -41,15 +41,15 @@ def test_finds_a_free_path_from_start_to_goal_with_tree_and_stats():
 
 def test_same_seed_same_path():
     problem = _problem(1)
-    a = G.plan(problem, CFG, np.random.default_rng(5))
-    b = G.plan(problem, CFG, np.random.default_rng(5))
+    a = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(5))
+    b = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(5))
     assert a.success and np.array_equal(a.path_xy, b.path_xy)
     assert np.array_equal(a.tree_edges, b.tree_edges)
 
 
 def test_node_cap_is_respected():
     cfg = with_value(CFG, "global_planner.max_nodes", 40)
-    result = G.plan(_problem(3), cfg, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(_problem(3), cfg, np.random.default_rng(0))
     assert result.stats["nodes"] <= 40
 
 
@@ -95,7 +95,7 @@ def test_blocked_goal_fails_with_a_reason():
     occ = np.zeros((100, 100), dtype=bool)
     occ[40:60, 40:60] = True
     problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (1.0, 1.0), (5.0, 5.0))
-    result = G.plan(problem, CFG, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
     assert not result.success and "goal" in result.reason
 
 
@@ -104,7 +104,7 @@ def test_walled_off_goal_fails_within_the_node_cap():
     occ[:, 50:53] = True  # a full wall
     cfg = with_value(CFG, "global_planner.max_nodes", 300)
     problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), cfg), (2.0, 5.0), (8.0, 5.0))
-    result = G.plan(problem, cfg, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(problem, cfg, np.random.default_rng(0))
     assert not result.success and "not reachable" in result.reason
 
 
@@ -128,7 +128,7 @@ def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
     assert band is not None and polyline_free(f.inflated, f.grid, band)
     # Within the band the full-resolution search finds the same shortest path as on the whole map.
     assert np.hypot(*np.diff(band, axis=0).T).sum() == pytest.approx(np.hypot(*np.diff(whole, axis=0).T).sum())
-    result = G.plan(problem, CFG, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
     assert result.success and result.stats["guide"] == "corridor"
     assert polyline_free(f.inflated, f.grid, result.path_xy)
 
@@ -136,6 +136,6 @@ def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
 def test_a_closed_door_is_proved_unreachable_before_any_tree_growth():
     problem = _door_problem(30, 6)  # a 0.6 m door: closed once inflated by 0.35 m on both sides
     assert not reachable(problem.fields, (2.0, 3.0), (8.0, 3.0))
-    result = G.plan(problem, CFG, np.random.default_rng(0))
+    result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
     assert not result.success and "not reachable" in result.reason
     assert result.stats["nodes"] == 1

@@ -10,7 +10,7 @@ from small_maps import make_config, random_problem
 from workbench.core.planning.planners import guided_rrtstar, rrtstar
 from workbench.core.planning.pipeline import solve, tree_progress
 
-PLANNERS = [(guided_rrtstar, guided_rrtstar.plan), (rrtstar, rrtstar.plan_rrtstar)]
+PLANNERS = [(guided_rrtstar, guided_rrtstar.plan_guided_rrtstar), (rrtstar, rrtstar.plan_rrtstar)]
 
 
 @pytest.mark.parametrize("module, plan", PLANNERS, ids=["ipc", "rrtstar"])

@@ -1,76 +1,69 @@
-"""Global planners behind one protocol: plan(problem, config, rng) -> PlanResult.
+"""Global planners by name, each behind one protocol: ``plan_<name>(problem, config, rng) -> PlanResult``.
 
-    from workbench.core.planning.planners import PLANNERS, planner_names
-    result = PLANNERS["ipc"](problem, config, rng)
+    from workbench.core.planning.planners import PLANNERS, get_planner
+    result = get_planner("ipc")(problem, config, rng)
+    PLANNERS["rrtstar"].sections        # ("global_planner", "rrtstar"): the config it reads
 
-Modules are imported on first use, so a missing or broken planner module only fails
-when that planner is asked for, with a message naming it.
+The one list the CLI's ``plan --planner``, ``bench planning`` and the navigators read.
+Adding a planner is its module plus one registration below (and its config section in
+``workbench/config.py`` if it has parameters). OMPL's planners need the optional
+bindings only when they run (``ompl_peers`` imports them on first use).
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Callable
 
+from workbench.core.planning.planners import ompl_peers
+from workbench.core.planning.planners.astar import plan_astar, plan_theta_star
+from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.planners.dwa import plan_dwa
+from workbench.core.planning.planners.guided_rrtstar import plan_guided_rrtstar
+from workbench.core.planning.planners.hybrid_astar import plan_hybrid_astar
+from workbench.core.planning.planners.rrtstar import plan_rrtstar
 from workbench.errors import InputError
 
-# name -> (module under workbench.core.planning.planners, function names tried in order)
-_SOURCES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "ipc": ("guided_rrtstar", ("plan",)),
-    "rrtstar": ("rrtstar", ("plan", "plan_rrtstar")),
-    "hybrid-astar": ("hybrid_astar", ("plan", "plan_hybrid_astar")),
-    "dwa": ("dwa", ("plan", "plan_dwa")),
-    "astar": ("astar", ("plan_astar",)),
-    "theta-star": ("astar", ("plan_theta_star",)),
-    "ompl-rrtstar": ("ompl_peers", ("plan_rrtstar",)),
-    "ompl-bitstar": ("ompl_peers", ("plan_bitstar",)),
-}
+PlannerFn = Callable[[PlanProblem, object, object], PlanResult]
 
 
-def _load(name: str) -> Callable:
-    if name not in _SOURCES:
-        raise InputError(f"unknown planner '{name}' (known: {', '.join(_SOURCES)})")
-    module_name, attrs = _SOURCES[name]
+@dataclass(frozen=True)
+class PlannerEntry:
+    name: str
+    plan: PlannerFn
+    sections: tuple[str, ...]  # config sections it reads (besides map and robot): a change there replans
+    description: str = ""
+
+
+_ENTRIES = (
+    PlannerEntry("ipc", plan_guided_rrtstar, ("global_planner", "risk"),
+                 "RRT* with guided sampling on the risk field (eq. 8-10)"),
+    PlannerEntry("rrtstar", plan_rrtstar, ("global_planner", "rrtstar"), "RRT*, uniform sampling, length cost"),
+    PlannerEntry("hybrid-astar", plan_hybrid_astar, ("global_planner", "hybrid_astar"),
+                 "Hybrid A* with Dubins expansion"),
+    PlannerEntry("dwa", plan_dwa, ("global_planner", "dwa", "local_planner"),
+                 "the eq. 11 local planner driven to the goal"),
+    PlannerEntry("astar", plan_astar, (), "8-connected grid A* on the inflated grid"),
+    PlannerEntry("theta-star", plan_theta_star, (), "grid A* pulled taut by line of sight"),
+    PlannerEntry("ompl-rrtstar", ompl_peers.plan_rrtstar, ("global_planner",), "OMPL's RRT* (optional bindings)"),
+    PlannerEntry("ompl-bitstar", ompl_peers.plan_bitstar, ("global_planner",), "OMPL's BIT* (optional bindings)"),
+)
+
+PLANNERS: dict[str, PlannerEntry] = {e.name: e for e in _ENTRIES}
+
+
+def planner_names() -> tuple[str, ...]:
+    return tuple(PLANNERS)
+
+
+def planner_entry(name: str) -> PlannerEntry:
+    """The registration of ``name``; InputError listing the known ones if there is none."""
     try:
-        module = importlib.import_module(f"workbench.core.planning.planners.{module_name}")
-    except ImportError as exc:
-        raise InputError(f"planner '{name}' is not available: {exc}") from None
-    for attr in attrs:
-        fn = getattr(module, attr, None)
-        if callable(fn):
-            return fn
-    raise InputError(f"planner '{name}': module {module_name} has no function {' or '.join(attrs)}")
+        return PLANNERS[name]
+    except KeyError:
+        raise InputError(f"unknown planner '{name}' (known: {', '.join(PLANNERS)})") from None
 
 
-class _LazyRegistry(Mapping):
-    """A read-only dict of planner functions that imports each module on first access."""
-
-    def __init__(self):
-        self._cache: dict[str, Callable] = {}
-
-    def __getitem__(self, name: str) -> Callable:
-        if name not in self._cache:
-            self._cache[name] = _load(name)
-        return self._cache[name]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(_SOURCES)
-
-    def __len__(self) -> int:
-        return len(_SOURCES)
-
-    def __contains__(self, name) -> bool:
-        return name in _SOURCES
-
-
-PLANNERS: Mapping[str, Callable] = _LazyRegistry()
-
-
-def planner_names() -> list[str]:
-    """Every registered planner name (whether or not its module imports here)."""
-    return list(_SOURCES)
-
-
-def get_planner(name: str) -> Callable:
-    """The planner function for ``name``; InputError naming it if unknown or unavailable."""
-    return PLANNERS[name]
+def get_planner(name: str) -> PlannerFn:
+    """The planner function for ``name``; InputError naming the known ones if unknown."""
+    return planner_entry(name).plan

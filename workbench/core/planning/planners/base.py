@@ -2,7 +2,7 @@
 
 Any planner runs on any problem (OMPL's split of problem, validity and planner):
 
-    result = PLANNERS["ipc"](problem, config, rng)
+    result = get_planner("ipc")(problem, config, rng)     # workbench.core.planning.planners
 """
 
 from __future__ import annotations

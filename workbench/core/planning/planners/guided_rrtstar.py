@@ -1,6 +1,6 @@
 """The IPC global planner: RRT* with guided sampling (eq. 9) and the path cost of eq. 10.
 
-    result = plan(problem, config, rng)      # PlanResult with path, tree edges and stats
+    result = plan_guided_rrtstar(problem, config, rng)      # PlanResult with path, tree edges and stats
 
 Sampling (eq. 9): p(x) = eta*N(mu_g, Sigma_g) + (1 - eta)*U(free), plus the goal with
 probability ``goal_bias``. mu_g is a point of the guide path and Sigma_g =
@@ -536,7 +536,7 @@ def _fail(reason: str, t0: float, stats: dict, tree: _Tree | None = None) -> Pla
     )
 
 
-def plan(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
+def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
     """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10);
     ``progress(edges)`` sees the growing tree (see the module notes)."""
     t0 = time.perf_counter()
