@@ -1,6 +1,6 @@
 """The rolling closed loop of Fig. 4: triggers, local reconstruction, global replanning, eq. 12.
 
-Every planning period (20 Hz) the episode calls :meth:`Supervisor.update` with what the
+Every planning period (20 Hz) the navigator calls :meth:`Supervisor.update` with what the
 robot senses. While the path ahead is clear the robot keeps tracking the main path.
 Three triggers start a local replan (section 3.2):
 
@@ -29,6 +29,8 @@ standard replan-on-blockage policy)::
     out = sup.start(0.0, robot_state, fields, movers, goal_xy)
     out = sup.update(t_s, robot_state, fields, movers, e_y=..., e_psi=...)
     out.reference, out.events
+    out = sup.replan(t_s, robot_state, fields, movers, "user request")   # a global plan now
+    sup.reconfigure(new_config)                                          # plan and judge with it from now on
 """
 
 from __future__ import annotations
@@ -195,6 +197,17 @@ class Supervisor:
         else:
             ok = self._global_replan(t_s, robot, fields, movers, reason=trig.kind)
         return self._output(changed=ok, trigger=trig)
+
+    def replan(self, t_s: float, robot: RobotState, fields: StaticFields, movers, reason: str) -> SupervisorOutput:
+        """A global plan from the robot's pose now (asked for from outside: a user, a changed
+        planning config, a robot held in place too long); ``reason`` goes into the event."""
+        ok = self._global_replan(t_s, robot, fields, tuple(movers), reason)
+        return self._output(changed=ok)
+
+    def reconfigure(self, config: Config) -> None:
+        """Plan, trigger and judge candidates with ``config`` from now on; the current
+        reference stays until the next replan."""
+        self.config = config
 
     # --- internals -----------------------------------------------------------------
     def _event(self, t_s: float, kind: str, detail: str = "") -> None:
