@@ -14,7 +14,7 @@ import threading
 import numpy as np
 
 from workbench.config import Config, with_value
-from workbench.core.maps.fields import static_fields
+from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.sim import commands as C
 
@@ -126,23 +126,18 @@ class FakeEpisode:
 
     def frame(self) -> C.Frame:
         x, y = self.start_xy
-        fp = np.array([[x - 0.41, y - 0.29], [x + 0.41, y - 0.29], [x + 0.41, y + 0.29], [x - 0.41, y + 0.29]])
         ang = np.linspace(-0.6, 0.6, 63)
         steps = np.linspace(0, 1.5, 20)
         roll = np.stack([x + steps[None] * np.cos(ang[:, None]), y + steps[None] * np.sin(ang[:, None])], -1)
         scores = np.linspace(0, 1, 63)
         scores[:5] = np.nan
-        mxy = np.array([m[0] for m in self.movers]).reshape(-1, 2)
-        mv = np.array([m[1] for m in self.movers]).reshape(-1, 2)
-        pred = mxy[:, None, :] + np.arange(9)[None, :, None] * 0.25 * mv[:, None, :]
-        return C.Frame(
-            t_s=self.t_s, status="running", pose_xyp=(x, y, 0.0), footprint_xy=fp,
+        return C.make_frame(
+            t_s=self.t_s, status="running", pose_xyp=(x, y, 0.0), robot=self.config.robot,
             start_xy=self.start_xy, goal_xy=self.goal_xy,
             grid_version=self.grid_version, field_version=self.field_version,
             raw_path_xy=self.path, reference=self.reference, tree_edges=self.tree,
             rollouts_xy=roll, rollout_scores=scores, chosen_rollout=40,
-            movers_xy=mxy, movers_radius_m=np.array([m[2] for m in self.movers]),
-            mover_predictions_xy=pred,
+            movers=[Mover(*m) for m in self.movers], risk=self.config.risk,
             telemetry={"e_y": np.sin(self.t_s), "e_psi": 0.1, "e_v": 0.0, "k_y": 1.2, "k_psi": 2.0, "k_v": 1.0, "V": 0.5},
             metrics={"mean_tracking_error_m": 0.05, "max_lateral_error_m": 0.1, "min_clearance_m": 0.4},
             planning_time_s=0.01, plan_count=self.plan_count,

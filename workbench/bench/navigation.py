@@ -22,16 +22,18 @@ from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.runner import run_trials
 from workbench.errors import InputError
 
-DEFAULT_METHODS = "ipc,rrtstar-pid,hybrid-astar-mpc,dwa-fixed"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from workbench.core.navigation.registry import compared_method_names
+
+    default = ",".join(compared_method_names())
     add_sweep_arguments(p, "out/bench-navigation")
-    p.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
+    p.add_argument("--methods", default=default, help=f"comma-separated (default {default})")
 
 
 def parse_methods(text: str) -> list[str]:
-    from workbench.sim.methods import method_spec
+    from workbench.core.navigation.registry import method_spec
 
     names = [m.strip() for m in text.split(",") if m.strip()]
     if not names:

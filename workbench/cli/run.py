@@ -18,12 +18,13 @@ PRINTED = ("success", "collided", "mean_tracking_error_m", "max_lateral_error_m"
 
 
 def register(sub, help_text: str) -> None:
-    from workbench.sim.methods import METHOD_NAMES
+    from workbench.core.navigation.registry import method_names
+    from workbench.sim.scenario import scenario_names
 
     p = sub.add_parser("run", help=help_text)
     p.add_argument("--scenario", required=True, metavar="NAME|FILE",
-                   help="known-static, unknown-intrusion, dynamic-crossing, random-nav, or a scenario .toml")
-    p.add_argument("--method", default="ipc", metavar="|".join(METHOD_NAMES), help="default: ipc")
+                   help=f"{', '.join(scenario_names())}, or a scenario .toml")
+    p.add_argument("--method", default="ipc", choices=method_names(), help="default: ipc")
     add_seed_arg(p)
     add_config_arg(p)
     p.add_argument("--density", type=float, default=None, help="map density of generated maps (random-nav), e.g. 0.25")
@@ -36,12 +37,10 @@ def main(args) -> int:
     from workbench.config import load_config
     from workbench.errors import InputError
     from workbench.sim.episode import Episode
-    from workbench.sim.methods import method_spec
     from workbench.sim.scenario import load_scenario
 
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
-    method_spec(args.method)
     cfg = load_config(args.config)
     scenario = load_scenario(args.scenario, density=args.density, seed=args.seed)
     episode = Episode(scenario, args.method, cfg, seed=args.seed, display=False)

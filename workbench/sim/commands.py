@@ -8,10 +8,13 @@ and every edit is testable without a browser:
     episode.submit(PaintCells(rows, cols, occupied=True))
     episode.tick()
     frame = episode.frame()
+
+Every Frame (live, replayed, or a test's stand-in) is built by :func:`make_frame`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -115,3 +118,46 @@ class Frame:
     events: tuple = ()  # (t_s, kind, detail) tuples
     planning_time_s: float = float("nan")
     plan_count: int = 0
+
+
+def make_frame(*, t_s: float, status: str, pose_xyp, robot, start_xy, goal_xy, grid_version: int = -1,
+               field_version: int = -1, raw_path_xy=None, reference=None, tree_edges=None, rollouts_xy=None,
+               rollout_scores=None, chosen_rollout: int = -1, movers=(), risk=None, telemetry=None, metrics=None,
+               events=(), planning_time_s: float = math.nan, plan_count: int = 0) -> Frame:
+    """A Frame: the footprint of ``robot`` (its ``length_m`` x ``width_m``) at ``pose_xyp``,
+    each of ``movers`` (position_xy, velocity_xy, radius_m) with its constant-velocity
+    prediction over ``risk``'s horizon, and every display array that is not given empty.
+    The arrays are used as given (a viewer compares them by identity to skip re-sending)
+    and made read-only::
+
+        frame = make_frame(t_s=1.5, status="running", pose_xyp=(2.0, 1.0, 0.3), robot=config.robot,
+                           start_xy=(1.0, 1.0), goal_xy=(7.0, 5.0), movers=world.mover_states(),
+                           risk=config.risk, reference=ref_array)
+    """
+    x, y, psi = pose_xyp
+    c, s = math.cos(psi), math.sin(psi)
+    hl, hw = 0.5 * robot.length_m, 0.5 * robot.width_m
+    corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) @ np.array([[c, s], [-s, c]]) + (x, y)
+    steps = np.arange(0.0, risk.prediction_horizon_s + 1e-9, risk.prediction_step_s) if risk is not None else np.zeros(0)
+    if movers:
+        mxy = np.array([m.position_xy for m in movers], float)
+        mvel = np.array([m.velocity_xy for m in movers], float)
+        mrad = np.array([m.radius_m for m in movers], float)
+        pred = mxy[:, None, :] + mvel[:, None, :] * steps[None, :, None]
+    else:
+        mxy, mrad, pred = np.zeros((0, 2)), np.zeros(0), np.zeros((0, len(steps), 2))
+    arrays = dict(
+        footprint_xy=corners, movers_xy=mxy, movers_radius_m=mrad, mover_predictions_xy=pred,
+        raw_path_xy=_given(raw_path_xy, (0, 2)), reference=_given(reference, (0, 6)),
+        tree_edges=_given(tree_edges, (0, 2, 2)), rollouts_xy=_given(rollouts_xy, (0, 0, 2)),
+        rollout_scores=_given(rollout_scores, (0,)))
+    for a in arrays.values():
+        a.setflags(write=False)
+    return Frame(t_s=t_s, status=status, pose_xyp=(float(x), float(y), float(psi)), start_xy=start_xy, goal_xy=goal_xy,
+                 grid_version=grid_version, field_version=field_version, chosen_rollout=int(chosen_rollout),
+                 telemetry=dict(telemetry or {}), metrics=dict(metrics or {}), events=tuple(events),
+                 planning_time_s=planning_time_s, plan_count=plan_count, **arrays)
+
+
+def _given(array, empty_shape) -> np.ndarray:
+    return np.zeros(empty_shape) if array is None else np.asarray(array, float)

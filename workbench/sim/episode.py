@@ -1,8 +1,9 @@
-"""The closed-loop episode: world, supervisor, planner and controller in sim time.
+"""The closed-loop episode: the world, the plant and one navigator in sim time.
 
-One tick is one planning period (0.05 s at 20 Hz): the supervisor runs once, then ten
-5 ms physics steps follow with the controller at 50 Hz in between (every fourth step,
-counted on the global step count, so control keeps its own rate across ticks)::
+One tick is one planning period (0.05 s at 20 Hz): the navigator's planning-period work
+runs once, then ten 5 ms physics steps follow with its control step at 50 Hz in between
+(every fourth step, counted on the global step count, so control keeps its own rate
+across ticks)::
 
     ep = Episode(load_scenario("unknown-intrusion"), "ipc", Config(), seed=0)
     ep.submit(PaintCells((50,), (70,)))   # thread-safe; applied before the next tick
@@ -10,12 +11,16 @@ counted on the global step count, so control keeps its own rate across ticks)::
     frame = ep.frame()                    # immutable snapshot, built once per tick
     result = ep.run_to_end()              # headless: until goal, collision or time limit
 
+The episode owns the plant, the command queue, the clock, the world's scripted events,
+sensing, the metrics log and the frames. The stack itself is a Navigator
+(``workbench.core.navigation.navigator``) built from the method name; the episode calls
+its public methods only and never knows which stack it runs. The collision monitor, the
+robot's safety layer shared by all methods, is part of every navigator's control step.
+
 Sensing is the same for every method: movers within ``supervisor.sensor_range_m`` of
 the robot are seen with their position and velocity; a scripted obstacle enters the
 robot's map once it is within that range; the pose comes from the sensor model of
 ``workbench.sim.disturbances`` (noise, latency). All planning sees the sensed pose.
-A collision monitor shared by all methods (``supervisor.safe_command``) stops the robot
-when its next second of motion would touch something.
 """
 
 from __future__ import annotations
@@ -23,33 +28,31 @@ from __future__ import annotations
 import math
 import queue
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from workbench.config import Config, with_value
 from workbench.core.control.base import closest_index
-from workbench.core.control.registry import make_controller
-from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.footprint import checker_for, robot_radius_m
+from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.navigation.monitor import footprint_points, safe_command
-from workbench.core.navigation.supervisor import Supervisor
-from workbench.core.trajectory import Trajectory
+from workbench.core.navigation.monitor import footprint_points
+from workbench.core.navigation.navigator import NavigatorReport, Rebuilt
+from workbench.core.navigation.registry import make_navigator, method_spec
 from workbench.core.types import Command, RobotState
-from workbench.errors import InputError, PlanningError
+from workbench.errors import InputError
 from workbench.sim import commands as cmd
-from workbench.sim.methods import local_plan_fn, make_plan_fn, method_config, method_spec
 from workbench.sim.metrics import project_on_polyline
 from workbench.sim.movers import MoverSpec as SimMoverSpec
 from workbench.sim.nav_metrics import RecoveryTracker, episode_metrics
 from workbench.sim.plant import Plant
 from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cells
 
-# Config sections whose change means a new plan; the rest change the controller or need a reset.
-_PLANNING_SECTIONS = {"map", "risk", "global_planner", "smoothing", "local_planner", "supervisor",
-                      "rrtstar", "hybrid_astar", "dwa"}
-_CONTROL_SECTIONS = {"tracker", "fuzzy", "pid", "mpc", "pso"}
+# The plant is built from these config sections: a change there starts the run again.
+_PLANT_SECTIONS = ("robot", "sim", "disturbance")
+# The robot's map fields are computed from these: a change there recomputes them.
+_FIELD_SECTIONS = ("map", "risk")
 # A robot held by the collision monitor counts as stalled until it has got this far
 # from where the hold began.
 _STALL_PROGRESS_M = 0.3
@@ -84,17 +87,17 @@ class EpisodeResult:
 
 
 class Episode:
-    """Owns the world, the supervisor, the planner and the controller of one run."""
+    """Owns the world, the plant and the navigator of one run."""
 
     def __init__(self, scenario: Scenario | str, method: str = "ipc", config: Config | None = None, seed: int = 0,
                  display: bool = True):
         self._queue: queue.Queue = queue.Queue()
-        self.base_config = config or Config()
+        self.config = config or Config()
         self.seed = int(seed)
         self.display = display  # False (headless): skip display-only work such as live rollouts
         self.scenario = load_scenario(scenario, seed=self.seed) if isinstance(scenario, str) else scenario
         self.method = method_spec(method).name
-        self._undo: list[tuple] = []
+        self._undo: list = []  # one callable per edit, undoing it
         self._grid_version = 0
         self._field_version = 0
         # Called with a fresh frame after every control step inside a tick (50 Hz sim time),
@@ -104,10 +107,7 @@ class Episode:
 
     # --- set-up --------------------------------------------------------------------------
     def _reset(self) -> None:
-        sc = self.scenario
-        self.spec = method_spec(self.method)
-        self.config = method_config(self.method, self.base_config)
-        cfg = self.config
+        sc, cfg = self.scenario, self.config
         psi0 = sc.start_heading_rad
         if psi0 is None:
             psi0 = math.atan2(sc.goal_xy[1] - sc.start_xy[1], sc.goal_xy[0] - sc.start_xy[0])
@@ -120,18 +120,8 @@ class Episode:
         self._unsensed: list[tuple[np.ndarray, np.ndarray, tuple[float, float]]] = []
         self._pending_events = list(sc.events)
         self.outline = footprint_points(cfg)
-        self.rng = np.random.default_rng([self.seed, 1])
-        plan_fn = make_plan_fn(self.spec, cfg)
-        self.supervisor = Supervisor(cfg, plan_fn, self.rng, local_reconstruction=self.spec.local_reconstruction,
-                                     local_plan_fn=local_plan_fn() if self.spec.local_reconstruction else None,
-                                     mover_block_horizon_s=self.spec.mover_block_horizon_s,
-                                     keep_margins=self.spec.keep_margins)
-        self.controller = make_controller(self.spec.controller, cfg)
-        self.ctrl_state = None
-        self.reference: Trajectory | None = None
-        self.guide: Trajectory | None = None  # dwa-fixed: the global path the DWA follows
-        self._ref_index = None
-        self._guide_index = None
+        # The planners draw from a stream of their own, apart from the plant's disturbances.
+        self.navigator = make_navigator(self.method, cfg, seed=[self.seed, 1], display=self.display)
         self.command = Command(0.0, 0.0)
         self.stopped = False
         self.status = "running"
@@ -143,12 +133,9 @@ class Episode:
                                                       "stopped", "has_ref")}
         self.telemetry_log: list[dict] = []
         self.references: list[tuple[float, np.ndarray]] = []
-        self._ref_array = np.zeros((0, 6))
-        self._last_plan = None
-        self._last_local = None
-        self._trigger = None
-        self._planning_time_s = float("nan")
-        self._v_cap = math.inf
+        self._error_reference = None  # what the tracking error was last measured against ...
+        self._error_index = None  # ... and its sample closest to the robot then
+        self._triggered = False  # the navigator reported a trigger in this planning period
         self._held_since = None  # when the collision monitor first held the robot in this spot
         self._held_xy = (0.0, 0.0)
         self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf, "max_lat": 0.0}
@@ -156,9 +143,7 @@ class Episode:
         self._frame: cmd.Frame | None = None
         self._display_cache: dict[str, tuple] = {}
         t0 = time.perf_counter()
-        sensed = self.plant.sense()
-        out = self.supervisor.start(0.0, sensed, self.fields, self._sensed_movers(), sc.goal_xy)
-        self._take(out)
+        self._take(self.navigator.reset(0.0, self.plant.sense(), self.fields, self._sensed_movers(), sc.goal_xy))
         self._wall_s += time.perf_counter() - t0
         self._build_frame()
 
@@ -175,64 +160,107 @@ class Episode:
                 c = self._queue.get_nowait()
             except queue.Empty:
                 break
+            handler = self._COMMAND_HANDLERS.get(type(c))
             try:
-                self._apply(c)
+                if handler is None:
+                    raise InputError(f"unknown command {type(c).__name__}")
+                handler(self, c)
             except InputError as exc:
                 errors.append(str(exc))
-        if errors:
-            self._build_frame()
-            raise InputError("; ".join(errors))
         self._build_frame()
+        if errors:
+            raise InputError("; ".join(errors))
 
-    def _apply(self, c) -> None:
-        if isinstance(c, cmd.PaintCells):
-            rows = np.asarray(c.rows, dtype=np.int64)
-            cols = np.asarray(c.cols, dtype=np.int64)
-            g = self.plant.world.grid
-            if rows.size and (rows.min() < 0 or cols.min() < 0 or rows.max() >= g.height or cols.max() >= g.width):
-                raise InputError("paint: cells outside the map")
-            before = g.occupied[rows, cols].copy()
-            self._paint(rows, cols, c.occupied)
-            self._undo.append(("paint", rows, cols, before))
-        elif isinstance(c, cmd.SetParam):
-            self._set_param(c.path, c.value)
-        elif isinstance(c, cmd.SetConfig):
-            if not isinstance(c.config, Config):
-                raise InputError("SetConfig needs a workbench.config.Config")
-            self.base_config = c.config
+    def _on_paint(self, c: cmd.PaintCells) -> None:
+        rows = np.asarray(c.rows, dtype=np.int64)
+        cols = np.asarray(c.cols, dtype=np.int64)
+        g = self.plant.world.grid
+        if rows.size and (rows.min() < 0 or cols.min() < 0 or rows.max() >= g.height or cols.max() >= g.width):
+            raise InputError("paint: cells outside the map")
+        before = g.occupied[rows, cols].copy()
+        self._paint(rows, cols, c.occupied)
+        self._undo.append(lambda: self._paint(rows, cols, before))
+
+    def _on_set_param(self, c: cmd.SetParam) -> None:
+        self.config = with_value(self.config, c.path, c.value)
+        section = c.path.split(".")[0]
+        if section in _PLANT_SECTIONS:
             self._reset()
-        elif isinstance(c, cmd.AddMover):
-            spec = MoverSpec(tuple(map(float, c.position_xy)), tuple(map(float, c.velocity_xy)), float(c.radius_m))
-            self.plant.world.add_mover(sim_mover(spec))
-            self.scenario = _replace(self.scenario, movers=self.scenario.movers + (spec,))
-            self._undo.append(("mover",))
-        elif isinstance(c, cmd.SetStart):
-            self._check_point(c.xy, "start")
-            self._undo.append(("scenario", self.scenario))
-            self.scenario = self.scenario.with_start(c.xy)
-            self._reset()
-        elif isinstance(c, cmd.SetGoal):
-            self._check_point(c.xy, "goal")
-            self._undo.append(("scenario", self.scenario))
-            self.scenario = self.scenario.with_goal(c.xy)
-            self._reset()
-        elif isinstance(c, cmd.SetMethod):
-            self.method = method_spec(c.name).name
-            self._reset()
-        elif isinstance(c, cmd.LoadScenario):
-            self.scenario = load_scenario(c.source, seed=self.seed)
-            self._undo.clear()
-            self._grid_version += 1
+            return
+        if section in _FIELD_SECTIONS:
+            self.truth_fields = static_fields(self.plant.world.grid, self.config)
+            self.fields = self.truth_fields
             self._field_version += 1
+        rebuilt = self.navigator.reconfigure(self.config)
+        if Rebuilt.RESET in rebuilt:
             self._reset()
-        elif isinstance(c, cmd.Reset):
+        elif Rebuilt.PLANNER in rebuilt:
+            self._replan(f"{c.path} changed")
+
+    def _on_set_config(self, c: cmd.SetConfig) -> None:
+        if not isinstance(c.config, Config):
+            raise InputError("SetConfig needs a workbench.config.Config")
+        self.config = c.config
+        self._reset()
+
+    def _on_add_mover(self, c: cmd.AddMover) -> None:
+        spec = MoverSpec(tuple(map(float, c.position_xy)), tuple(map(float, c.velocity_xy)), float(c.radius_m))
+        self.plant.world.add_mover(sim_mover(spec))
+        self.scenario = replace(self.scenario, movers=self.scenario.movers + (spec,))
+        self._undo.append(self._drop_last_mover)
+
+    def _drop_last_mover(self) -> None:
+        self.scenario = replace(self.scenario, movers=self.scenario.movers[:-1])
+        self._reset()
+
+    def _on_set_start(self, c: cmd.SetStart) -> None:
+        self._check_point(c.xy, "start")
+        self._remember_scenario()
+        self.scenario = self.scenario.with_start(c.xy)
+        self._reset()
+
+    def _on_set_goal(self, c: cmd.SetGoal) -> None:
+        self._check_point(c.xy, "goal")
+        self._remember_scenario()
+        self.scenario = self.scenario.with_goal(c.xy)
+        self._reset()
+
+    def _remember_scenario(self) -> None:
+        previous = self.scenario
+
+        def restore() -> None:
+            self.scenario = previous
             self._reset()
-        elif isinstance(c, cmd.Replan):
-            self._replan("user request")
-        elif isinstance(c, cmd.Undo):
-            self._undo_last()
-        else:
-            raise InputError(f"unknown command {type(c).__name__}")
+
+        self._undo.append(restore)
+
+    def _on_set_method(self, c: cmd.SetMethod) -> None:
+        self.method = method_spec(c.name).name
+        self._reset()
+
+    def _on_load_scenario(self, c: cmd.LoadScenario) -> None:
+        self.scenario = load_scenario(c.source, seed=self.seed)
+        self._undo.clear()
+        self._grid_version += 1
+        self._field_version += 1
+        self._reset()
+
+    def _on_reset(self, c: cmd.Reset) -> None:
+        self._reset()
+
+    def _on_replan(self, c: cmd.Replan) -> None:
+        self._replan("user request")
+
+    def _on_undo(self, c: cmd.Undo) -> None:
+        if self._undo:
+            self._undo.pop()()
+
+    _COMMAND_HANDLERS = {
+        cmd.PaintCells: _on_paint, cmd.SetParam: _on_set_param, cmd.SetConfig: _on_set_config,
+        cmd.AddMover: _on_add_mover, cmd.SetStart: _on_set_start, cmd.SetGoal: _on_set_goal,
+        cmd.SetMethod: _on_set_method, cmd.LoadScenario: _on_load_scenario, cmd.Reset: _on_reset,
+        cmd.Replan: _on_replan, cmd.Undo: _on_undo,
+    }
 
     def _check_point(self, xy, what: str) -> None:
         p = np.asarray(xy, float)
@@ -253,49 +281,13 @@ class Episode:
         self.truth_fields = self.truth_fields.updated(grid, rows, cols, self.config)
         self.fields = self.truth_fields if not self._unsensed else self.fields.updated(
             _with_cells(self.fields.grid, rows, cols, occupied), rows, cols, self.config)
-        self.scenario = _replace(self.scenario, grid=grid)
+        self.scenario = replace(self.scenario, grid=grid)
         self._grid_version += 1
         self._field_version += 1
 
-    def _set_param(self, path: str, value) -> None:
-        self.base_config = with_value(self.base_config, path, value)
-        section = path.split(".")[0]
-        if section in _CONTROL_SECTIONS:
-            self.config = method_config(self.method, self.base_config)
-            self.controller = make_controller(self.spec.controller, self.config)
-            self.ctrl_state = self.controller.initial_state(self.reference) if self.reference is not None else None
-            self.supervisor.config = self.config
-        elif section in _PLANNING_SECTIONS:
-            self.config = method_config(self.method, self.base_config)
-            if section in ("map", "risk"):
-                self.truth_fields = static_fields(self.plant.world.grid, self.config)
-                self.fields = self.truth_fields
-                self._field_version += 1
-            self.supervisor.config = self.config
-            self.supervisor.plan_fn = make_plan_fn(self.spec, self.config)
-            self._replan(f"{path} changed")
-        else:
-            self._reset()
-
     def _replan(self, reason: str) -> None:
         sensed = self.plant.sense()
-        ok = self.supervisor._global_replan(self.plant.time_s, sensed, self.fields, self._sensed_movers(), reason)
-        out = self.supervisor._output(changed=ok)
-        self._take(out)
-
-    def _undo_last(self) -> None:
-        if not self._undo:
-            return
-        item = self._undo.pop()
-        if item[0] == "paint":
-            _, rows, cols, before = item
-            self._paint(rows, cols, before)
-        elif item[0] == "mover":
-            self.scenario = _replace(self.scenario, movers=self.scenario.movers[:-1])
-            self._reset()
-        elif item[0] == "scenario":
-            self.scenario = item[1]
-            self._reset()
+        self._take(self.navigator.replan(reason, self.plant.time_s, sensed, self.fields, self._sensed_movers()))
 
     # --- the loop --------------------------------------------------------------------------
     def tick(self) -> None:
@@ -320,24 +312,17 @@ class Episode:
         self._sense_obstacles()
         sensed = plant.sense()
         movers = self._sensed_movers()
-        e_y, e_psi = self._last_errors()
-        out = self.supervisor.update(t, sensed, self.fields, movers, e_y=e_y, e_psi=e_psi)
-        self._trigger = out.trigger
-        if out.trigger is not None:
+        stalled = self._held_since is not None and t - self._held_since >= self.config.supervisor.stall_replan_s
+        if stalled:
+            self._held_since = t  # the next stall replan is due one stall period later
+        report = self.navigator.plan_step(t, sensed, self.fields, movers, stalled=stalled)
+        self._triggered = report.trigger is not None
+        if self._triggered:
             self.recovery.on_trigger(t)
-        self._take(out)
-        if self._held_since is not None and t - self._held_since >= self.config.supervisor.stall_replan_s:
-            # Held by the collision monitor too long: the standard recovery is a new global plan.
-            self._held_since = t
-            ok = self.supervisor._global_replan(t, sensed, self.fields, movers, "stalled")
-            self._take(self.supervisor._output(changed=ok))
-        if self.spec.dwa_follow:
-            self._dwa_step(sensed, movers)
-        elif self.display and self.spec.local_reconstruction and self.reference is not None:
-            self._display_rollouts(sensed, movers)
+        self._take(report)
         for _ in range(self.steps_per_tick):
             if plant.step_count % self.steps_per_control == 0:
-                self._control_step(movers)
+                self._control_step()
                 if self.frame_listener is not None:
                     self._build_frame()
                     self.frame_listener(self._frame)
@@ -352,7 +337,7 @@ class Episode:
                 self._end("goal", "", plant.time_s)
                 return
         if plant.time_s >= self.scenario.time_limit_s - 1e-9:
-            why = "no path to the goal" if self.reference is None else "time limit reached before the goal"
+            why = "no path to the goal" if self.navigator.reference is None else "time limit reached before the goal"
             self._end("timeout", why, plant.time_s)
 
     def _end(self, status: str, reason: str, t_s: float) -> None:
@@ -363,97 +348,22 @@ class Episode:
         self.recovery.close(t_s)
         self.events.extend(self.recovery.pop_events())
 
-    def _take(self, out) -> None:
-        """Adopt what the supervisor decided (new reference, events, display data)."""
-        self.events.extend(out.events)
-        self._v_cap = out.v_cap_mps
-        if out.plan is not None:
-            self._last_plan = out.plan
-            self._planning_time_s = out.planning_time_s
-        if out.local is not None:
-            self._last_local = out.local
-        if self.spec.dwa_follow:
-            if out.reference is not None and out.reference is not self.guide:
-                self.guide = out.reference
-                self._guide_index = None
-                self.references.append((round(self.plant.time_s, 4), out.reference.as_array()))
-            return
-        if out.reference is not None and out.reference is not self.reference:
-            self._set_reference(out.reference)
+    def _take(self, report: NavigatorReport) -> None:
+        """Log what the navigator reports: its events, and every new reference the tracking
+        error is measured against (the recording's references)."""
+        self.events.extend(report.events)
+        t = round(self.plant.time_s, 4)
+        for ref in report.error_references:
+            self.references.append((t, ref.as_array()))
 
-    def _set_reference(self, ref: Trajectory) -> None:
-        if self.ctrl_state is None:
-            self.ctrl_state = self.controller.initial_state(ref)
-        self.reference = ref
-        self._ref_index = None
-        self._ref_array = ref.as_array()
-        self._ref_array.setflags(write=False)
-        if not self.spec.dwa_follow:  # dwa-fixed records its guide path (see _take)
-            self.references.append((round(self.plant.time_s, 4), self._ref_array))
-
-    def _dwa_step(self, sensed: RobotState, movers) -> None:
-        """dwa-fixed: the DWA local planner picks a rollout along the A* path; the tracker follows it."""
-        if self.guide is None:
-            return
-        plan_local = local_plan_fn()
-        if plan_local is None:
-            return
-        lp = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps, self.fields,
-                        self.config, target_xy=None, reference_xy=self.guide.xy,
-                        reference_psi=self.guide.psi_rad, movers=movers)
-        self._last_local = lp
-        best = int(lp.best)
-        if best < 0:  # nothing safe: the planner's own fallback (brake, turn away)
-            self._dwa_direct = lp.command
-            return
-        v, w = float(lp.command.v_mps), float(lp.command.w_radps)
-        roll = np.asarray(lp.rollouts[best], float)
-        dt = self.config.local_planner.rollout_dt_s
-        if v < 0.05 or len(roll) < 2:
-            self._dwa_direct = Command(v, w)  # turning on the spot: no path to track
-            return
-        self._dwa_direct = None
-        t = self.plant.time_s + dt * np.arange(len(roll))
-        kappa = np.full(len(roll), w / v)
-        ref = Trajectory(t, roll[:, 0].copy(), roll[:, 1].copy(), roll[:, 2].copy(), np.full(len(roll), v), kappa)
-        self._set_reference(ref)
-
-    def _display_rollouts(self, sensed: RobotState, movers) -> None:
-        """Live eq. 11 rollouts around the reference, for the browser only."""
-        ref = self.reference
-        plan_local = local_plan_fn()
-        if plan_local is None:
-            return
-        try:
-            self._last_local = plan_local((sensed.x_m, sensed.y_m, sensed.psi_rad), sensed.v_mps, sensed.w_radps,
-                                          self.fields, self.config, target_xy=None,
-                                          reference_xy=ref.xy, reference_psi=ref.psi_rad, movers=movers)
-        except (InputError, PlanningError, ValueError):  # display only: no rollouts to show this tick
-            self._last_local = None
-
-    def _control_step(self, movers) -> None:
+    def _control_step(self) -> None:
         plant = self.plant
         true = plant.true_state()
         sensed = plant.sense()
-        ref = self.reference
-        direct = getattr(self, "_dwa_direct", None) if self.spec.dwa_follow else None
-        if direct is not None:
-            command = direct
-        elif ref is not None and self.ctrl_state is not None:
-            command, self.ctrl_state = self.controller.step(self.ctrl_state, sensed, ref)
-        else:
-            command = Command(0.0, 0.0)
-        if command.v_mps > self._v_cap:  # yielding to a mover
-            command = Command(self._v_cap, command.w_radps)
         # The monitor sees the movers as they are now, not as they were at the planning tick
         # (up to a planning period ago: 5 cm at 0.5 m/s).
-        movers = self._sensed_movers() if movers or self.plant.world.movers else movers
-        command, self.stopped = safe_command(command, (sensed.x_m, sensed.y_m, sensed.psi_rad), self.fields,
-                                             movers, self.config, self.outline,
-                                             checker_for(self.fields.grid, self.config.robot, self.fields.clearance_m),
-                                             max_travel_m=self._v_cap**2 / (2 * self.config.robot.a_max_mps2),
-                                             robot_vw=(sensed.v_mps, sensed.w_radps))
-        self.command = Command(float(command.v_mps), float(command.w_radps))
+        self.command, tel = self.navigator.step(plant.time_s, sensed, self.fields, self._sensed_movers())
+        self.stopped = tel.stopped
         self._note_hold(true)
         err, lat = self._tracking_error(true)
         clear = self._clearance(true)
@@ -462,11 +372,10 @@ class Episode:
                      ("w", true.w_radps), ("sx", sensed.x_m), ("sy", sensed.y_m), ("spsi", sensed.psi_rad),
                      ("cmd_v", self.command.v_mps), ("cmd_w", self.command.w_radps), ("error_m", err),
                      ("lateral_m", lat), ("clearance_m", clear), ("stopped", float(self.stopped)),
-                     ("has_ref", float(ref is not None))):
+                     ("has_ref", float(tel.following))):
             L[k].append(float(v))
-        tel = self.ctrl_state.telemetry() if (self.ctrl_state is not None and ref is not None) else {}
-        self.telemetry_log.append(tel)
-        ok = ref is not None and not self.stopped and self._trigger is None
+        self.telemetry_log.append(tel.controller)
+        ok = tel.following and not self.stopped and not self._triggered
         self.recovery.on_sample(true.t_s, err, ok)
         self.events.extend(self.recovery.pop_events())
 
@@ -480,21 +389,15 @@ class Episode:
               and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
             self._held_since = None
 
-    def _tracking_error(self, true: RobotState) -> tuple[float, float]:
-        """Distance from the true position to the reference polyline near its closest sample.
 
-        dwa-fixed re-chooses its 2 s rollout every 50 ms, so the error to that rollout
-        says nothing; it is measured against the global path the DWA follows instead.
-        """
-        ref = self.guide if self.spec.dwa_follow else self.reference
+    def _tracking_error(self, true: RobotState) -> tuple[float, float]:
+        """Distance from the true position to the navigator's error reference near its closest sample."""
+        ref = self.navigator.error_reference
         if ref is None:
             return math.nan, math.nan
-        prev = self._guide_index if self.spec.dwa_follow else self._ref_index
-        i = closest_index(ref, true.x_m, true.y_m, prev)
-        if self.spec.dwa_follow:
-            self._guide_index = i
-        else:
-            self._ref_index = i
+        if ref is not self._error_reference:
+            self._error_reference, self._error_index = ref, None
+        i = self._error_index = closest_index(ref, true.x_m, true.y_m, self._error_index)
         lo, hi = max(i - 3, 0), min(i + 4, len(ref))
         proj = project_on_polyline(np.array([[true.x_m, true.y_m]]), ref.xy[lo:hi])
         return float(proj.distance_m[0]), float(proj.lateral_m[0])
@@ -518,12 +421,6 @@ class Episode:
             d = float(np.min(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]))) - mv.spec.bounding_radius_m
             clear = min(clear, d)
         return max(clear, 0.0)
-
-    def _last_errors(self) -> tuple[float, float]:
-        if not self.telemetry_log:
-            return 0.0, 0.0
-        tel = self.telemetry_log[-1]
-        return float(tel.get("e_y", 0.0) or 0.0), float(tel.get("e_psi", 0.0) or 0.0)
 
     # --- world changes and sensing ------------------------------------------------------------
     def _fire_events(self, t_s: float) -> None:
@@ -577,39 +474,22 @@ class Episode:
         return self._frame
 
     def _build_frame(self) -> None:
-        plant = self.plant
-        x, y, psi = plant.robot.pose()
-        movers = plant.world.mover_states()
-        rk = self.config.risk
-        steps = np.arange(0.0, rk.prediction_horizon_s + 1e-9, rk.prediction_step_s)
-        if movers:
-            mxy = np.array([m.position_xy for m in movers], float)
-            mvel = np.array([m.velocity_xy for m in movers], float)
-            mrad = np.array([m.radius_m for m in movers], float)
-            pred = mxy[:, None, :] + mvel[:, None, :] * steps[None, :, None]
-        else:
-            mxy, mrad, pred = np.zeros((0, 2)), np.zeros(0), np.zeros((0, len(steps), 2))
-        raw, tree = self._display_arrays("plan", self._last_plan, _plan_arrays)
-        rollouts, scores, chosen = self._display_arrays("local", self._last_local, _rollout_arrays)
+        plant, nav = self.plant, self.navigator
+        raw, tree = self._display_arrays("plan", nav.plan, _plan_arrays)
+        rollouts, scores, chosen = self._display_arrays("local", nav.local_plan, _rollout_arrays)
+        reference = self._display_arrays("reference", nav.reference, _reference_array)
         tel = dict(self.telemetry_log[-1]) if self.telemetry_log else {}
         tel.update(v=float(self.log["v"][-1]) if self.log["v"] else 0.0,
                    error_m=float(self.log["error_m"][-1]) if self.log["error_m"] else math.nan,
                    stopped=bool(self.stopped))
-        for a in (mxy, mrad, pred):
-            a.setflags(write=False)
-        c, s = math.cos(psi), math.sin(psi)
-        hl, hw = 0.5 * self.config.robot.length_m, 0.5 * self.config.robot.width_m
-        corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) @ np.array([[c, s], [-s, c]]) + (x, y)
-        status = self.status
-        self._frame = cmd.Frame(
-            t_s=plant.time_s, status=status, pose_xyp=(x, y, psi), footprint_xy=corners,
+        self._frame = cmd.make_frame(
+            t_s=plant.time_s, status=self.status, pose_xyp=plant.robot.pose(), robot=self.config.robot,
             start_xy=self.scenario.start_xy, goal_xy=self.scenario.goal_xy,
             grid_version=self._grid_version, field_version=self._field_version,
-            raw_path_xy=raw, reference=self._ref_array if not self.spec.dwa_follow or self.guide is None
-            else self._ref_array, tree_edges=tree, rollouts_xy=rollouts, rollout_scores=scores, chosen_rollout=chosen,
-            movers_xy=mxy, movers_radius_m=mrad, mover_predictions_xy=pred, telemetry=tel,
-            metrics=self._running_metrics(), events=tuple(self.events), planning_time_s=self._planning_time_s,
-            plan_count=self.supervisor.plan_count)
+            raw_path_xy=raw, reference=reference, tree_edges=tree, rollouts_xy=rollouts, rollout_scores=scores,
+            chosen_rollout=chosen, movers=plant.world.mover_states(), risk=self.config.risk, telemetry=tel,
+            metrics=self._running_metrics(), events=self.events, planning_time_s=nav.planning_time_s,
+            plan_count=nav.plan_count)
 
     def _display_arrays(self, key: str, source, convert) -> tuple:
         """``convert(source)`` once per plan / local plan: every frame until the next one
@@ -639,7 +519,7 @@ class Episode:
                 "max_lateral_error_m": acc["max_lat"] if acc["count"] else math.nan,
                 "recovery_time_s": float(np.mean(recoveries)) if recoveries else 0.0,
                 "min_clearance_m": acc["min_clear"] if math.isfinite(acc["min_clear"]) else math.nan,
-                "plan_count": self.supervisor.plan_count, "method": self.method, "scenario": self.scenario.name}
+                "plan_count": self.navigator.plan_count, "method": self.method, "scenario": self.scenario.name}
 
     @property
     def grid(self) -> OccupancyGrid:
@@ -696,13 +576,13 @@ def _rollout_arrays(lp) -> tuple[np.ndarray, np.ndarray, int]:
     return rollouts, scores, chosen
 
 
+
+def _reference_array(reference) -> np.ndarray:
+    """(M, 6) t, x, y, psi, v, kappa of a reference for display (empty for None)."""
+    return np.zeros((0, 6)) if reference is None else reference.as_array()
+
+
 def _with_cells(grid: OccupancyGrid, rows, cols, value) -> OccupancyGrid:
     occ = grid.occupied.copy()
     occ[rows, cols] = value
     return OccupancyGrid(occ, grid.resolution_m, grid.origin_xy)
-
-
-def _replace(scenario: Scenario, **changes) -> Scenario:
-    from dataclasses import replace
-
-    return replace(scenario, **changes)

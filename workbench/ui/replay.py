@@ -21,7 +21,7 @@ import numpy as np
 from workbench.config import Config, parse_toml
 from workbench.core.maps.fields import static_fields
 from workbench.errors import InputError
-from workbench.sim.commands import Frame
+from workbench.sim.commands import Frame, make_frame
 
 _POSE_KEYS = ("t_s", "x_m", "y_m", "psi_rad", "v_mps")
 _ERROR_KEYS = ("t_s", "error_m", "lateral_m", "e_y", "e_psi", "e_v")
@@ -87,11 +87,7 @@ class ReplayData:
         t_s = float(np.clip(t_s, self.pose[0, 0], self.pose[-1, 0]))
         _, x, y, psi, v = self._row(self.pose, t_s)
         k = int(np.searchsorted(self.reference_times, t_s, side="right")) - 1
-        reference = self.references[k] if k >= 0 else np.zeros((0, 6))
-        robot = self.config.robot
-        c, s = math.cos(psi), math.sin(psi)
-        hl, hw = robot.length_m / 2, robot.width_m / 2
-        corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) @ np.array([[c, s], [-s, c]]) + (x, y)
+        reference = self.references[k] if k >= 0 else None
         telemetry = {"v": v}
         for table, keys in ((self.errors, _ERROR_KEYS), (self.gains, _GAIN_KEYS)):
             row = self._row(table, t_s)
@@ -103,15 +99,9 @@ class ReplayData:
         status = "replay"
         if done and done[-1][1] in ("goal", "collision"):
             status = "goal" if done[-1][1] == "goal" else "collided"
-        return Frame(
-            t_s=t_s, status=status, pose_xyp=(float(x), float(y), float(psi)), footprint_xy=corners,
-            start_xy=self.start_xy, goal_xy=self.goal_xy, grid_version=-1, field_version=-1,
-            raw_path_xy=np.zeros((0, 2)), reference=reference, tree_edges=np.zeros((0, 2, 2)),
-            rollouts_xy=np.zeros((0, 0, 2)), rollout_scores=np.zeros(0), chosen_rollout=-1,
-            movers_xy=np.zeros((0, 2)), movers_radius_m=np.zeros(0), mover_predictions_xy=np.zeros((0, 0, 2)),
-            telemetry=telemetry, metrics=dict(self.metadata.get("metrics") or {}), events=tuple(done),
-            plan_count=k + 1,
-        )
+        return make_frame(t_s=t_s, status=status, pose_xyp=(x, y, psi), robot=self.config.robot,
+                          start_xy=self.start_xy, goal_xy=self.goal_xy, reference=reference, telemetry=telemetry,
+                          metrics=self.metadata.get("metrics"), events=done, plan_count=k + 1)
 
     def plot_window(self, t_s: float, keys: tuple[str, ...], window_s: float = 30.0) -> tuple[np.ndarray, ...]:
         """(t, series...) of the recorded telemetry over [t - window, t] for the live plots."""

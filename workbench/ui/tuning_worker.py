@@ -23,7 +23,7 @@ from workbench.errors import InputError, WorkbenchError
 
 def controller_for_method(method: str) -> str:
     """The tracking controller a navigation method runs (what the PSO tunes)."""
-    from workbench.sim.methods import method_spec
+    from workbench.core.navigation.registry import method_spec
 
     return method_spec(method).controller
 
