@@ -12,6 +12,7 @@ from fake_episode import FakeEpisode, small_grid
 from workbench.config import Config, field_bounds, get_value
 from workbench.errors import InputError
 from workbench.sim.commands import AddMover, PaintCells, SetGoal, SetStart, Undo
+from workbench.sim.scenario import scenario_names
 from workbench.ui import editing, layers, panels
 from workbench.ui.app import episode_fields, episode_grid, top_down_camera
 from workbench.ui.session import Session
@@ -441,7 +442,7 @@ def test_scenario_choices_list_builtins_then_map_files(tmp_path):
     (tmp_path / "office.yaml").write_text("")
     (tmp_path / "office.pgm").write_text("")
     choices = panels.scenario_choices(tmp_path)
-    assert choices[:4] == ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
+    assert choices[:4] == tuple(scenario_names())  # the built-in scenarios, by name
     assert str(tmp_path / "office.yaml") in choices and str(tmp_path / "scenarios" / "corridor.toml") in choices
     assert not any(c.endswith(("known-static.toml", ".pgm")) for c in choices)
 

@@ -23,12 +23,11 @@ import numpy as np
 
 from workbench.bench.report import markdown_table, nanmean, percent, save_figure, write_csv
 from workbench.bench.runner import run_trials
+from workbench.core.navigation.registry import METHODS, ablations_of
 from workbench.errors import InputError
 
 SCENARIOS = ("known-static", "unknown-intrusion", "dynamic-crossing")
-MAIN_METHODS = ("ipc", "rrtstar-pid", "hybrid-astar-mpc", "dwa-fixed")
-ABLATIONS = ("ipc", "ipc-no-adapt", "ipc-no-risk")
-DEFAULT_METHODS = ",".join(MAIN_METHODS + ABLATIONS[1:])
+DEFAULT_METHODS = ",".join(METHODS)
 SERIES_DT_S = 0.1  # time step of the Fig. 6 error curves
 
 
@@ -77,11 +76,11 @@ HEADERS = ["scenario", "method", "runs", "success %", "mean tracking err m", "ma
 
 
 def summarize(rows: list[dict], scenarios: list[str], methods: list[str]) -> str:
-    main = [m for m in methods if m in MAIN_METHODS] or methods
+    main = [m for m in methods if METHODS[m].ablation_of is None] or methods
     table = [[sc, m, *_stats([r for r in rows if r["scenario"] == sc and r["method"] == m])]
              for sc in scenarios for m in main]
     text = "## Table 6: methods in the three scenarios\n\n" + markdown_table(HEADERS, table)
-    abl = [m for m in methods if m in ABLATIONS]
+    abl = [m for m in methods if m == "ipc" or m in ablations_of("ipc")]
     if len(abl) > 1:
         atable = [[sc, m, *_stats([r for r in rows if r["scenario"] == sc and r["method"] == m])]
                   for sc in scenarios for m in abl]

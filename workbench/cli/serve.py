@@ -17,6 +17,8 @@ from workbench.errors import InputError
 
 
 def register(sub, help_text: str) -> None:
+    from workbench.core.navigation.registry import method_names
+
     p = sub.add_parser("serve", help=help_text)
     src = p.add_mutually_exclusive_group()
     src.add_argument("--map", metavar="M.yaml", help="a ROS map (YAML + PGM/PNG) or MovingAI .map file")
@@ -25,7 +27,7 @@ def register(sub, help_text: str) -> None:
     add_seed_arg(p)
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 for all)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; taken -> the next free one; 0 = any)")
-    p.add_argument("--method", default="ipc", help="navigation method (default ipc)")
+    p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
     p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
     p.add_argument("--paused", action="store_true", help="open paused instead of playing")
     p.set_defaults(func=run)
@@ -33,10 +35,8 @@ def register(sub, help_text: str) -> None:
 
 def run(args) -> int:
     from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import DEFAULT_SCENARIO, METHODS, Session, default_episode_factory
+    from workbench.ui.session import DEFAULT_SCENARIO, Session, default_episode_factory
 
-    if args.method not in METHODS:
-        raise InputError(f"unknown method '{args.method}' (valid: {', '.join(METHODS)})")
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port must be in 0..65535, got {args.port}")
     if args.map is not None and not Path(args.map).is_file():

@@ -80,13 +80,13 @@ def physics_step_us(grid: OccupancyGrid, steps: int = 4000) -> tuple[float, floa
 
 
 def main(argv=None) -> int:
+    from workbench.core.control.registry import controller_names, make_controller
+
     p = argparse.ArgumentParser(prog="python -m workbench.sim.benchmark", description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--controller", default="adaptive")
+    p.add_argument("--controller", default="adaptive", choices=controller_names())
     p.add_argument("--boxes", type=int, default=1000)
     args = p.parse_args(argv)
-
-    from workbench.core.control.registry import make_controller
 
     cfg = Config()
     reference = wavy_reference(60.0)

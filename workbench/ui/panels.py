@@ -21,7 +21,9 @@ import numpy as np
 
 from workbench.config import Config, field_bounds, get_value, parse_toml, to_toml
 from workbench.errors import WorkbenchError
-from workbench.ui.session import BUILTIN_SCENARIOS, METHODS, SPEED_MAX, SPEED_MIN
+from workbench.core.navigation.registry import method_names
+from workbench.sim.scenario import scenario_names
+from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
 SLIDER_GROUPS: dict[str, tuple[str, ...]] = {
@@ -131,12 +133,13 @@ def metrics_markdown(frame) -> str:
 
 def scenario_choices(maps_dir: Path | None) -> tuple[str, ...]:
     """The built-in scenarios, then scenario and map files under ``maps/``."""
-    out = list(BUILTIN_SCENARIOS)
+    builtin = scenario_names()
+    out = list(builtin)
     if maps_dir is not None and maps_dir.is_dir():
         for f in sorted(maps_dir.rglob("*")):
             if not f.is_file() or f.suffix not in (".yaml", ".yml", ".map", ".toml"):
                 continue
-            if f.suffix == ".toml" and f.stem in BUILTIN_SCENARIOS:
+            if f.suffix == ".toml" and f.stem in builtin:
                 continue  # the built-in scenario files are listed by name already
             out.append(str(f))
     return tuple(dict.fromkeys(out))
@@ -213,7 +216,7 @@ class Panels:
             if session.source not in choices:
                 choices = (session.source,) + choices
             self.scenario = gui.add_dropdown("Scenario / map", choices, initial_value=session.source)
-            self.method = gui.add_dropdown("Method", METHODS, initial_value=session.method)
+            self.method = gui.add_dropdown("Method", method_names(), initial_value=session.method)
             self.replan = gui.add_button("Replan now")
             self.status = gui.add_markdown("")
         self.play.on_click(g(lambda e: session.play()))

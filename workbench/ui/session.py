@@ -41,6 +41,7 @@ from typing import Callable
 import numpy as np
 
 from workbench.config import Config, config_to_dict, get_value, with_value
+from workbench.core.navigation.registry import method_spec
 from workbench.core.planning.pipeline import tree_progress
 from workbench.errors import InputError
 from workbench.sim.commands import Frame, LoadScenario, Reset, SetConfig, SetMethod, SetParam
@@ -52,8 +53,6 @@ TICK_S = 0.05
 MAX_LAG_S = TICK_S
 SPEED_MIN, SPEED_MAX = 0.25, 10.0
 
-METHODS = ("ipc", "rrtstar-pid", "hybrid-astar-mpc", "dwa-fixed", "ipc-no-adapt", "ipc-no-risk")
-BUILTIN_SCENARIOS = ("known-static", "unknown-intrusion", "dynamic-crossing", "random-nav")
 DEFAULT_SCENARIO = "known-static"
 # Settings only the page uses (the Run PSO button); the running episode never needs them,
 # so changing one must not disturb the run.
@@ -198,8 +197,7 @@ class Session:
             self.set_param(path, get_value(cfg, path))
 
     def set_method(self, name: str) -> None:
-        if name not in METHODS:
-            raise InputError(f"unknown method '{name}' (valid: {', '.join(METHODS)})")
+        method_spec(name)  # InputError naming the valid ones
         self.method = name
         self.submit(SetMethod(name))
 
