@@ -31,7 +31,7 @@ def register(sub, help_text: str) -> None:
     add_seed_arg(p)
     add_config_arg(p)
     p.add_argument("--json", action="store_true", help="print only the JSON object on stdout")
-    p.set_defaults(func=run)
+    p.set_defaults(func=main)
 
 
 def subsample_waypoints(xy: np.ndarray, spacing_m: float = WAYPOINT_SPACING_M) -> np.ndarray:
@@ -51,7 +51,7 @@ def _check_point(name: str, xy) -> tuple[float, float]:
     return float(xy[0]), float(xy[1])
 
 
-def run(args) -> int:
+def main(args) -> int:
     from workbench.config import load_config
     from workbench.core.maps.fields import static_fields
     from workbench.core.maps.mapio import load_map

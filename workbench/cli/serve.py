@@ -30,10 +30,10 @@ def register(sub, help_text: str) -> None:
     p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
     p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
     p.add_argument("--paused", action="store_true", help="open paused instead of playing")
-    p.set_defaults(func=run)
+    p.set_defaults(func=main)
 
 
-def run(args) -> int:
+def main(args) -> int:
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.session import DEFAULT_SCENARIO, Session, default_episode_factory
 
