@@ -147,7 +147,7 @@ def test_slider_text_box_changes_config_and_replans(app, page):
     box.fill("2.5")
     box.press("Enter")
     assert _wait(lambda: session.config.risk.lambda1 == 2.5)
-    assert _wait(lambda: session.episode.base_config.risk.lambda1 == 2.5)
+    assert _wait(lambda: session.episode.config.risk.lambda1 == 2.5)
     assert _wait(lambda: session.latest()[1].plan_count > plans)
     page.screenshot(path=str(ARTIFACTS / "browser-slider.png"))
 
