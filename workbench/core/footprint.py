@@ -26,6 +26,20 @@ from workbench.config import Config, RobotConfig
 from workbench.core.maps.grid import OccupancyGrid, merged_boxes
 
 
+def disc_cover(length_m: float, width_m: float, discs: int = 3) -> tuple[np.ndarray, float]:
+    """Discs covering a length x width rectangle: centre offsets along its axis and one radius.
+
+    The rectangle is cut into ``discs`` equal pieces along its length, each covered by
+    the disc through its corners; ``discs`` is odd so one disc sits on the centre::
+
+        offsets_m, radius_m = disc_cover(0.82, 0.58)   # [-0.273, 0, 0.273], 0.32
+    """
+    discs = discs | 1
+    piece = length_m / discs
+    offsets = (np.arange(discs) - 0.5 * (discs - 1)) * piece
+    return offsets, float(np.hypot(0.5 * piece, 0.5 * width_m))
+
+
 def _transform(x: float, y: float, psi: float) -> fcl.Transform:
     c, s = np.cos(psi), np.sin(psi)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -87,19 +101,15 @@ class FootprintChecker:
     def _may_touch(self, xy: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """False where the pose certainly clears every obstacle (a conservative pre-filter).
 
-        Three discs, centred at -1/3, 0 and +1/3 of the length along the heading, each of
-        the radius that covers its third of the rectangle, cover the whole footprint; if
-        every disc centre is farther from all obstacles than that radius, so is the
-        rectangle. Most poses near walls (a path 0.5 m off them) are decided here, the
-        rest go to fcl.
+        If every disc of the footprint's cover (:func:`disc_cover`) is farther from all
+        obstacles than its radius, so is the rectangle. Most poses near walls (a path
+        0.5 m off them) are decided here, the rest go to fcl.
         """
-        third = self.length_m / 3.0
-        radius = float(np.hypot(0.5 * third, 0.5 * self.width_m))
+        offsets, radius = disc_cover(self.length_m, self.width_m)
         heading = np.column_stack([np.cos(psi), np.sin(psi)])
-        may = np.zeros(len(xy), dtype=bool)
-        for k in (-1.0, 0.0, 1.0):
-            may |= self._centre_gap_m(xy + k * third * heading) <= radius
-        return may
+        centres = xy[:, None, :] + offsets[None, :, None] * heading[:, None, :]
+        gap = self._centre_gap_m(centres.reshape(-1, 2)).reshape(len(xy), len(offsets))
+        return (gap <= radius).any(axis=1)
 
     def collides(self, xy, psi) -> np.ndarray:
         """(N,) True where the footprint at pose (x, y, psi) overlaps an obstacle or leaves the map."""
