@@ -26,6 +26,7 @@ from collections import deque
 import numpy as np
 
 from workbench.config import Config, DisturbanceConfig, with_value
+from workbench.core.geometry import wrap_angle
 from workbench.core.types import RobotState
 from workbench.errors import InputError
 from workbench.sim.robot import state_from_raw
@@ -162,7 +163,7 @@ class Disturbances:
             t_s=t_s,
             x_m=s.x_m + c.pose_noise_xy_m * n[0],
             y_m=s.y_m + c.pose_noise_xy_m * n[1],
-            psi_rad=(psi + math.pi) % (2.0 * math.pi) - math.pi,
+            psi_rad=wrap_angle(psi),
             v_mps=s.v_mps + c.velocity_noise_mps * n[3],
             w_radps=s.w_radps + c.yaw_rate_noise_radps * n[4],
         )

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.config import Config, with_value
-from workbench.core.control.base import closest_index
 from workbench.core.control.factory import make_controller
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.footprint import checker_for, robot_radius_m
+from workbench.core.geometry import closest_sample
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.monitor import footprint_points, safe_command
 from workbench.core.navigation.supervisor import Supervisor
@@ -490,7 +490,7 @@ class Episode:
         if ref is None:
             return math.nan, math.nan
         prev = self._guide_index if self.spec.dwa_follow else self._ref_index
-        i = closest_index(ref, true.x_m, true.y_m, prev)
+        i = closest_sample(ref.x_m, ref.y_m, true.x_m, true.y_m, prev, headings=ref.psi_rad)
         if self.spec.dwa_follow:
             self._guide_index = i
         else:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
 
 SETTLE_THRESHOLD_M = 0.05
@@ -78,10 +79,6 @@ def project_on_polyline(points_xy: np.ndarray, polyline_xy: np.ndarray) -> Polyl
         # On a zero-length segment the perpendicular is undefined: use the distance.
         lateral[i0 : i0 + step] = np.where(norm > 0, cross / np.where(norm > 0, norm, 1.0), dist[i0 : i0 + step])
     return PolylineProjection(distance_m=dist, lateral_m=lateral, segment=seg, fraction=frac)
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def heading_errors_rad(psi_rad: np.ndarray, reference: Trajectory, proj: PolylineProjection) -> np.ndarray:

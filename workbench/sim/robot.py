@@ -27,15 +27,11 @@ import numpy as np
 import pymunk
 
 from workbench.config import RobotConfig
+from workbench.core.geometry import wrap_angle
 from workbench.core.types import Command, RobotState
 from workbench.sim.contacts import ROBOT
 
 GRAVITY_MPS2 = 9.81
-
-
-def wrap_angle(a: float) -> float:
-    """Angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def state_from_raw(t_s: float, raw: tuple[float, float, float, float, float, float]) -> RobotState:

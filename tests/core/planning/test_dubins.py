@@ -3,11 +3,8 @@ import math
 import numpy as np
 import pytest
 
+from workbench.core.geometry import wrap_angle
 from workbench.core.planning.dubins import WORDS, all_dubins, dubins_lengths, shortest_dubins, word_segments
-
-
-def _wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def test_straight_ahead_is_the_distance():
@@ -45,7 +42,7 @@ def test_every_word_ends_at_the_goal_pose():
         for p in paths:
             end = p.sample(0.02)[-1]
             assert np.hypot(*(end[:2] - q1[:2])) < 1e-6
-            assert abs(_wrap(end[2] - q1[2])) < 1e-6
+            assert abs(wrap_angle(end[2] - q1[2])) < 1e-6
 
 
 def test_shortest_is_the_minimum_and_at_least_euclidean():

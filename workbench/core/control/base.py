@@ -23,18 +23,9 @@ from typing import Protocol
 
 import numpy as np
 
+from workbench.core.geometry import closest_sample, wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
-
-
-# The closest-sample search looks this many samples behind / ahead of the previous match
-# first; references are sampled every few centimetres, so one control period moves the
-# match by a handful of samples at most.
-_WINDOW_BEHIND = 10
-_WINDOW_AHEAD = 120
-# A windowed match farther than this from the robot triggers the global search (the
-# robot was teleported, or the reference was replaced by one elsewhere).
-_FALLBACK_DISTANCE_M = 1.0
 
 
 class ControllerState(Protocol):
@@ -51,11 +42,6 @@ class Controller(Protocol):
     def step(
         self, state: ControllerState, robot_state: RobotState, reference: Trajectory
     ) -> tuple[Command, ControllerState]: ...
-
-
-def wrap_angle(a: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -81,66 +67,6 @@ class TrackingError:
     kappa_ahead: float
 
 
-# Among the samples about as near as the nearest one, the match is the one whose normal
-# passes closest through the robot (the foot point), not merely the nearest sample: at a
-# sideways step in the reference (a replan) the nearest-sample rule would keep matching the
-# old piece's last sample for a while.
-_FOOT_SLACK_M = 0.5
-
-
-def _best_in(xs, ys, cs, sn, x_m, y_m):
-    dx = x_m - xs
-    dy = y_m - ys
-    d2 = dx * dx + dy * dy
-    along = cs * dx + sn * dy
-    near = d2 <= (np.sqrt(d2.min()) + _FOOT_SLACK_M) ** 2
-    score = np.where(near, along * along + 1e-3 * d2, np.inf)
-    j = int(np.argmin(score))
-    return j, float(d2[j])
-
-
-def closest_index(reference: Trajectory, x_m: float, y_m: float, prev_index: int | None = None) -> int:
-    """Index of the reference sample matched to (x, y): the foot point among the nearby samples.
-
-    With ``prev_index`` it searches a window around it first (cheap, and it keeps the
-    match from jumping to another part of a path that passes close to itself); it falls
-    back to the whole reference when the window's best is far away or sits at the
-    window's forward edge.
-    """
-    xs, ys = reference.x_m, reference.y_m
-    cs, sn = _unit_tangents(reference)
-    n = len(xs)
-    if prev_index is not None and 0 <= prev_index < n:
-        lo = max(0, prev_index - _WINDOW_BEHIND)
-        hi = min(n, prev_index + _WINDOW_AHEAD)
-        j, d2 = _best_in(xs[lo:hi], ys[lo:hi], cs[lo:hi], sn[lo:hi], x_m, y_m)
-        at_edge = (lo + j == hi - 1) and hi < n
-        if d2 <= _FALLBACK_DISTANCE_M**2 and not at_edge:
-            return lo + j
-        if at_edge and d2 <= _FALLBACK_DISTANCE_M**2:
-            # still moving forward: search the rest ahead of us
-            j, _ = _best_in(xs[lo:], ys[lo:], cs[lo:], sn[lo:], x_m, y_m)
-            return lo + j
-    j, _ = _best_in(xs, ys, cs, sn, x_m, y_m)
-    return j
-
-
-_TANGENT_CACHE: dict[int, tuple[object, np.ndarray, np.ndarray]] = {}
-
-
-def _unit_tangents(reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-    """cos/sin of the reference headings, computed once per reference object."""
-    key = id(reference)
-    hit = _TANGENT_CACHE.get(key)
-    if hit is not None and hit[0] is reference:
-        return hit[1], hit[2]
-    if len(_TANGENT_CACHE) > 64:
-        _TANGENT_CACHE.clear()
-    cs, sn = np.cos(reference.psi_rad), np.sin(reference.psi_rad)
-    _TANGENT_CACHE[key] = (reference, cs, sn)
-    return cs, sn
-
-
 def tracking_error(
     reference: Trajectory,
     robot_state: RobotState,
@@ -152,7 +78,8 @@ def tracking_error(
     >>> err = tracking_error(ref, RobotState(0.0, 1.0, 0.1, 0.0, 0.5, 0.0))
     >>> err.e_y, err.e_psi, err.e_v
     """
-    i = closest_index(reference, robot_state.x_m, robot_state.y_m, prev_index)
+    i = closest_sample(reference.x_m, reference.y_m, robot_state.x_m, robot_state.y_m, prev_index,
+                       headings=reference.psi_rad)
     xr = float(reference.x_m[i])
     yr = float(reference.y_m[i])
     pr = float(reference.psi_rad[i])

@@ -54,6 +54,7 @@ import scipy.linalg
 
 from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
+from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
@@ -328,7 +329,7 @@ class AdaptiveTracker:
             plan_y, plan_psi, _ = handover(ho[0], ho[1], ho[2], v_r)
             # its yaw rate is fed forward ``lookahead_s`` early, as the reference's is
             plan_w = handover(ho[0], ho[1] + self.lookahead_s, ho[2], v_r)[2]
-        e_fb = (e[0] - plan_y, wrap(e[1] - offset[1] - plan_psi), e[2])
+        e_fb = (e[0] - plan_y, wrap_angle(e[1] - offset[1] - plan_psi), e[2])
 
         k_y, k_psi, k_v = state.gains
         # --- eq. 3: feedforward, feedback, disturbance compensation
@@ -397,6 +398,3 @@ class AdaptiveTracker:
         )
         return Command(v_cmd, w_cmd), new_state
 
-
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
