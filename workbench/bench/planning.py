@@ -39,7 +39,7 @@ def available_planners() -> list[str]:
 def reference_length_m(problem, config) -> float:
     """Length of the any-angle shortest path on the inflated grid (raw, not smoothed:
     a reference for length, not a trajectory the robot must follow)."""
-    from workbench.core.planning.metrics import path_length_m
+    from workbench.core.geometry import path_length_m
     from workbench.core.planning.planners import get_planner
 
     ref = get_planner(REFERENCE_PLANNER)(problem, config, np.random.default_rng(0))

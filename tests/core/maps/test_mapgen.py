@@ -11,6 +11,7 @@ from workbench.core.maps.mapgen import (
     random_density_map,
     rasterize,
 )
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 SMALL = dict(size_m=(20.0, 20.0), start_xy=(2.0, 2.0), goal_xy=(18.0, 17.0))
@@ -49,7 +50,7 @@ def test_start_and_goal_clear_for_the_inflated_robot(seed):
     fields = static_fields(grid, Config())
     pts = np.array([SMALL["start_xy"], SMALL["goal_xy"]])
     # Free in the inflated grid, and the footprint fits in any orientation.
-    assert fields.is_free(pts).all()
+    assert validity_checker(fields).points_free(pts).all()
     assert (fields.clearance_at(pts) >= ROBOT_HALF_DIAGONAL_M).all()
     assert (fields.clearance_at(pts) >= DEFAULT_CLEAR_RADIUS_M - grid.resolution_m).all()
 
@@ -146,7 +147,7 @@ def test_warehouse_narrow_passage_is_narrow_passable_and_needed():
     assert free_run.sum() == round(WAREHOUSE_NARROW_GAP_M / grid.resolution_m)
     # Still passable for the inflated robot, all along its length.
     ys = np.arange(4.0, 25.0, 0.1)
-    assert fields.is_free(np.column_stack([np.full_like(ys, 39.15), ys])).all()
+    assert validity_checker(fields).points_free(np.column_stack([np.full_like(ys, 39.15), ys])).all()
     # And the suggested goal can only be reached through it.
     m = BUILTIN_MAPS["warehouse"]
     rows, cols = np.mgrid[40:250, 386:397]

@@ -9,13 +9,13 @@ from workbench.core.planning import planners as registry
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
-from workbench.core.planning.metrics import points_free
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.pipeline import solve, validate
 from workbench.core.maps.reachability import reachable
 from workbench.core.safety import reference_checker
 from workbench.core.planning.smoothing import smooth_path
 from workbench.core.trajectory import Trajectory
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 CFG = Config()
@@ -37,7 +37,7 @@ def test_every_success_is_free_starts_at_start_and_ends_at_goal(seed, density):
         return
     if result.success:
         traj = result.trajectory
-        assert points_free(problem.fields.inflated, problem.fields.grid, traj.xy).all()
+        assert validity_checker(problem.fields).points_free(traj.xy).all()
         assert np.allclose(traj.xy[0], START, atol=1e-9) and np.allclose(traj.xy[-1], GOAL, atol=1e-9)
         assert validate(traj, problem, CFG) == ""
         for key in ("path_length_m", "min_clearance_m", "curvature_change_rate"):

@@ -7,9 +7,10 @@ from hypothesis import given, settings, strategies as st
 from workbench.config import Config
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.planning.metrics import min_clearance_m, points_free, polyline_free
+from workbench.core.planning.metrics import min_clearance_m
 from workbench.core.planning.smoothing import smooth_path, velocity_profile
 from workbench.core.trajectory import Trajectory
+from workbench.core.validity import validity_checker
 
 CFG = Config()
 
@@ -57,9 +58,9 @@ def test_corner_around_an_obstacle_is_repaired():
     f = _fields(occ)
     # The corner vertex (3.45, 6.45) clears the block corner (4.0, 6.0) by ~0.71 m.
     path = [[1.0, 1.0], [3.45, 6.45], [9.0, 8.0]]
-    assert polyline_free(f.inflated, f.grid, path)
+    assert validity_checker(f).polyline_free(path)
     traj = smooth_path(path, f, CFG)
-    assert points_free(f.inflated, f.grid, traj.xy).all()
+    assert validity_checker(f).points_free(traj.xy).all()
     assert min_clearance_m(traj.xy, f) >= min(CFG.smoothing.keep_clearance_m, min_clearance_m(path, f)) - 0.15
     _check_limits(traj)
 
@@ -96,14 +97,14 @@ def test_corner_at_the_exit_of_a_narrow_passage_is_moved_until_the_footprint_cle
     f = static_fields(OccupancyGrid(occ, 0.1), CFG)
     checker = FootprintChecker(f.grid, CFG.robot, f.clearance_m)
     path = np.array([[8.1, 1.0], [8.1, 5.9], [9.5, 6.6], [14.0, 6.9]])
-    assert polyline_free(f.inflated, f.grid, path)
+    assert validity_checker(f).polyline_free(path)
     # Corner tightening alone (the spline repair) still touches ...
     _, xy, psi, _ = T._fit_curve(T._clean_polyline(path), f, CFG, checker)
     assert checker.collides(xy, psi).any()
     # ... the full repair does not, and stays off the inflated grid from start to goal.
     traj = smooth_path(path, f, CFG, footprint=checker)
     assert not checker.collides(traj.xy, traj.psi_rad).any()
-    assert points_free(f.inflated, f.grid, traj.xy).all()
+    assert validity_checker(f).points_free(traj.xy).all()
     assert np.allclose(traj.xy[0], path[0]) and np.allclose(traj.xy[-1], path[-1])
     _check_limits(traj)
 

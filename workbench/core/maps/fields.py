@@ -53,10 +53,6 @@ class StaticFields:
         """Clearance in metres at world points (0 off the map)."""
         return self.grid.lookup(self.clearance_m, xy, outside=0.0)
 
-    def is_free(self, xy) -> np.ndarray:
-        """True where points lie on the map outside the inflated obstacles."""
-        return self.grid.lookup(~self.inflated, xy, outside=False).astype(bool)
-
     def static_risk(self, risk: RiskConfig) -> np.ndarray:
         """lambda1*O + lambda3*S: the part of Phi that movers do not change."""
         return risk.lambda1 * self.occupancy_risk + risk.lambda3 * self.passage_risk

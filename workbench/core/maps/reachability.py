@@ -20,6 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.core.maps.fields import StaticFields
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError, PlanningError
 
 _FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
@@ -52,7 +53,7 @@ def check_endpoints(fields: StaticFields, start_xy, goal_xy) -> None:
         x, y = float(xy[0]), float(xy[1])
         if fields.grid.occupied[r, c]:
             raise InputError(f"{name} ({x:g}, {y:g}) is inside an obstacle")
-        if fields.inflated[r, c]:
+        if not validity_checker(fields).state_free(x, y):
             raise InputError(
                 f"{name} ({x:g}, {y:g}) is too close to an obstacle: clearance "
                 f"{fields.clearance_m[r, c]:.2f} m <= inflation radius {fields.inflation_radius_m:.2f} m"
@@ -76,7 +77,7 @@ def reachable(fields: StaticFields, start_xy, goal_xy) -> bool:
         rg, cg = _cell(fields, "goal", goal_xy)
     except InputError:
         return False
-    if fields.inflated[rs, cs] or fields.inflated[rg, cg]:
+    if not validity_checker(fields).points_free(np.array([start_xy, goal_xy], dtype=float)).all():
         return False
     # One labelling pass is linear in the cells (a flood fill by repeated dilation is not).
     labels, _ = free_regions(fields)

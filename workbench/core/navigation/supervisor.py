@@ -43,7 +43,8 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.planning.braking import brake_safe
 from workbench.core.maps.fields import StaticFields
-from workbench.core.footprint import checker_for, robot_radius_m
+from workbench.core.footprint import robot_radius_m
+from workbench.core.geometry import closest_sample, wrap_angle
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.planning.margins import centred_waypoints, clearance_deficit
 from workbench.core.safety import reference_checker
@@ -51,6 +52,7 @@ from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import retimed, smooth_path
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import RobotState
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError, PlanningError
 
 PlanFn = Callable[[PlanProblem, np.random.Generator, Config], PlanResult]
@@ -169,7 +171,7 @@ class Supervisor:
                 ok = self._global_replan(t_s, robot, fields, movers, reason="no_path")
                 return self._output(changed=ok)
             return self._output()
-        m.index = _closest(m.reference, robot.x_m, robot.y_m, m.index)
+        m.index = closest_sample(m.reference.x_m, m.reference.y_m, robot.x_m, robot.y_m, m.index)
         if m.yield_stop_arc_m is not None and (
                 not movers or mover_conflicts(m.reference, m.index, robot, movers, self.config) is None):
             # The crossing is clear at full speed again: release the yield.
@@ -237,13 +239,13 @@ class Supervisor:
         pts = centred_waypoints(traj, fields, cfg, discs)
         if pts is None:
             return traj
-        checker = checker_for(fields.grid, cfg.robot, fields.clearance_m)
         try:
             cand = brake_safe(smooth_path(pts, fields, cfg, v_start_mps=max(float(traj.v_mps[0]), 0.0),
                                           footprint=reference_checker(fields, cfg)), fields, cfg)
         except _CANDIDATE_ERRORS:  # no smooth curve through the moved points: keep the reference
             return traj
-        if len(cand) < 2 or not _reference_clear(cand, fields, (), None, cfg) or checker.collides(cand.xy, cand.psi_rad).any():
+        if len(cand) < 2 or not _reference_clear(cand, fields, (), None, cfg) or \
+                not validity_checker(fields, cfg.robot).poses_free_exact(cand.xy, cand.psi_rad).all():
             return traj
         skip = cfg.supervisor.centre_ramp_m
         before, low_before = clearance_deficit(traj, fields, cfg, skip_m=skip, discs=discs)
@@ -261,7 +263,7 @@ class Supervisor:
         self._event(t_s, "replan_start", f"global ({reason})")
         blocked = fields_with_movers(fields, movers, self.mover_block_horizon_s, self.config)
         start = (robot.x_m, robot.y_m)
-        if not bool(blocked.is_free(np.asarray(start))):
+        if not validity_checker(blocked).state_free(*start):
             # The robot stands inside a mover's marked disc (or an inflated border): plan
             # from the static map so the robot still gets a way out.
             blocked = fields
@@ -307,7 +309,7 @@ class Supervisor:
             lo = np.minimum(robot_xy, ref.xy[m.index:r + 1].min(axis=0)) - sv.local_window_margin_m
             hi = np.maximum(robot_xy, ref.xy[m.index:r + 1].max(axis=0)) + sv.local_window_margin_m
             window = crop_fields(blocked, lo, hi)
-            if not (bool(window.is_free(robot_xy)) and bool(window.is_free(goal))):
+            if not validity_checker(window).points_free(np.array([robot_xy, goal])).all():
                 continue
             problem = PlanProblem(fields=window, start_xy=(robot.x_m, robot.y_m), goal_xy=(float(goal[0]), float(goal[1])),
                                   start_heading_rad=robot.psi_rad, movers=movers)
@@ -330,7 +332,7 @@ class Supervisor:
             ahead = _ahead_of(prev, robot_xy, robot.psi_rad)
             if len(ahead) >= 1:
                 end = prev[-1]
-                r = _closest(ref, float(end[0]), float(end[1]), None)
+                r = closest_sample(ref.x_m, ref.y_m, float(end[0]), float(end[1]))
                 sections.append(("previous", np.vstack([robot_xy, ahead]), r))
 
         best, best_cost, best_sec, best_name = None, math.inf, None, ""
@@ -401,7 +403,7 @@ class Supervisor:
                 continue
             roll = np.asarray(lp.rollouts[j])[:, :2]
             end = roll[-1]
-            k = _closest(ref, float(end[0]), float(end[1]), None)
+            k = closest_sample(ref.x_m, ref.y_m, float(end[0]), float(end[1]))
             r = int(min(np.searchsorted(arc, arc[k] + self.config.supervisor.rejoin_ahead_m), len(arc) - 1))
             if r <= m.index:
                 continue
@@ -417,13 +419,15 @@ class Supervisor:
         start = np.array([robot.x_m, robot.y_m])
         lead = start + _LEAD_IN_M * np.array([math.cos(robot.psi_rad), math.sin(robot.psi_rad)])
         pts = [start]
-        if bool(fields.is_free(lead)) and _segment_free(fields, start, lead):
+        free = validity_checker(fields)
+        if free.state_free(lead[0], lead[1]) and free.segments_free(start, lead)[0]:
             pts.append(lead)
         sec = np.asarray(section_xy, float)
         # Drop section points behind the lead-in.
         sec = sec[np.hypot(*(sec - start).T) > _LEAD_IN_M + 1e-6] if len(pts) == 2 else sec[1:]
         waypoints = np.vstack([np.asarray(pts), sec, tail])
-        if not _polyline_free(fields, waypoints):
+        ahead = _drop_start(waypoints)  # the robot's own spot may lie inside the inflation
+        if len(ahead) >= 2 and not free.polyline_free(ahead):
             return None
         return _resmooth(waypoints, fields, self.config, robot.v_mps)
 
@@ -493,7 +497,8 @@ def mover_conflicts(reference: Trajectory, index: int, robot: RobotState, movers
     if not bad.any():
         return None
     steps = np.flatnonzero(bad.any(axis=0))
-    near = [_closest(reference, float(rx[s]), float(ry[s]), index) for s in (steps[0], steps[-1])]
+    near = [closest_sample(reference.x_m, reference.y_m, float(rx[s]), float(ry[s]), index)
+            for s in (steps[0], steps[-1])]
     return max(min(near), index), max(near), float(gap.min())
 
 
@@ -685,11 +690,11 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
     total = 0.0
     arc = candidate.arc_m
     for k in range(1, sv.prediction_steps + 1):
-        idx = _closest(candidate, x, y, idx)
+        idx = closest_sample(candidate.x_m, candidate.y_m, x, y, idx)
         pr = candidate.psi_rad[idx]
         c, s = math.cos(pr), math.sin(pr)
         e_y = -s * (x - candidate.x_m[idx]) + c * (y - candidate.y_m[idx])
-        e_psi = (psi - pr + math.pi) % (2 * math.pi) - math.pi
+        e_psi = wrap_angle(psi - pr)
         v_ref, kappa = float(candidate.v_mps[idx]), float(candidate.kappa_1pm[idx])
         e_v = v - v_ref
         v_cmd = float(np.clip(v_ref - tr.k_v * e_v, 0.0, rb.v_max_mps))
@@ -719,46 +724,11 @@ def joint_cost(candidate: Trajectory, robot: RobotState, fields: StaticFields, m
         du_r = tr.r1 * (w_cmd - w_prev) ** 2 + tr.r2 * ((v_cmd - v_prev) / dt * dt) ** 2
         total += j_g + sv.xi * e_q + sv.nu * du_r
         w_prev, v_prev = w_cmd, v_cmd
-    idx = _closest(candidate, x, y, idx)
+    idx = closest_sample(candidate.x_m, candidate.y_m, x, y, idx)
     return total + gp.alpha * float(arc[-1] - arc[idx])
 
 
-# --- small geometry -------------------------------------------------------------------------
-
-
-def _closest(traj: Trajectory, x: float, y: float, prev: int | None) -> int:
-    """Nearest sample; near ``prev`` first (window of ~6 m ahead, 0.5 m behind) so loops don't confuse it."""
-    n = len(traj.x_m)
-    if prev is not None:
-        lo, hi = max(prev - 10, 0), min(prev + 120, n)
-        d2 = (traj.x_m[lo:hi] - x) ** 2 + (traj.y_m[lo:hi] - y) ** 2
-        j = int(np.argmin(d2))
-        if d2[j] < 1.0 and (lo + j < hi - 1 or hi == n):
-            return lo + j
-    d2 = (traj.x_m - x) ** 2 + (traj.y_m - y) ** 2
-    return int(np.argmin(d2))
-
-
-def _segment_free(fields: StaticFields, a, b) -> bool:
-    n = max(int(math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / (0.5 * fields.grid.resolution_m))), 1) + 1
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    return bool(fields.is_free(np.asarray(a) + t * (np.asarray(b) - np.asarray(a))).all())
-
-
-def _polyline_free(fields: StaticFields, pts: np.ndarray) -> bool:
-    """All segments of a polyline outside the inflated obstacles (vectorized over segments)."""
-    if len(pts) < 2:
-        return True
-    pts = _drop_start(pts)
-    if len(pts) < 2:
-        return True
-    seg = np.diff(pts, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    n = np.maximum(np.ceil(length / (0.5 * fields.grid.resolution_m)).astype(int), 1) + 1
-    idx = np.repeat(np.arange(len(seg)), n)
-    t = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n - 1, n)
-    samples = pts[idx] + t[:, None] * seg[idx]
-    return bool(fields.is_free(samples).all())
+# --- candidate references ---------------------------------------------------------------
 
 
 def _drop_start(pts: np.ndarray) -> np.ndarray:
@@ -797,4 +767,4 @@ def _reference_clear(traj: Trajectory, fields: StaticFields, movers, robot: Robo
     conflicts are judged by the eq. 12 prediction, which rejects contacts.
     """
     arc = traj.arc_m
-    return bool(fields.is_free(traj.xy[arc > _FREE_START_M]).all())
+    return bool(validity_checker(fields).points_free(traj.xy[arc > _FREE_START_M]).all())

@@ -46,15 +46,15 @@ closest reference point is used.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.core.geometry import wrap_angle
 from workbench.core.maps.fields import StaticFields
-from workbench.core.planning.metrics import RasterSampler
 from workbench.core.types import Command
+from workbench.core.validity import validity_checker
 
 # Reference segments kept for the T term (the reference window is decimated to this).
 _MAX_REF_SEGMENTS = 24
@@ -74,16 +74,6 @@ class LocalPlan:
     terms: dict = field(default_factory=dict)  # normalised H, V, D, T, each (K,)
     recovering: bool = False  # the robot started inside the safety distance
     dt_s: float = 0.1  # time between rollout points
-
-
-@functools.lru_cache(maxsize=8)
-def _clearance_sampler(fields: StaticFields) -> RasterSampler:
-    # Built once per (immutable) fields object: padding a 600 x 600 raster costs ~0.3 ms.
-    return RasterSampler(fields.grid, fields.clearance_m, outside=0.0)
-
-
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _window(v, w, config, dt_s):
@@ -188,7 +178,7 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
     rollouts = fine[:, ::sub, :]
 
     # Clearance: static EDT at the robot centre, and predicted movers at the same times.
-    clear_pts = _clearance_sampler(fields)(fine[..., :2])  # (K, F)
+    clear_pts = validity_checker(fields).clearance_m(fine[..., :2])  # (K, F)
     for m in movers:
         mx = m.position_xy[0] + m.velocity_xy[0] * t_fine
         my = m.position_xy[1] + m.velocity_xy[1] * t_fine
@@ -216,7 +206,7 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
     end = rollouts[:, -1, :]
     bearing = np.arctan2(target_xy[1] - end[:, 1], target_xy[0] - end[:, 0])
     at_target = np.hypot(target_xy[0] - end[:, 0], target_xy[1] - end[:, 1]) < 1e-6
-    heading_err = np.where(at_target, 0.0, np.abs(_wrap(bearing - end[:, 2])))
+    heading_err = np.where(at_target, 0.0, np.abs(wrap_angle(bearing - end[:, 2])))
 
     H = _normalise(1.0 - heading_err / np.pi, valid)
     V = _normalise(vv / rob.v_max_mps, valid)
@@ -227,7 +217,7 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
         pts, psi, _ = window
         dist, seg_k = _distance_to_polyline(end[:, :2], pts)  # (K,)
         ref_dir = psi[seg_k]
-        align_err = np.abs(_wrap(end[:, 2] - ref_dir))
+        align_err = np.abs(wrap_angle(end[:, 2] - ref_dir))
         # Closeness 1 / (1 + d_end / scale) and alignment 1 - |error| / pi, both in (0, 1].
         # The end distance (not the mean) pulls a robot that is off the reference back:
         # over 2 s the mean barely moves inside a 0.05 s window, the end point does.

@@ -32,14 +32,15 @@ from functools import lru_cache
 
 import numpy as np
 
+from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
-from workbench.core.footprint import checker_for
 from workbench.core.safety import reference_checker
-from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m, path_length_m, points_free
+from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import smooth_path
 from workbench.core.trajectory import Trajectory
+from workbench.core.validity import validity_checker
 
 # Poses of the trajectory checked with the exact footprint, at most this far apart.
 FOOTPRINT_SPACING_M = 0.05
@@ -73,16 +74,16 @@ def validate(traj: Trajectory, problem: PlanProblem, config) -> str:
         return f"trajectory does not start at the start ({xy[0, 0]:.2f}, {xy[0, 1]:.2f})"
     if np.hypot(*(xy[-1] - problem.goal_xy)) > tol:
         return f"trajectory does not end at the goal ({xy[-1, 0]:.2f}, {xy[-1, 1]:.2f})"
-    free = points_free(fields.inflated, fields.grid, xy)
+    validity = validity_checker(fields, config.robot)
+    free = validity.points_free(xy)
     if not free.all():
         x, y = xy[np.flatnonzero(~free)[0]]
         return f"smoothed trajectory enters the inflated obstacles at ({x:.2f}, {y:.2f})"
     step = max(int(round(FOOTPRINT_SPACING_M / config.smoothing.sample_spacing_m)), 1)
     idx = np.unique(np.append(np.arange(0, len(traj), step), len(traj) - 1))
-    checker = checker_for(fields.grid, config.robot, fields.clearance_m)
-    hits = checker.collides(xy[idx], traj.psi_rad[idx])
-    if hits.any():
-        x, y = xy[idx[np.flatnonzero(hits)[0]]]
+    clear = validity.poses_free_exact(xy[idx], traj.psi_rad[idx])
+    if not clear.all():
+        x, y = xy[idx[np.flatnonzero(~clear)[0]]]
         return f"robot footprint touches an obstacle at ({x:.2f}, {y:.2f})"
     return ""
 
@@ -125,7 +126,7 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     if reason:
         # Where the grown footprint's repairs cannot fit (a turn into a passage barely
         # wider than the robot), the exact footprint's may still.
-        exact = checker_for(problem.fields.grid, config.robot, problem.fields.clearance_m)
+        exact = validity_checker(problem.fields, config.robot).exact
         traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
         reason = validate(traj, problem, config)
     traj = brake_safe(traj, problem.fields, config)

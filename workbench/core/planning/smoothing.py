@@ -9,8 +9,9 @@ from scipy import ndimage
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from workbench.core.planning.metrics import densify, edge_samples, polyline_free, segments_free
+from workbench.core.geometry import densify, segment_samples, wrap_angle
 from workbench.core.trajectory import Trajectory
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 
@@ -175,7 +176,7 @@ def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
 def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ...]:
     """The repaired B-spline of one cleaned polyline, sampled: (s, xy, psi, kappa)."""
     sm, robot = config.smoothing, config.robot
-    blocked = fields.inflated
+    free = validity_checker(fields)
     grid = fields.grid
     if len(p) > 2:
         u_in, u_out, seg = _corner_turns(p)
@@ -196,7 +197,7 @@ def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ..
         knots = _clamped_knots(len(ctrl))
         spline = BSpline(knots, ctrl, 3, extrapolate=False)
         u, s, xy, psi, kappa = _sample_curve(spline, sm.sample_spacing_m)
-        hit = grid.lookup(blocked, xy, outside=True).astype(bool)
+        hit = ~free.points_free(xy)
         if len(r):
             _, nearest = poly_tree.query(xy)
             hit |= grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest]
@@ -238,7 +239,7 @@ def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: fl
         return None
     moved = dense.copy()
     moved[idx[ok]] += step_m * grad[ok] / norm[ok, None]
-    if not polyline_free(fields.inflated, fields.grid, moved):
+    if not validity_checker(fields).polyline_free(moved):
         return None
     return moved
 
@@ -269,7 +270,8 @@ def _relocate_corners(p: np.ndarray, touch_xy: np.ndarray, fields, need_clearanc
     flat = cands.reshape(-1, 2)
     prev = np.repeat(p[idx - 1], m, axis=0)
     nxt = np.repeat(p[idx + 1], m, axis=0)
-    free = segments_free(fields.inflated, grid, prev, flat) & segments_free(fields.inflated, grid, flat, nxt)
+    validity = validity_checker(fields)
+    free = validity.segments_free(prev, flat) & validity.segments_free(flat, nxt)
     clear = grid.lookup(fields.clearance_m, flat, outside=0.0)
     added = np.hypot(*(flat - prev).T) + np.hypot(*(nxt - flat).T)
     free, clear, added = free.reshape(k, m), clear.reshape(k, m), added.reshape(k, m)
@@ -295,11 +297,11 @@ def _polyline_poses(a: np.ndarray, c: np.ndarray, b: np.ndarray, spacing_m: floa
     ``a``, ``c``, ``b`` are (k, 2) batches; ``owner`` tells which of the k corners a pose
     belongs to. The turn in place is 8 headings from the in- to the out-direction.
     """
-    pts1, own1, _, _ = edge_samples(a, c, spacing_m)
-    pts2, own2, _, _ = edge_samples(c, b, spacing_m)
+    pts1, own1, _, _ = segment_samples(a, c, spacing_m)
+    pts2, own2, _, _ = segment_samples(c, b, spacing_m)
     h_in = np.arctan2(*(c - a).T[::-1])
     h_out = np.arctan2(*(b - c).T[::-1])
-    turn = (h_out - h_in + np.pi) % (2 * np.pi) - np.pi
+    turn = wrap_angle(h_out - h_in)
     frac = np.linspace(0.0, 1.0, 8)
     k = len(c)
     xy = np.vstack([pts1, np.repeat(c, 8, axis=0), pts2])
@@ -321,17 +323,17 @@ def _relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footpri
     if len(p) < 3:
         return None
     _, idx = cKDTree(p[1:-1]).query(touch_xy)
-    grid = fields.grid
     radii = np.arange(step_m, reach_m + 1e-9, step_m)
     ang = np.arange(16) * (np.pi / 8)
     offsets = np.vstack([[0.0, 0.0], (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(-1, 2)])
+    validity = validity_checker(fields)
     out = p.copy()
     moved = False
     for i in np.unique(idx) + 1:
         a, b = out[i - 1], out[i + 1]
         cands = out[i] + offsets
-        ok = segments_free(fields.inflated, grid, np.broadcast_to(a, cands.shape), cands)
-        ok &= segments_free(fields.inflated, grid, cands, np.broadcast_to(b, cands.shape))
+        ok = validity.segments_free(np.broadcast_to(a, cands.shape), cands)
+        ok &= validity.segments_free(cands, b)
         cands = cands[ok]
         added = np.hypot(*(cands - a).T) + np.hypot(*(b - cands).T)
         cands = cands[np.argsort(added, kind="stable")]

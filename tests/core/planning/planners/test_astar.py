@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from small_maps import GOAL, START, make_config, random_problem, rect_problem
 
-from workbench.core.planning.metrics import path_length_m, polyline_free
+from workbench.core.geometry import path_length_m
 from workbench.core.planning.planners.astar import grid_graph, plan_astar, plan_theta_star
+from workbench.core.validity import validity_checker
 
 SEEDS = [0, 1, 5, 7]
 
@@ -14,7 +15,7 @@ def _check(problem, result):
     assert result.success, result.reason
     xy = result.path_xy
     assert np.allclose(xy[0], problem.start_xy) and np.allclose(xy[-1], problem.goal_xy)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, xy)
+    assert validity_checker(problem.fields).polyline_free(xy)
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -2,15 +2,16 @@ import numpy as np
 from small_maps import make_config, rect_problem
 
 from workbench.core.maps.fields import Mover
-from workbench.core.planning.metrics import min_clearance_m, polyline_free
+from workbench.core.planning.metrics import min_clearance_m
 from workbench.core.planning.planners.dwa import plan_dwa
+from workbench.core.validity import validity_checker
 
 
 def _check(problem, result):
     assert result.success, result.reason
     xy = result.path_xy
     assert np.allclose(xy[0], problem.start_xy) and np.allclose(xy[-1], problem.goal_xy)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, xy)
+    assert validity_checker(problem.fields).polyline_free(xy)
 
 
 def test_drives_to_the_goal_past_obstacles_near_the_guide():

@@ -8,10 +8,10 @@ from workbench.config import Config, with_value
 from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
-from workbench.core.planning.metrics import polyline_free
 from workbench.core.planning.planners import guided_rrtstar as G
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.maps.reachability import reachable
+from workbench.core.validity import validity_checker
 
 CFG = Config()
 START, GOAL = (1.5, 1.5), (13.5, 13.5)
@@ -32,7 +32,7 @@ def test_finds_a_free_path_from_start_to_goal_with_tree_and_stats():
     assert result.success, result.reason
     p = result.path_xy
     assert np.allclose(p[0], START) and np.allclose(p[-1], GOAL)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, p)
+    assert validity_checker(problem.fields).polyline_free(p)
     assert result.tree_edges.ndim == 3 and result.tree_edges.shape[1:] == (2, 2)
     assert result.stats["nodes"] == len(result.tree_edges) + 1 <= CFG.global_planner.max_nodes
     assert result.stats["first_solution_s"] is not None
@@ -88,7 +88,7 @@ def test_refinement_never_raises_the_cost_and_stays_free(seed):
     refined = G.refine_path(guide, edge_cost, gamma, CFG.global_planner.shortcut_window)
     assert G.path_cost(refined, edge_cost, gamma) <= G.path_cost(guide, edge_cost, gamma) + 1e-9
     assert np.allclose(refined[0], START) and np.allclose(refined[-1], GOAL)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, refined)
+    assert validity_checker(problem.fields).polyline_free(refined)
 
 
 def test_blocked_goal_fails_with_a_reason():
@@ -125,12 +125,12 @@ def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
     pooled = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m, pooled=True)
     band = G.corridor_guide(f, density, (2.0, 3.0), (8.0, 3.0), pooled, CFG.global_planner.corridor_half_width_m)
     whole = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), f.grid.resolution_m)
-    assert band is not None and polyline_free(f.inflated, f.grid, band)
+    assert band is not None and validity_checker(f).polyline_free(band)
     # Within the band the full-resolution search finds the same shortest path as on the whole map.
     assert np.hypot(*np.diff(band, axis=0).T).sum() == pytest.approx(np.hypot(*np.diff(whole, axis=0).T).sum())
     result = G.plan(problem, CFG, np.random.default_rng(0))
     assert result.success and result.stats["guide"] == "corridor"
-    assert polyline_free(f.inflated, f.grid, result.path_xy)
+    assert validity_checker(f).polyline_free(result.path_xy)
 
 
 def test_a_closed_door_is_proved_unreachable_before_any_tree_growth():

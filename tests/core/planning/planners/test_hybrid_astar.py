@@ -4,16 +4,17 @@ import numpy as np
 import pytest
 from small_maps import make_config, random_problem, rect_problem
 
-from workbench.core.planning.metrics import polyline_free
+from workbench.core.geometry import wrap_angle
 from workbench.core.planning.planners.hybrid_astar import plan_hybrid_astar, turn_then_straight_m
 from workbench.core.planning.dubins import dubins_lengths
+from workbench.core.validity import validity_checker
 
 
 def _check(problem, result):
     assert result.success, result.reason
     xy = result.path_xy
     assert np.allclose(xy[0], problem.start_xy) and np.allclose(xy[-1], problem.goal_xy)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, xy)
+    assert validity_checker(problem.fields).polyline_free(xy)
 
 
 def _max_turn_rate(xy):
@@ -23,7 +24,7 @@ def _max_turn_rate(xy):
     keep = L > 1e-9
     d, L = d[keep], L[keep]
     psi = np.arctan2(d[:, 1], d[:, 0])
-    dpsi = np.abs((np.diff(psi) + np.pi) % (2 * np.pi) - np.pi)
+    dpsi = np.abs(wrap_angle(np.diff(psi)))
     return float(np.max(dpsi / (0.5 * (L[:-1] + L[1:]))))
 
 
@@ -49,7 +50,7 @@ def test_given_start_heading_is_the_first_direction():
     chord = float(np.hypot(*d))
     radius = 0.8
     assert chord <= 0.7
-    assert abs(((math.atan2(d[1], d[0]) - math.pi) + math.pi) % (2 * math.pi) - math.pi) <= 0.5 * 0.7 / radius
+    assert abs(wrap_angle(math.atan2(d[1], d[0]) - math.pi)) <= 0.5 * 0.7 / radius
 
 
 def test_deterministic():

@@ -2,15 +2,16 @@ import numpy as np
 import pytest
 from small_maps import make_config, random_problem, rect_problem
 
-from workbench.core.planning.metrics import path_length_m, polyline_free
+from workbench.core.geometry import path_length_m
 from workbench.core.planning.planners.rrtstar import plan_rrtstar
+from workbench.core.validity import validity_checker
 
 
 def _check(problem, result):
     assert result.success, result.reason
     xy = result.path_xy
     assert np.allclose(xy[0], problem.start_xy) and np.allclose(xy[-1], problem.goal_xy)
-    assert polyline_free(problem.fields.inflated, problem.fields.grid, xy)
+    assert validity_checker(problem.fields).polyline_free(xy)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 5])
@@ -23,9 +24,8 @@ def test_paths_are_collision_free_and_join_start_to_goal(seed):
     assert r.tree_edges.shape == (r.stats["nodes"] - 1, 2, 2)
     # Every tree edge is itself collision-free (they are all checked before insertion).
     edges = r.tree_edges
-    from workbench.core.planning.metrics import segments_free
 
-    assert segments_free(problem.fields.inflated, problem.fields.grid, edges[:, 0], edges[:, 1]).all()
+    assert validity_checker(problem.fields).segments_free(edges[:, 0], edges[:, 1]).all()
 
 
 def test_same_seed_same_path_other_seed_other_path():

@@ -24,8 +24,9 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
-from workbench.core.planning.planners.edge_check import FreeSpace, endpoint_problem, path_length_m
+from workbench.core.geometry import densify, path_length_m
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.validity import ValidityChecker, validity_checker
 
 # Half of the 8 neighbour offsets (dy, dx); the graph is undirected.
 _OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
@@ -85,7 +86,7 @@ def turning_points(xy: np.ndarray) -> np.ndarray:
 def grid_path(problem: PlanProblem) -> tuple[np.ndarray | None, str, dict]:
     """Optimal 8-connected path (N, 2) from start to goal on the inflated grid, or None."""
     fields = problem.fields
-    reason = endpoint_problem(FreeSpace(fields), problem.start_xy, problem.goal_xy)
+    reason = endpoint_problem(problem)
     if reason:
         return None, reason, {}
     grid = fields.grid
@@ -124,13 +125,13 @@ def plan_astar(problem: PlanProblem, config, rng: np.random.Generator) -> PlanRe
     return PlanResult(True, xy, elapsed, stats=stats)
 
 
-def _greedy_shortcut(free: FreeSpace, xy: np.ndarray) -> np.ndarray:
+def _greedy_shortcut(free: ValidityChecker, xy: np.ndarray) -> np.ndarray:
     """From each kept vertex, jump to the farthest later vertex in line of sight."""
     out = [0]
     i, n = 0, len(xy)
     while i < n - 1:
         cand = np.arange(i + 1, n)
-        ok = free.segments(np.broadcast_to(xy[i], (len(cand), 2)), xy[cand])
+        ok = free.segments_free(np.broadcast_to(xy[i], (len(cand), 2)), xy[cand])
         # Vertex i+1 is always visible (it is the next vertex of a free polyline).
         ok[0] = True
         i = int(cand[np.flatnonzero(ok)[-1]])
@@ -138,24 +139,14 @@ def _greedy_shortcut(free: FreeSpace, xy: np.ndarray) -> np.ndarray:
     return xy[out]
 
 
-def _densify(xy: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Insert points along each segment so none is longer than ``spacing_m``."""
-    seg = np.diff(xy, axis=0)
-    n = np.maximum(np.ceil(np.hypot(*seg.T) / spacing_m).astype(int), 1)
-    idx = np.repeat(np.arange(len(seg)), n)
-    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-    pts = xy[idx] + seg[idx] * (k / n[idx])[:, None]
-    return np.vstack([pts, xy[-1:]])
-
-
 def any_angle_shortcut(fields, xy: np.ndarray, max_rounds: int = 4) -> np.ndarray:
     """Line-of-sight shortening of a collision-free polyline; never longer than ``xy``."""
-    free = FreeSpace(fields)
+    free = validity_checker(fields)
     best = _greedy_shortcut(free, xy)
     spacing = 4.0 * fields.grid.resolution_m
     for _ in range(max_rounds):
         # Densified vertices let the next pass cut across the middle of long edges.
-        cand = _greedy_shortcut(free, _densify(best, spacing))
+        cand = _greedy_shortcut(free, densify(best, spacing))
         cand = turning_points(cand)
         if path_length_m(cand) >= path_length_m(best) - 1e-6:
             break

@@ -13,6 +13,7 @@ from typing import Protocol
 import numpy as np
 
 from workbench.core.maps.fields import Mover, StaticFields
+from workbench.core.validity import validity_checker
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,3 +41,19 @@ class PlanResult:
 
 class Planner(Protocol):
     def __call__(self, problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult: ...
+
+
+def endpoint_problem(problem: PlanProblem) -> str:
+    """A one-line reason when the problem's start or goal is unusable, else ''::
+
+        reason = endpoint_problem(problem)   # "goal is off the map or inside an inflated obstacle"
+    """
+    ends = np.array([problem.start_xy, problem.goal_xy], dtype=float)
+    if not np.all(np.isfinite(ends)):
+        return "start or goal is not finite"
+    ok = validity_checker(problem.fields).points_free(ends)
+    if not ok[0]:
+        return "start is off the map or inside an inflated obstacle"
+    if not ok[1]:
+        return "goal is off the map or inside an inflated obstacle"
+    return ""

@@ -29,8 +29,10 @@ import numpy as np
 
 from workbench.core.maps.fields import Mover
 from workbench.core.planning.local_planner import plan_local, unicycle_rollouts
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
-from workbench.core.planning.planners.edge_check import FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
+from workbench.core.geometry import path_length_m
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.waypoints import sparse_waypoints
+from workbench.core.validity import validity_checker
 
 _WAYPOINT_SPACING_M = 0.5
 
@@ -54,8 +56,8 @@ def plan_dwa(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResu
     dc = config.dwa
     gp = config.global_planner
     fields = problem.fields
-    free = FreeSpace(fields)
-    reason = endpoint_problem(free, problem.start_xy, problem.goal_xy)
+    free = validity_checker(fields)
+    reason = endpoint_problem(problem)
     if reason:
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason)
     start = np.asarray(problem.start_xy, dtype=float)
@@ -109,10 +111,10 @@ def plan_dwa(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResu
     elapsed = time.perf_counter() - t0
     if outcome != "reached":
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason=outcome, stats=stats)
-    if not free.segments(xy[-1:], goal[None])[0]:
+    if not free.segments_free(xy[-1:], goal[None])[0]:
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason="last step to the goal is blocked", stats=stats)
     dense = np.vstack([xy, goal])
-    if not free.polyline(dense):
+    if not free.polyline_free(dense):
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason="executed track crosses an inflated obstacle",
                           stats=stats)
     # One waypoint per half metre driven: the shared smoother wants corners, not a trace.

@@ -47,9 +47,11 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
+from workbench.core.geometry import densify, segment_samples, wrap_angle
 from workbench.core.maps.fields import risk_field
-from workbench.core.planning.metrics import RasterSampler, densify, edge_samples
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.raster import Raster
+from workbench.core.validity import validity_checker
 
 _TINY = 1e-9
 BRUTE_FORCE_NODES = 512  # trees smaller than this answer neighbour queries by a numpy scan
@@ -95,16 +97,9 @@ class EdgeCost:
     """
 
     def __init__(self, grid, density: np.ndarray):
-        self.sample = RasterSampler(grid, density, outside=np.inf)
+        self.density = Raster(grid, density, outside=np.inf)
         self.spacing_m = 0.5 * grid.resolution_m
         self._fractions: dict[int, np.ndarray] = {}  # sample fractions per sample count
-
-    def point_finite(self, xy) -> bool:
-        """Whether one on-map point is off the inflated obstacles (scalar fast path)."""
-        smp = self.sample
-        ix = int((xy[0] - smp.ox) * smp.inv_res)
-        iy = int((xy[1] - smp.oy) * smp.inv_res)
-        return bool(np.isfinite(smp.flat[(iy + 1) * smp.stride + ix + 1]))
 
     def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The same for a batch of short edges inside the map, all with one sample count.
@@ -114,7 +109,7 @@ class EdgeCost:
         than per-edge counts. Points must lie on the map (tree nodes and free samples
         do, and the map is convex), so the bounds clip is skipped.
         """
-        smp = self.sample
+        density = self.density
         d = b - a
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
         n = max(math.ceil(float(length.max()) / self.spacing_m) + 1, 2)
@@ -123,29 +118,23 @@ class EdgeCost:
             t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :, None]
         # In cell units straight away; on-map points are non-negative there, so the
         # integer cast is the floor.
-        cells = ((a - smp.origin) * smp.inv_res)[:, None, :] + t * (d * smp.inv_res)[:, None, :]
-        ij = cells.astype(np.int64)
-        vals = smp.flat[ij[..., 1] * smp.stride + ij[..., 0] + (smp.stride + 1)]
-        cost = vals.sum(axis=1) * (length / n)
+        cells = density.cells(a)[:, None, :] + t * (d * density.inv_res)[:, None, :]
+        cost = density.at_cells(cells).sum(axis=1) * (length / n)
         return cost, np.isfinite(cost)
 
     def __call__(self, a_xy, b_xy) -> tuple[np.ndarray, np.ndarray]:
         a = np.asarray(a_xy, dtype=float).reshape(-1, 2)
         b = np.asarray(b_xy, dtype=float).reshape(-1, 2)
-        pts, _, offsets, n = edge_samples(a, b, self.spacing_m)
-        sums = np.add.reduceat(self.sample(pts), offsets)
+        pts, _, offsets, n = segment_samples(a, b, self.spacing_m)
+        sums = np.add.reduceat(self.density(pts), offsets)
         length = np.hypot(*(b - a).T)
         cost = sums / n * length
         return cost, np.isfinite(cost)
 
 
-def _wrap(angle):
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
-
-
 def turn_cost(gamma: float, heading_in, heading_out, length_m):
     """gamma*|kappa| with kappa = turn angle / edge length; no cost where heading_in is NaN."""
-    turn = np.abs(_wrap(np.asarray(heading_out) - np.asarray(heading_in)))
+    turn = np.abs(wrap_angle(np.asarray(heading_out) - np.asarray(heading_in)))
     turn = np.where(np.isnan(turn), 0.0, turn)
     return gamma * turn / np.maximum(length_m, 1e-3)
 
@@ -184,7 +173,7 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     cell_m = f * res
     h, w = grid.shape
     ny, nx = -(-h // f), -(-w // f)
-    sample = RasterSampler(grid, density, outside=np.inf)
+    sample = Raster(grid, density, outside=np.inf)
     ox, oy = grid.origin_xy
     cx = ox + (np.arange(nx) + 0.5) * cell_m
     cy = oy + (np.arange(ny) + 0.5) * cell_m
@@ -260,9 +249,8 @@ class GuidedSampler:
 
     def __init__(self, fields, goal_xy, gp, rng: np.random.Generator, batch: int = 128):
         self.grid = fields.grid
-        free = ~fields.inflated
-        self.free_cells = np.flatnonzero(free.ravel())
-        self.is_free = RasterSampler(self.grid, free, outside=False)
+        self.free_cells = np.flatnonzero(~fields.inflated.ravel())
+        self.validity = validity_checker(fields)
         self.goal = np.asarray(goal_xy, dtype=float)
         self.gp = gp
         self.rng = rng
@@ -321,7 +309,7 @@ class GuidedSampler:
             iy, ix = np.divmod(cells, self.grid.width)
             jitter = rng.random((k, 2))
             out[uniform] = np.asarray(self.grid.origin_xy) + (np.column_stack([ix, iy]) + jitter) * self.grid.resolution_m
-        keep = goal | self.is_free(out).astype(bool)
+        keep = goal | self.validity.points_free(out)
         self._queue, self._pos = out[keep], 0
 
     def __call__(self) -> np.ndarray:
@@ -547,10 +535,12 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator, progress=None) 
     phi = problem.risk if problem.risk is not None else risk_field(fields, list(problem.movers), config.risk)
     density = cost_density(fields, phi, gp)
     edge_cost = EdgeCost(fields.grid, density)
+    validity = validity_checker(fields)
     stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none"}
-    if not np.isfinite(edge_cost.sample(start)):
+    start_free, goal_free = validity.points_free(np.array([start, goal]))
+    if not start_free:
         return _fail("start is inside an inflated obstacle or off the map", t0, stats)
-    if not np.isfinite(edge_cost.sample(goal)):
+    if not goal_free:
         return _fail("goal is inside an inflated obstacle or off the map", t0, stats)
     heading0 = np.nan if problem.start_heading_rad is None else float(problem.start_heading_rad)
     sh = None if problem.start_heading_rad is None else float(problem.start_heading_rad)
@@ -617,7 +607,7 @@ def plan(problem: PlanProblem, config, rng: np.random.Generator, progress=None) 
         if is_goal_sample and i_near == failed_goal_parent:
             continue  # the same extension toward the goal failed before; it would again
         x_new = tree.xy[i_near] + d * min(1.0, step / dist)
-        if not edge_cost.point_finite(x_new):
+        if not validity.state_free(x_new[0], x_new[1]):
             if is_goal_sample:
                 failed_goal_parent = i_near
             continue

@@ -24,7 +24,7 @@
   it never turns sharper than radius r (no straight hop from a nearby node).
 - Validity (Dolgov et al. check the vehicle's footprint): with ``footprint_aware``
   (default) every sample pose keeps the robot's rectangle, oriented along its heading, off
-  the real obstacles (:class:`~workbench.core.planning.planners.edge_check.FootprintSpace`, the
+  the real obstacles (:class:`~workbench.core.validity.ValidityChecker` with the robot: the
   shape the shared validation checks) besides the centre's inflated-grid check.
 - Start heading: the problem's, or, when free, ``start_headings`` headings seeded at cost 0
   (the robot can turn on the spot before it leaves).
@@ -38,10 +38,12 @@ import time
 
 import numpy as np
 
+from workbench.core.geometry import path_length_m
 from workbench.core.planning.dubins import advance, word_segments, WORDS, DubinsPath
 from workbench.core.planning.planners.astar import distances_from
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
-from workbench.core.planning.planners.edge_check import FootprintSpace, FreeSpace, endpoint_problem, path_length_m, sparse_waypoints
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.waypoints import sparse_waypoints
+from workbench.core.validity import validity_checker
 
 TWO_PI = 2.0 * math.pi
 
@@ -128,18 +130,16 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     budget_s = config.global_planner.time_budget_s
     fields = problem.fields
     grid = fields.grid
-    free = FootprintSpace(fields, config.robot) if cfg.footprint_aware else FreeSpace(fields)
+    free = validity_checker(fields, config.robot if cfg.footprint_aware else None)
 
     def valid_poses(xyp: np.ndarray) -> np.ndarray:
         """(...) bool for poses (..., 3): the oriented rectangle (or the centre only)."""
-        if cfg.footprint_aware:
-            return free.poses(xyp[..., :2], xyp[..., 2])
-        return free.points(xyp[..., :2])
+        return free.poses_free(xyp[..., :2], xyp[..., 2])
 
     def fail(reason, **stats):
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason, stats=stats)
 
-    reason = endpoint_problem(free, problem.start_xy, problem.goal_xy)
+    reason = endpoint_problem(problem)
     if reason:
         return fail(reason)
     radius_m = config.robot.v_max_mps / config.robot.w_max_radps
@@ -176,25 +176,11 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     prims = _Primitives(radius_m, cfg.step_m, cfg.curvature_levels, free.spacing_m, cfg.turn_penalty)
     # Check points of every primitive in the robot frame: the disc centres of the
     # footprint cover at each sample (or the sample itself), flattened per primitive.
-    if cfg.footprint_aware:
-        offs = free.offsets_m
-        ok_raster = fields.clearance_m >= free.need_m
-    else:
-        offs = np.zeros(1)
-        ok_raster = ~fields.inflated
-    sx, sy, sp = prims.samples[..., 0], prims.samples[..., 1], prims.samples[..., 2]
-    check_x = (sx[..., None] + offs * np.cos(sp)[..., None]).reshape(len(sx), -1)
-    check_y = (sy[..., None] + offs * np.sin(sp)[..., None]).reshape(len(sx), -1)
-    # Padding wider than a primitive plus the footprint: expanded nodes are on the map,
-    # so every check point indexes the padded raster without clipping.
-    pad = int(math.ceil((cfg.step_m + np.abs(offs).max() + res) / res)) + 2
-    padded = np.zeros((grid.height + 2 * pad, grid.width + 2 * pad), dtype=bool)
-    padded[pad:-pad, pad:-pad] = ok_raster
-    ok_flat = padded.ravel()
-    ok_stride = padded.shape[1]
-    inv_res = 1.0 / res
-    col0 = pad - ox * inv_res
-    row0 = pad - oy * inv_res
+    check = free.cover_centres(prims.samples[..., :2], prims.samples[..., 2]).reshape(len(prims.samples), -1, 2)
+    check_x, check_y = check[..., 0], check[..., 1]
+    # Expanded nodes are on the map, so no check point lies farther off it than a
+    # primitive plus the footprint: the raster is read without a clip.
+    clear = free.cover_raster(reach_m=cfg.step_m + float(np.abs(free.cover_offsets_m).max()) + res)
 
     closed = np.zeros(nx * ny * nh, dtype=bool)
     best_g = np.full(nx * ny * nh, np.inf)
@@ -253,11 +239,9 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
                 end_node = node
                 break
         # All successors at once: rotate the precomputed check points of every primitive
-        # into the world and read the padded validity raster once (no bounds tests).
+        # into the world and read the validity raster once.
         c, sn = math.cos(pose[2]), math.sin(pose[2])
-        ix = (pose[0] + c * check_x - sn * check_y) * inv_res + col0
-        iy = (pose[1] + sn * check_x + c * check_y) * inv_res + row0
-        ok = ok_flat[iy.astype(np.int64) * ok_stride + ix.astype(np.int64)].all(axis=1)
+        ok = clear.near(pose[0] + c * check_x - sn * check_y, pose[1] + sn * check_x + c * check_y).all(axis=1)
         if not ok.any():
             continue
         idx = np.flatnonzero(ok)

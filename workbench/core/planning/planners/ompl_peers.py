@@ -1,8 +1,8 @@
 """OMPL's RRT* and BIT* as peers in the planning benchmark (optional: ``pip install -e ".[peers]"``).
 
 They run through OMPL's Python bindings on the same problem as every other planner:
-the same map, the same inflated-grid validity check (state validity = the state's cell
-is free in ``problem.fields.inflated``; motions checked at half a cell), the same time
+the same map, the same validity checker (:mod:`workbench.core.validity`: a state is
+valid on the map off the inflated cells; motions checked at half a cell), the same time
 budget, and their waypoints go through the same smoothing and validation pipeline.
 Both stop at their first solution (cost threshold infinite), which is how OMPL's
 planners are usually timed against a budget.
@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 
@@ -55,7 +56,7 @@ def _plan(problem: PlanProblem, config, rng: np.random.Generator, planner_name: 
     t0 = time.perf_counter()
     _seed_once(ou, rng)
     grid = problem.fields.grid
-    free = ~problem.fields.inflated
+    free = validity_checker(problem.fields)
     xmin, ymin, xmax, ymax = grid.bounds_m
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
@@ -65,16 +66,9 @@ def _plan(problem: PlanProblem, config, rng: np.random.Generator, planner_name: 
     bounds.setHigh(1, ymax - 1e-6)
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
-    ox, oy, res = grid.origin_xy[0], grid.origin_xy[1], grid.resolution_m
-    width, height = grid.width, grid.height
-
-    def is_valid(state) -> bool:
-        ix, iy = int((state[0] - ox) / res), int((state[1] - oy) / res)
-        return 0 <= ix < width and 0 <= iy < height and bool(free[iy, ix])
-
-    setup.setStateValidityChecker(is_valid)
+    setup.setStateValidityChecker(lambda state: free.state_free(state[0], state[1]))
     info = setup.getSpaceInformation()
-    info.setStateValidityCheckingResolution(0.5 * res / space.getMaximumExtent())
+    info.setStateValidityCheckingResolution(free.spacing_m / space.getMaximumExtent())
     start, goal = space.allocState(), space.allocState()
     start[0], start[1] = problem.start_xy
     goal[0], goal[1] = problem.goal_xy

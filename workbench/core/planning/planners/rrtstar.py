@@ -21,7 +21,7 @@ The usual algorithm, with the ipc planner's limits from ``[global_planner]``:
 
 Edge validity: the inflated grid at half-cell samples, and with ``[rrtstar]
 footprint_aware`` (default) also the robot's rectangle with its heading along the edge
-(:class:`~workbench.core.planning.planners.edge_check.FootprintSpace`), because the shared
+(:class:`~workbench.core.validity.ValidityChecker` with the robot), because the shared
 validation checks that footprint; a length-optimal tree otherwise hugs the inflation
 boundary and fails there.
 
@@ -39,8 +39,9 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
-from workbench.core.planning.planners.edge_check import FootprintSpace, FreeSpace, endpoint_problem, path_length_m
+from workbench.core.geometry import path_length_m
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.validity import validity_checker
 
 PROGRESS_PERIOD_S = 0.02  # between progress reports (as the ipc planner's)
 
@@ -126,8 +127,8 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progres
     gp = config.global_planner
     rc = config.rrtstar
     fields = problem.fields
-    free = FootprintSpace(fields, config.robot) if rc.footprint_aware else FreeSpace(fields)
-    reason = endpoint_problem(free, problem.start_xy, problem.goal_xy)
+    free = validity_checker(fields, config.robot if rc.footprint_aware else None)
+    reason = endpoint_problem(problem)
     if reason:
         return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=reason)
     start = np.asarray(problem.start_xy, dtype=float)
@@ -169,7 +170,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progres
         if d < 1e-9:
             continue
         new = target if d <= step else p_near + (target - p_near) * (step / d)
-        if not free.point(new[0], new[1]):  # cheap early reject before the neighbour query
+        if not free.state_free(new[0], new[1]):  # cheap early reject before the neighbour query
             continue
         # Candidate parents: every node within the rewire radius, plus the nearest one.
         nbrs = index.within(new, radius)
@@ -179,7 +180,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progres
         through = cost[nbrs] + dist
         order = np.argsort(through)
         nbrs, dist, through = nbrs[order], dist[order], through[order]
-        ok = free.segments(index.xy[nbrs], np.broadcast_to(new, (len(nbrs), 2)))
+        ok = free.segments_free(index.xy[nbrs], new)
         if not ok.any():
             continue
         k = int(np.argmax(ok))  # cheapest collision-free parent
@@ -210,7 +211,7 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progres
                 stack.extend(children[q])
         # Goal test on the new node; goal nodes' costs may drop by rewiring, so re-rank them.
         to_goal = float(np.hypot(*(new - goal)))
-        if to_goal <= gp.goal_tolerance_m and free.segments(new[None], goal[None])[0]:
+        if to_goal <= gp.goal_tolerance_m and free.segments_free(new[None], goal[None])[0]:
             goal_nodes.append(me)
             goal_gap.append(to_goal)
             if first_solution_s is None:
