@@ -47,7 +47,7 @@ def navigation_trial(spec: dict) -> dict:
     """One method on one random-nav map: a result row (module level: picklable for the pool)."""
     from workbench.config import parse_toml
     from workbench.core.maps.fields import static_fields
-    from workbench.core.maps.reachability import reachable
+    from workbench.core.planning.reachability import reachable
     from workbench.sim.episode import Episode
     from workbench.sim.scenario import load_scenario
 

@@ -44,7 +44,7 @@ def available_planners() -> list[str]:
 def reference_length_m(problem, config) -> float:
     """Length of the any-angle shortest path on the inflated grid (raw, not smoothed:
     a reference for length, not a trajectory the robot must follow)."""
-    from workbench.core.planning.metrics import path_length_m
+    from workbench.core.geometry import path_length_m
     from workbench.core.planning.planners import get_planner
 
     ref = get_planner(REFERENCE_PLANNER)(problem, config, np.random.default_rng(0))
@@ -58,7 +58,7 @@ def plan_trial(spec: dict) -> list[dict]:
     from workbench.core.maps.mapgen import random_density_map
     from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.pipeline import solve
-    from workbench.core.maps.reachability import reachable
+    from workbench.core.planning.reachability import reachable
 
     config = config_from_dict(spec["config"])
     density, map_seed = spec["density"], spec["map_seed"]

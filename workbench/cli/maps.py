@@ -143,7 +143,7 @@ def _info(args) -> int:
     if args.start is not None:
         from workbench.config import load_config
         from workbench.core.maps.fields import static_fields
-        from workbench.core.maps.reachability import check_endpoints, reachable
+        from workbench.core.planning.reachability import check_endpoints, reachable
 
         fields = static_fields(grid, load_config(args.config))
         check_endpoints(fields, args.start, args.goal)  # InputError naming start or goal

@@ -57,7 +57,7 @@ def main(args) -> int:
     from workbench.core.maps.mapio import load_map
     from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.pipeline import solve
-    from workbench.core.maps.reachability import check_endpoints, reachable
+    from workbench.core.planning.reachability import check_endpoints, reachable
 
     config = load_config(args.config)
     start = _check_point("start", args.start)

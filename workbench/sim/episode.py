@@ -33,8 +33,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from workbench.config import Config, with_value
-from workbench.core.control.base import closest_index
 from workbench.core.footprint import checker_for, robot_radius_m
+from workbench.core.geometry import closest_sample
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.monitor import footprint_points
@@ -397,7 +397,8 @@ class Episode:
             return math.nan, math.nan
         if ref is not self._error_reference:
             self._error_reference, self._error_index = ref, None
-        i = self._error_index = closest_index(ref, true.x_m, true.y_m, self._error_index)
+        i = self._error_index = closest_sample(ref.x_m, ref.y_m, true.x_m, true.y_m, self._error_index,
+                                               headings=ref.psi_rad)
         lo, hi = max(i - 3, 0), min(i + 4, len(ref))
         proj = project_on_polyline(np.array([[true.x_m, true.y_m]]), ref.xy[lo:hi])
         return float(proj.distance_m[0]), float(proj.lateral_m[0])

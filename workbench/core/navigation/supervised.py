@@ -21,7 +21,7 @@ from workbench.config import Config, with_value
 from workbench.core.control.registry import controller_entry, make_controller
 from workbench.core.footprint import checker_for
 from workbench.core.maps.fields import StaticFields, static_fields
-from workbench.core.maps.reachability import reachable
+from workbench.core.planning.reachability import reachable
 from workbench.core.navigation.monitor import footprint_points, safe_command
 from workbench.core.navigation.navigator import ControlTelemetry, MethodSpec, NavigatorReport, Rebuilt
 from workbench.core.navigation.supervisor import PlanFn, Supervisor, SupervisorOutput

@@ -4,7 +4,7 @@ import pytest
 from workbench.config import Config
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.maps.reachability import check_endpoints, check_reachable, free_regions, reachable
+from workbench.core.planning.reachability import check_endpoints, check_reachable, free_regions, reachable
 from workbench.errors import InputError, PlanningError
 
 
