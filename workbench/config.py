@@ -419,7 +419,7 @@ def _coerce(path: str, tp, value, meta) -> Any:
             raise InputError(f"config: {path} must be a string, got {value!r}")
         return value
     lo, hi = meta.get("lo"), meta.get("hi")
-    if lo is not None and value < lo or hi is not None and value > hi:
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
         raise InputError(f"config: {path} = {value} is out of range [{lo}, {hi}]")
     return value
 

@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 import workbench.cli as cli
-from workbench.core.maps.mapio import load_map, save_ros_map
 from workbench.core.maps.grid import OccupancyGrid
-
+from workbench.core.maps.mapio import load_map, save_ros_map
 
 SMALL = ["--size", "12", "10", "--start", "1", "1", "--goal", "11", "9"]
 
@@ -26,7 +25,8 @@ def test_random_writes_a_ros_pair_with_the_density(tmp_path, capsys):
 
 def test_random_same_seed_same_file(tmp_path):
     for name in ("a", "b"):
-        assert cli.main(["maps", "random", "--density", "0.3", "--seed", "9", "--out", str(tmp_path / f"{name}.yaml"), *SMALL]) == 0
+        out = str(tmp_path / f"{name}.yaml")
+        assert cli.main(["maps", "random", "--density", "0.3", "--seed", "9", "--out", out, *SMALL]) == 0
     assert (tmp_path / "a.pgm").read_bytes() == (tmp_path / "b.pgm").read_bytes()
 
 

@@ -13,7 +13,7 @@ from workbench.sim.world import open_field_grid
 GRID = open_field_grid(np.array([[0.0, 0.0], [8.0, 2.0]]), margin_m=2.0)
 
 
-def _run(config, seed, ticks=150, command=Command(0.8, 0.2)):
+def _run(config, seed, ticks=150, command=Command(0.8, 0.2)):  # noqa: B008 (a frozen value)
     """(true states, sensed states) of a plant driven by a fixed command."""
     plant = Plant(GRID, config, start=(0.0, 0.0, 0.0), seed=seed)
     true, sensed = [], []
@@ -45,7 +45,7 @@ def test_same_seed_same_disturbances_other_seed_other_ones():
     cfg = with_value(Config(), "disturbance.pulse_rate_hz", 2.0)  # several pulses in 3 s
     a_true, a_sensed, a_plant = _run(cfg, seed=11)
     b_true, b_sensed, b_plant = _run(cfg, seed=11)
-    c_true, c_sensed, c_plant = _run(cfg, seed=12)
+    _c_true, c_sensed, c_plant = _run(cfg, seed=12)
     assert a_true == b_true and a_sensed == b_sensed
     assert a_plant.disturbances.pulses == b_plant.disturbances.pulses
     assert len(a_plant.disturbances.pulses) >= 2

@@ -1,5 +1,6 @@
 """Tracking metrics on hand-made runs with known answers."""
 
+import itertools
 import math
 
 import numpy as np
@@ -86,7 +87,7 @@ def test_projection_matches_a_dense_resampling(seed):
     # Dense samples on every segment: the true distance is at most the dense one, and
     # at least it minus half the sample spacing.
     f = np.linspace(0, 1, 401)
-    dense = np.vstack([a + f[:, None] * (b - a) for a, b in zip(poly[:-1], poly[1:])])
+    dense = np.vstack([a + f[:, None] * (b - a) for a, b in itertools.pairwise(poly)])
     d_dense = np.hypot(pts[:, None, 0] - dense[None, :, 0], pts[:, None, 1] - dense[None, :, 1]).min(axis=1)
     spacing = np.hypot(*np.diff(poly, axis=0).T).max() / 400
     assert np.all(proj.distance_m <= d_dense + 1e-12)

@@ -43,7 +43,7 @@ def test_velocity_and_acceleration_limits_hold():
     world = _open_world()
     robot = Robot(world.space, CFG.robot, 0.0, 0.0, 0.0)
     r = _drive(world, robot, Command(5.0, 5.0), 1000)  # far beyond v_max, w_max
-    v_act, w_act, fwd, lat, yaw = r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4]
+    v_act, w_act, fwd, _lat, yaw = r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4]
     assert v_act.max() <= CFG.robot.v_max_mps + 1e-12
     assert w_act.max() <= CFG.robot.w_max_radps + 1e-12
     assert v_act[-1] == pytest.approx(CFG.robot.v_max_mps, abs=1e-6)

@@ -7,14 +7,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.config import Config
-from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid, merged_boxes
 from workbench.core.types import Command
 from workbench.errors import InputError
 from workbench.sim.contacts import STATIC_OBSTACLE
 from workbench.sim.disturbances import disturbances_off
 from workbench.sim.movers import MoverSpec
 from workbench.sim.robot import Robot
-from workbench.core.maps.grid import merged_boxes
 from workbench.sim.world import World, open_field_grid
 
 CFG = disturbances_off(Config())

@@ -153,7 +153,6 @@ def test_slider_text_box_changes_config_and_replans(app, page):
 
 
 def test_click_on_the_map_paints_there(app, page):
-    session = app.session
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name="paint", exact=True).click()
     assert _wait(lambda: app.editing.mode.value == "paint")

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from fake_episode import FakeEpisode, small_grid
+
 from workbench.sim.commands import PaintCells, Undo
 from workbench.ui.app import episode_grid
 from workbench.ui.editing import CameraView, rect_command, screen_rect_cells
@@ -42,7 +42,7 @@ def test_rays_and_projection_are_inverse():
         back, ahead = view.project(view.position + rng.uniform(0.5, 20, (50, 1)) * d)
         assert ahead.all()
         np.testing.assert_allclose(back, uv, atol=1e-9)
-    behind, ahead = top_down().project(np.array([[4.0, 3.0, 20.0]]))  # above the camera
+    _behind, ahead = top_down().project(np.array([[4.0, 3.0, 20.0]]))  # above the camera
     assert not ahead[0]
 
 

@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 import pytest
-
 from fake_episode import FakeEpisode
+
 from workbench.sim.commands import Replan
 from workbench.ui import layers
 from workbench.ui.session import Session

@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 import pytest
-
 from fake_episode import FakeEpisode, small_grid
+
 from workbench.config import Config, field_bounds, get_value
 from workbench.errors import InputError
 from workbench.sim.commands import AddMover, PaintCells, SetGoal, SetStart, Undo
@@ -300,7 +300,7 @@ def test_plot_history_keeps_the_last_window():
     h = panels.PlotHistory(("e_y", "V"), window_s=30.0)
     for k in range(1000):
         h.add(k * 0.05, {"e_y": k, "V": None})
-    t, ey, v = h.arrays()
+    t, ey, _v = h.arrays()
     assert len(t) == 0  # V never known: no plottable row (uPlot draws nothing given a NaN)
     h2 = panels.PlotHistory(("e_y",), window_s=30.0)
     for k in range(1000):

@@ -14,9 +14,9 @@ import argparse
 import numpy as np
 
 from workbench.config import Config
+from workbench.core.control.references import builtin_reference
 from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import with_tuned
-from workbench.core.control.references import builtin_reference
 from workbench.sim.metrics import tracking_metrics
 from workbench.sim.tracking import run_tracking
 

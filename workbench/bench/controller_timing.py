@@ -16,9 +16,9 @@ import time
 import numpy as np
 
 from workbench.config import Config
+from workbench.core.control.references import builtin_reference
 from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import tuned_path, with_tuned
-from workbench.core.control.references import builtin_reference
 from workbench.core.types import RobotState
 
 

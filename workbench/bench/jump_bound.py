@@ -35,9 +35,9 @@ import scipy.optimize
 import scipy.signal
 
 from workbench.config import Config
+from workbench.core.control.references import JUMP_AT_M, builtin_reference
 from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import with_tuned
-from workbench.core.control.references import JUMP_AT_M, builtin_reference
 from workbench.fileio import atomic_path
 from workbench.sim.metrics import project_on_polyline
 from workbench.sim.tracking import run_tracking

@@ -17,11 +17,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
 from workbench.bench.args import add_sweep_arguments, parse_densities
+from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
 from workbench.bench.runner import run_trials
 from workbench.errors import InputError
-
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -57,7 +56,7 @@ def navigation_trial(spec: dict) -> dict:
         sc = load_scenario("random-nav", density=spec["density_pct"] / 100.0, seed=spec["seed"])
         row["solvable"] = bool(reachable(static_fields(sc.grid, cfg), sc.start_xy, sc.goal_xy))
         result = Episode(sc, spec["method"], cfg, seed=spec["seed"], display=False).run_to_end()
-    except Exception as exc:  # a trial that cannot even start is a failure with a reason, not a crash
+    except Exception as exc:  # noqa: BLE001  # a trial that cannot even start is a failure with a reason, not a crash
         row.update(success=False, collided=False, reason=f"{type(exc).__name__}: {exc}")
         return row
     s = result.summary()

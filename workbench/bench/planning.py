@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.bench.report import line_plot, markdown_table, nanmedian, nanmean, percent, write_csv
 from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.ompl_log import log_paths, write_ompl_logs
+from workbench.bench.report import line_plot, markdown_table, nanmean, nanmedian, percent, write_csv
 from workbench.bench.runner import run_trials
 from workbench.config import Config, load_config, to_toml
 from workbench.errors import InputError
@@ -56,8 +56,8 @@ def plan_trial(spec: dict) -> list[dict]:
     from workbench.config import config_from_dict
     from workbench.core.maps.fields import static_fields
     from workbench.core.maps.mapgen import random_density_map
-    from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.pipeline import solve
+    from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.reachability import reachable
 
     config = config_from_dict(spec["config"])
@@ -181,7 +181,8 @@ def main(args) -> int:
 
     write_text_atomic(out / "planning_summary.md", "# Planning benchmark (section 4.1)\n\n" + summary)
     series = {
-        name: (densities, [percent(r["success"] for r in rows if r["planner"] == name and r["density_pct"] == d and r["solvable"]) for d in densities])
+        name: (densities, [percent(r["success"] for r in rows
+                                   if r["planner"] == name and r["density_pct"] == d and r["solvable"]) for d in densities])
         for name in planners
     }
     line_plot(out / "planning_success.png", series, "obstacle density (%)", "success rate on solvable maps (%)",

@@ -12,8 +12,8 @@ passing ``executor=`` anything with the ``concurrent.futures.Executor.map`` cont
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, ProcessPoolExecutor
-from typing import Callable, Iterable
 
 from tqdm import tqdm
 

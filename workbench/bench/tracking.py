@@ -52,7 +52,7 @@ def tracking_trial(spec: dict) -> dict:
     try:
         sc = load_scenario(spec["scenario"], seed=spec["seed"])
         result = Episode(sc, spec["method"], cfg, seed=spec["seed"], display=False).run_to_end()
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001
         row.update(success=False, collided=False, reason=f"{type(exc).__name__}: {exc}")
         return row
     s = result.summary()

@@ -55,8 +55,8 @@ def main(args) -> int:
     from workbench.config import load_config
     from workbench.core.maps.fields import static_fields
     from workbench.core.maps.mapio import load_map
-    from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.pipeline import solve
+    from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.reachability import check_endpoints, reachable
 
     config = load_config(args.config)

@@ -10,7 +10,6 @@ Always ends: at the goal, at a collision, or at the scenario's time limit (then
 
 from __future__ import annotations
 
-
 from workbench.cli.common import add_config_arg, add_seed_arg, print_json
 
 PRINTED = ("success", "collided", "mean_tracking_error_m", "max_lateral_error_m", "recovery_time_s",

@@ -158,7 +158,7 @@ class FootprintChecker:
         return float(best)
 
 
-_CACHE: "weakref.WeakKeyDictionary[OccupancyGrid, dict]" = weakref.WeakKeyDictionary()
+_CACHE: weakref.WeakKeyDictionary[OccupancyGrid, dict] = weakref.WeakKeyDictionary()
 
 
 def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None,

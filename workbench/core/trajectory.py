@@ -53,7 +53,7 @@ class Trajectory:
         return np.column_stack([self.t_s, self.x_m, self.y_m, self.psi_rad, self.v_mps, self.kappa_1pm])
 
     @classmethod
-    def from_array(cls, a: np.ndarray) -> "Trajectory":
+    def from_array(cls, a: np.ndarray) -> Trajectory:
         a = np.asarray(a, dtype=float)
         if a.ndim != 2 or a.shape[1] != 6:
             raise InputError(f"a reference array needs 6 columns (t, x, y, psi, v, kappa), got shape {a.shape}")

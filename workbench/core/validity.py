@@ -169,7 +169,7 @@ class ValidityChecker:
         return bool(self.segments_free(p[:-1], p[1:]).all())
 
 
-_CACHE: "weakref.WeakKeyDictionary[StaticFields, dict]" = weakref.WeakKeyDictionary()
+_CACHE: weakref.WeakKeyDictionary[StaticFields, dict] = weakref.WeakKeyDictionary()
 
 
 def validity_checker(fields: StaticFields, robot: RobotConfig | None = None) -> ValidityChecker:

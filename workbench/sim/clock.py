@@ -31,7 +31,7 @@ class SimClock:
     t0_s: float = 0.0
 
     @classmethod
-    def from_config(cls, sim: SimConfig, t0_s: float = 0.0) -> "SimClock":
+    def from_config(cls, sim: SimConfig, t0_s: float = 0.0) -> SimClock:
         period_s = 1.0 / sim.control_hz
         ratio = period_s / sim.physics_dt_s
         steps = round(ratio)

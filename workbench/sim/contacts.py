@@ -11,8 +11,8 @@ the first contact as the episode's collision::
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import pymunk
 

@@ -29,6 +29,7 @@ import math
 import queue
 import time
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -255,7 +256,7 @@ class Episode:
         if self._undo:
             self._undo.pop()()
 
-    _COMMAND_HANDLERS = {
+    _COMMAND_HANDLERS: ClassVar[dict] = {
         cmd.PaintCells: _on_paint, cmd.SetParam: _on_set_param, cmd.SetConfig: _on_set_config,
         cmd.AddMover: _on_add_mover, cmd.SetStart: _on_set_start, cmd.SetGoal: _on_set_goal,
         cmd.SetMethod: _on_set_method, cmd.LoadScenario: _on_load_scenario, cmd.Reset: _on_reset,

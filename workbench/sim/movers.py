@@ -23,9 +23,10 @@ episode's collision. The planners see movers as ``workbench.core.maps.fields.Mov
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import pymunk
@@ -68,7 +69,7 @@ class MoverSpec:
             raise InputError(f"mover box size must be two positive numbers, got {self.box_size_m!r}")
 
     @classmethod
-    def straight(cls, xy, velocity_xy, **shape) -> "MoverSpec":
+    def straight(cls, xy, velocity_xy, **shape) -> MoverSpec:
         """From ``xy`` along ``velocity_xy``; a zero velocity parks it."""
         x, y = map(float, xy)
         vx, vy = map(float, velocity_xy)
@@ -77,7 +78,7 @@ class MoverSpec:
         return cls(waypoints_xy=((x, y), (x + dx, y + dy)), speed_mps=speed, mode="straight", **shape)
 
     @classmethod
-    def coerce(cls, m) -> "MoverSpec":
+    def coerce(cls, m) -> MoverSpec:
         """A MoverSpec from this class or from a scenario mover (duck-typed)."""
         if isinstance(m, cls):
             return m
@@ -92,11 +93,11 @@ class MoverSpec:
         return cls.straight(m.position_xy, m.velocity_xy, radius_m=radius)
 
     @classmethod
-    def bounce(cls, a, b, speed_mps: float, **shape) -> "MoverSpec":
+    def bounce(cls, a, b, speed_mps: float, **shape) -> MoverSpec:
         return cls(waypoints_xy=(tuple(map(float, a)), tuple(map(float, b))), speed_mps=float(speed_mps), mode="bounce", **shape)
 
     @classmethod
-    def loop(cls, points, speed_mps: float, **shape) -> "MoverSpec":
+    def loop(cls, points, speed_mps: float, **shape) -> MoverSpec:
         return cls(waypoints_xy=tuple(tuple(map(float, p)) for p in points), speed_mps=float(speed_mps), mode="loop", **shape)
 
     @property
@@ -116,7 +117,7 @@ def _outline_local(spec: MoverSpec, spacing_m: float) -> np.ndarray:
     hl, hw = 0.5 * spec.box_size_m[0], 0.5 * spec.box_size_m[1]
     corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
     pts = []
-    for p, q in zip(corners[:-1], corners[1:]):
+    for p, q in itertools.pairwise(corners):
         n = max(int(math.ceil(np.hypot(*(q - p)) / spacing_m)), 1)
         pts.append(p + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (q - p))
     c, s = math.cos(spec.box_angle_rad), math.sin(spec.box_angle_rad)

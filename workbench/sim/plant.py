@@ -17,7 +17,7 @@ calls, so the same seed gives the same run bit for bit.
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 

@@ -94,7 +94,7 @@ def recording_bytes(result, scenario, config) -> bytes:
     for topic, schema in SCHEMAS.items():
         sid = w.register_schema(name=schema["title"], encoding="jsonschema", data=json.dumps(schema).encode())
         channels[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
-    seq = {t: 0 for t in SCHEMAS}
+    seq = dict.fromkeys(SCHEMAS, 0)
 
     def put(topic: str, t_s: float, msg: dict) -> None:
         data = json.dumps(_clean({"t_s": float(t_s), **msg})).encode()
@@ -188,7 +188,7 @@ def read_recording(path) -> Recording:
             for md in reader.iter_metadata():
                 if md.name == "run":
                     metadata = dict(md.metadata)
-    except Exception as exc:  # a corrupt or foreign file
+    except Exception as exc:  # noqa: BLE001  # a corrupt or foreign file
         raise InputError(f"{path}: not a workbench MCAP recording ({exc})") from None
     if "metrics" in metadata:
         metadata["metrics"] = json.loads(metadata["metrics"])

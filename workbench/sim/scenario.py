@@ -104,10 +104,10 @@ class Scenario:
     description: str = ""
     params: dict = field(default_factory=dict)  # e.g. density and seed of random-nav
 
-    def with_start(self, xy) -> "Scenario":
+    def with_start(self, xy) -> Scenario:
         return replace(self, start_xy=(float(xy[0]), float(xy[1])))
 
-    def with_goal(self, xy) -> "Scenario":
+    def with_goal(self, xy) -> Scenario:
         return replace(self, goal_xy=(float(xy[0]), float(xy[1])))
 
 

@@ -23,8 +23,9 @@ duration + 10 s). A grid of None is an open field around the reference.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 

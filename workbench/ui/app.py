@@ -92,7 +92,7 @@ def client_camera_fit(client) -> dict:
 class FramePump:
     """Draws the newest frame ``PUBLISH_HZ`` times a second; never blocks the sim thread."""
 
-    def __init__(self, app: "WorkbenchApp"):
+    def __init__(self, app: WorkbenchApp):
         self.app = app
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -159,7 +159,7 @@ class FramePump:
                     next_readout = now + 1.0 / READOUT_HZ
                 for notice in self.app.session.pop_notices():
                     self.app.broadcast_notice(notice.title, notice.body, notice.error)
-            except Exception as exc:  # a drawing bug must not stop the pump
+            except Exception as exc:  # noqa: BLE001  # a drawing bug must not stop the pump
                 self.draw_errors += 1
                 if self.draw_errors <= 5:
                     notify_error(self.app.server, None, exc)
@@ -176,7 +176,7 @@ class RasterPump:
     never makes the frame pump miss a pose update. Polls at ``RASTER_HZ``; an unchanged
     map costs a version comparison."""
 
-    def __init__(self, app: "WorkbenchApp"):
+    def __init__(self, app: WorkbenchApp):
         self.app = app
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -199,7 +199,7 @@ class RasterPump:
                 _, frame = self.app.session.latest()
                 if frame is not None:
                     self.app.draw_rasters(frame, time.monotonic())
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001
                 self.errors += 1
                 if self.errors <= 5:
                     notify_error(self.app.server, None, exc)
@@ -228,7 +228,7 @@ class WorkbenchApp:
         host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
         return f"http://{host}:{self.port}"
 
-    def start(self) -> "WorkbenchApp":
+    def start(self) -> WorkbenchApp:
         import viser
 
         self.server = viser.ViserServer(host=self.host, port=self.requested_port, verbose=False)

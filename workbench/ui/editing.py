@@ -70,7 +70,7 @@ class CameraView:
     aspect: float
 
     @classmethod
-    def of(cls, camera) -> "CameraView":
+    def of(cls, camera) -> CameraView:
         return cls(np.asarray(camera.position, float), np.asarray(camera.wxyz, float), float(camera.fov),
                    float(camera.aspect))
 

@@ -261,7 +261,7 @@ class SceneLayers:
     def __init__(self, scene, v_max_mps: float = 1.2, dynamic_field_hz: float = 4.0):
         self.scene = scene
         self.v_max_mps = v_max_mps
-        self.visible = {name: True for name in LAYER_NAMES}
+        self.visible = dict.fromkeys(LAYER_NAMES, True)
         self.visible["risk"] = False
         self.field_choice = "Phi"
         self.view_3d = False
@@ -474,7 +474,7 @@ class SceneLayers:
                 if radius is None:
                     continue
                 handle = self._put(
-                    key, lambda vis, c=color, k=key: self.scene.add_icosphere(k, radius=radius, color=c, visible=vis)
+                    key, lambda vis, c=color, k=key, r=radius: self.scene.add_icosphere(k, radius=r, color=c, visible=vis)
                 )
             position = (float(xy[0]), float(xy[1]), 0.3)
             if tuple(handle.position) != position:

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from workbench.config import Config, field_bounds, get_value, parse_toml, to_toml
-from workbench.errors import WorkbenchError
 from workbench.core.navigation.registry import method_names
+from workbench.errors import WorkbenchError
 from workbench.sim.scenario import scenario_names
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
@@ -171,7 +171,7 @@ def guarded(server, fn):
     def wrapper(event=None, *args):
         try:
             return fn(event, *args)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001
             notify_error(server, getattr(event, "client", None), exc)
             return None
 
@@ -441,7 +441,7 @@ class PsoTuner:
         def run():
             try:
                 tuned, best = tune(cfg, on_progress, method, cancel)
-            except Exception as exc:  # shown in the page; the thread ends cleanly
+            except Exception as exc:  # noqa: BLE001  # shown in the page; the thread ends cleanly
                 on_done(None, float("nan"), exc)
                 return
             on_done(tuned, best, None)

@@ -44,7 +44,7 @@ class ReplayData:
     metadata: dict
 
     @classmethod
-    def from_recording(cls, rec) -> "ReplayData":
+    def from_recording(cls, rec) -> ReplayData:
         if "/map" not in rec.messages or "/pose" not in rec.messages:
             raise InputError("recording has no /map or /pose channel: not a workbench run")
         try:

@@ -35,8 +35,8 @@ import threading
 import time
 import traceback
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -116,7 +116,7 @@ class Session:
         self.sim_cpu_s = 0.0  # CPU time of the sim thread (to tell UI work from sim work)
 
     # --- lifecycle -------------------------------------------------------------------
-    def start(self) -> "Session":
+    def start(self) -> Session:
         if self._thread is None:
             self._thread = threading.Thread(target=self._run, name="workbench-sim", daemon=True)
             self._thread.start()
@@ -321,7 +321,7 @@ class Session:
         rest = [c for c in early if not isinstance(c, LoadScenario)]
         try:
             episode = self._make_episode(self.source, self.method, self._config, self.seed)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001
             self.build_error = _one_line(exc) if not isinstance(exc, InputError) else str(exc)
             self.notify("Cannot load scenario", self.build_error)
             self._ready.set()
@@ -372,7 +372,7 @@ class Session:
                 self.tick_count += 1
             except InputError as exc:  # a refused edit: say so, the run goes on
                 self.notify("Edit refused", str(exc))
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001
                 # A failing tick would fail again at once: pause and let the user act.
                 self.tick_errors += 1
                 self.notify("Simulation error", _one_line(exc))
@@ -395,7 +395,7 @@ class Session:
         except InputError as exc:  # a refused edit (start inside a wall, ...): say so
             self.notify("Edit refused", str(exc))
             return False
-        except Exception as exc:  # the sim thread must survive anything a tick raises
+        except Exception as exc:  # noqa: BLE001  # the sim thread must survive anything a tick raises
             self.tick_errors += 1
             self.notify("Simulation error", _one_line(exc))
             traceback.print_exc()

@@ -84,5 +84,5 @@ def _worker(cfg: Config, controller: str, seed: int, messages) -> None:
             on_iteration=on_iteration,
         )
         messages.put(("done", apply_position(cfg, controller, result.best_position), float(result.best_cost)))
-    except Exception as exc:  # reported in the page by the parent
+    except Exception as exc:  # noqa: BLE001  # reported in the page by the parent
         messages.put(("error", f"{type(exc).__name__}: {exc}"))

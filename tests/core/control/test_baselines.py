@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
-
 from unicycle_sim import constant_speed_line, simulate
+
 from workbench.config import Config, with_value
-from workbench.core.control.registry import make_controller
 from workbench.core.control.references import builtin_reference
+from workbench.core.control.registry import make_controller
 from workbench.errors import InputError
 
 
@@ -28,7 +28,7 @@ def test_mpc_qp_solution_within_bounds_before_clipping():
     cfg = Config()
     ctrl = make_controller("mpc", cfg)
     ref = constant_speed_line()
-    run = simulate(ctrl, ref, cfg, 3.0, start=(0.0, 0.4, 0.0), v0=0.8)
+    simulate(ctrl, ref, cfg, 3.0, start=(0.0, 0.4, 0.0), v0=0.8)
     x = ctrl.solver.solve(raise_error=False).x
     u = x[ctrl.n_x:].reshape(-1, 2)
     assert np.all(np.abs(u[:, 0]) <= cfg.robot.w_max_radps + 1e-2)

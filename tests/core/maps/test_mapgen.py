@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -69,7 +71,7 @@ def test_rectangle_sides_in_range():
 
 def test_isolated_obstacles_are_rectangles_of_the_right_size():
     grid = random_density_map(0.03, seed=2, size_m=(40.0, 40.0), start_xy=None, goal_xy=None)
-    labels, n = ndimage.label(grid.occupied)
+    labels, _n = ndimage.label(grid.occupied)
     sides = []
     for idx, sl in enumerate(ndimage.find_objects(labels), start=1):
         on_border = sl[0].start == 0 or sl[1].start == 0 or sl[0].stop == grid.height or sl[1].stop == grid.width
@@ -159,7 +161,7 @@ def test_office_doors_connect_every_room():
     fields = static_fields(office_map(), Config())
     corridor = (2.0, 10.0)
     xs = np.linspace(0.3, 23.8, 6)
-    centres = [((a + b) / 2, y) for a, b in zip(xs[:-1], xs[1:]) for y in (5.5, 13.0)] + [(27.0, 10.0)]
+    centres = [((a + b) / 2, y) for a, b in itertools.pairwise(xs) for y in (5.5, 13.0)] + [(27.0, 10.0)]
     assert all(reachable(fields, corridor, c) for c in centres)
 
 

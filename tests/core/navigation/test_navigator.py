@@ -9,7 +9,7 @@ from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.dwa_navigator import DwaNavigator
 from workbench.core.navigation.navigator import ControlTelemetry, Rebuilt
-from workbench.core.navigation.registry import method_names, make_navigator
+from workbench.core.navigation.registry import make_navigator, method_names
 from workbench.core.types import Command, RobotState
 
 CFG = make_config()

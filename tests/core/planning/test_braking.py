@@ -1,9 +1,9 @@
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.planning.braking import CREEP_MPS, brake_safe, brake_speed_cap, reaction_time_s
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.planning.braking import CREEP_MPS, brake_safe, brake_speed_cap, reaction_time_s
 from workbench.core.trajectory import Trajectory
 
 CFG = Config()

@@ -27,7 +27,7 @@ def test_turn_on_the_spot_costs_seven_thirds_pi():
 
 def test_lsr_known_case():
     # Left quarter turn, straight, right quarter turn: a lane change around (0, 0) -> (2, 4, 0).
-    p = [q for q in all_dubins((0, 0, 0), (2, 4, 0), 1.0) if q.word == "LSR"][0]
+    p = next(q for q in all_dubins((0, 0, 0), (2, 4, 0), 1.0) if q.word == "LSR")
     assert p.lengths_m == pytest.approx((math.pi / 2, 2.0, math.pi / 2))
 
 

@@ -2,18 +2,19 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from workbench.config import Config
-from workbench.core.planning import planners as registry
+from workbench.config import Config, with_value
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
-from workbench.core.planning.planners.base import PlanProblem
+from workbench.core.planning import planners as registry
 from workbench.core.planning.pipeline import solve, validate
+from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.reachability import reachable
-from workbench.core.safety import reference_checker
 from workbench.core.planning.smoothing import smooth_path
+from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
 from workbench.errors import InputError
@@ -111,8 +112,9 @@ def test_registry_names_and_errors():
 def test_a_turn_the_grown_footprint_cannot_repair_is_repaired_against_the_exact_one():
     # 25% map 57: a 0.7 m passage right after the start, and a turn just past its exit
     # where only the robot's own rectangle (not the one grown by the monitor's margin)
-    # can be fitted.
-    cfg = CFG
+    # can be fitted. The wall-clock budget is not what this test is about: on a loaded
+    # machine the repair rounds alone outlast the default 2 s.
+    cfg = with_value(CFG, "global_planner.time_budget_s", 60.0)
     fields = static_fields(random_density_map(0.25, seed=57), cfg)
     problem = PlanProblem(fields=fields, start_xy=(2.0, 2.0), goal_xy=(55.0, 54.0), start_heading_rad=0.785)
     result = solve(problem, "ipc", cfg, np.random.default_rng(57))

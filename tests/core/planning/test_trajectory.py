@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.config import Config
 from workbench.core.maps.fields import static_fields
@@ -88,8 +89,8 @@ def test_corner_at_the_exit_of_a_narrow_passage_is_moved_until_the_footprint_cle
     walls however tight the B-spline corner is made; the corner must move to where the
     robot has room to turn.
     """
-    from workbench.core.planning import smoothing as T
     from workbench.core.footprint import FootprintChecker
+    from workbench.core.planning import smoothing as T
 
     occ = np.zeros((100, 160), dtype=bool)
     occ[20:83, 57:77] = True  # left block x 5.7-7.7 m, y 2.0-8.3 m

@@ -167,14 +167,20 @@ class MpcController:
         self._a_slots: list[tuple[int, int, str, int]] = []  # (row, col, kind, k)
 
         def add(r, c, v, kind=None, k=0):
-            rows.append(r); cols.append(c); vals.append(v)
+            rows.append(r)
+            cols.append(c)
+            vals.append(v)
             if kind:
                 self._a_slots.append((len(vals) - 1, kind, k))
 
         for i in range(nx):
             add(i, i, 1.0)
-        xi = lambda k, i: k * nx + i
-        ui = lambda k, j: self.n_x + k * nu + j
+        def xi(k, i):
+            return k * nx + i
+
+        def ui(k, j):
+            return self.n_x + k * nu + j
+
         for k in range(N):
             r0 = nx * (k + 1)
             for i in range(nx):

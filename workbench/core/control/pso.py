@@ -16,8 +16,8 @@ zeroed (the "constrained" PSO of the paper: positions stay inside Omega).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -12,8 +12,8 @@ in ``workbench/config.py`` if it has parameters).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from workbench.core.control.base import Controller
 from workbench.core.control.baselines import MpcController, PidController

@@ -57,7 +57,7 @@ class StaticFields:
         """lambda1*O + lambda3*S: the part of Phi that movers do not change."""
         return risk.lambda1 * self.occupancy_risk + risk.lambda3 * self.passage_risk
 
-    def updated(self, grid: OccupancyGrid, rows: np.ndarray, cols: np.ndarray, config: Config) -> "StaticFields":
+    def updated(self, grid: OccupancyGrid, rows: np.ndarray, cols: np.ndarray, config: Config) -> StaticFields:
         """Fields for ``grid``, which differs from ``self.grid`` only at (rows, cols).
 
         Recomputes a window around the changed cells; the window is wide enough that no
@@ -74,7 +74,7 @@ class StaticFields:
         ctx = pad
         R0, R1 = max(r0 - ctx, 0), min(r1 + ctx, grid.height)
         C0, C1 = max(c0 - ctx, 0), min(c1 + ctx, grid.width)
-        at_border = (R0 == 0, R1 == grid.height, C0 == 0, C1 == grid.width)
+        at_border = (R0 == 0, grid.height == R1, C0 == 0, grid.width == C1)
         sub = _compute(grid.occupied[R0:R1, C0:C1], grid.resolution_m, config, at_border)
         win = (slice(r0 - R0, r1 - R0), slice(c0 - C0, c1 - C0))
         arrays = {}

@@ -89,13 +89,13 @@ class OccupancyGrid:
         return self.lookup(self.occupied, xy, outside=True).astype(bool)
 
     # --- derived grids ---------------------------------------------------------------
-    def with_cells(self, rows: np.ndarray, cols: np.ndarray, value: bool) -> "OccupancyGrid":
+    def with_cells(self, rows: np.ndarray, cols: np.ndarray, value: bool) -> OccupancyGrid:
         """A copy with the given cells set to ``value`` (painting, erasing)."""
         occ = self.occupied.copy()
         occ[rows, cols] = value
         return OccupancyGrid(occ, self.resolution_m, self.origin_xy)
 
-    def inflated(self, radius_m: float) -> "OccupancyGrid":
+    def inflated(self, radius_m: float) -> OccupancyGrid:
         """Obstacles grown by ``radius_m`` (a cell is blocked if its centre is within it)."""
         return OccupancyGrid(inflate(self.occupied, radius_m, self.resolution_m), self.resolution_m, self.origin_xy)
 
@@ -112,7 +112,7 @@ def merged_boxes(occupied: np.ndarray) -> np.ndarray:
     padded[:, 1:-1] = occ
     step = np.diff(padded, axis=1)
     r_start, c_start = np.nonzero(step == 1)
-    r_end, c_end = np.nonzero(step == -1)
+    _, c_end = np.nonzero(step == -1)
     # Both come out in row-major order, so the k-th start pairs with the k-th end.
     if len(r_start) == 0:
         return np.zeros((0, 4), dtype=np.int64)

@@ -55,7 +55,7 @@ class Rectangles:
     def __len__(self) -> int:
         return len(self.r0)
 
-    def head(self, k: int) -> "Rectangles":
+    def head(self, k: int) -> Rectangles:
         return Rectangles(self.r0[:k], self.r1[:k], self.c0[:k], self.c1[:k], self.side_m[:k])
 
 

@@ -266,7 +266,7 @@ def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
             rgba = np.asarray(img.convert("RGBA" if has_alpha else "RGB"), dtype=float)
     except InputError:
         raise
-    except Exception as exc:  # Pillow raises many types for corrupt or truncated files
+    except Exception as exc:  # noqa: BLE001  # Pillow raises many types for corrupt or truncated files
         raise InputError(f"{path}: cannot read map image: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     value = rgba[..., :3].mean(axis=-1)
     return value, (rgba[..., 3] if has_alpha else None)
@@ -366,10 +366,9 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str =
     image_path = yaml_path.with_suffix("." + fmt)
     image_bytes = encode_pgm(grid) if fmt == "pgm" else encode_png(grid)
     yaml_bytes = ros_yaml_text(grid, image_path.name).encode()
-    with atomic_path(yaml_path) as yaml_tmp:
-        with atomic_path(image_path) as image_tmp:
-            image_tmp.write_bytes(image_bytes)
-            yaml_tmp.write_bytes(yaml_bytes)
+    with atomic_path(yaml_path) as yaml_tmp, atomic_path(image_path) as image_tmp:
+        image_tmp.write_bytes(image_bytes)
+        yaml_tmp.write_bytes(yaml_bytes)
     return [yaml_path, image_path]
 
 

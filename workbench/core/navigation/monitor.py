@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.maps.fields import StaticFields
 from workbench.core.footprint import robot_radius_m
+from workbench.core.maps.fields import StaticFields
 from workbench.core.safety import command_hold_s, wall_margin_m
 from workbench.core.types import Command
 
@@ -101,8 +101,9 @@ def safe_command(command: Command, robot_xyp, fields: StaticFields, movers, conf
     driving on straight and backing away; if the command comes within
     ``mover_stop_margin_m`` of a mover's predicted disc, the first wall-safe one of these
     that keeps the margin wins, and when none does, the one keeping the widest gap
-    (stopping is not always safer: a mover crossing behind would walk into a stopped robot). ``max_travel_m``: the robot is yielding and will stop within
-    this distance, so going on is predicted to end there. Returns (command, changed)::
+    (stopping is not always safer: a mover crossing behind would walk into a stopped robot).
+    ``max_travel_m``: the robot is yielding and will stop within this distance, so going
+    on is predicted to end there. Returns (command, changed)::
 
         cmd, held = safe_command(Command(0.5, 0.0), (x, y, psi), fields, movers, cfg, robot_vw=(v, w))
     """

@@ -29,8 +29,9 @@ safety layer, the same for every stack.
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 from workbench.config import Config, with_value
 from workbench.core.control.tuned_configs import tuned_path, with_tuned

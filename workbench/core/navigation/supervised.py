@@ -21,13 +21,13 @@ from workbench.config import Config, with_value
 from workbench.core.control.registry import controller_entry, make_controller
 from workbench.core.footprint import checker_for
 from workbench.core.maps.fields import StaticFields, static_fields
-from workbench.core.planning.reachability import reachable
 from workbench.core.navigation.monitor import footprint_points, safe_command
 from workbench.core.navigation.navigator import ControlTelemetry, MethodSpec, NavigatorReport, Rebuilt
 from workbench.core.navigation.supervisor import PlanFn, Supervisor, SupervisorOutput
 from workbench.core.planning.local_planner import plan_local
 from workbench.core.planning.pipeline import solve
 from workbench.core.planning.planners import planner_entry
+from workbench.core.planning.reachability import reachable
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 

@@ -37,21 +37,21 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.planning.braking import brake_safe
-from workbench.core.maps.fields import StaticFields
 from workbench.core.footprint import robot_radius_m
 from workbench.core.geometry import closest_sample, wrap_angle
+from workbench.core.maps.fields import StaticFields
 from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.planning.braking import brake_safe
 from workbench.core.planning.margins import centred_waypoints, clearance_deficit
-from workbench.core.safety import reference_checker
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import retimed, smooth_path
+from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import RobotState
 from workbench.core.validity import validity_checker

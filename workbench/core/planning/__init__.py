@@ -1,1 +1,2 @@
-"""Global and local planning: the planners, the one pipeline (plan -> smooth -> validate -> measure), trajectory shaping (B-spline, speed profile, margins) and the path metrics."""
+"""Global and local planning: the planners, the one pipeline (plan -> smooth -> validate ->
+measure), trajectory shaping (B-spline, speed profile, margins) and the path metrics."""

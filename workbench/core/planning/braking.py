@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.config import Config
-from workbench.core.maps.fields import StaticFields
 from workbench.core.footprint import robot_radius_m
+from workbench.core.maps.fields import StaticFields
 from workbench.core.planning.margins import footprint_gap
-from workbench.core.safety import command_hold_s, wall_margin_m
 from workbench.core.planning.smoothing import retimed
+from workbench.core.safety import command_hold_s, wall_margin_m
 from workbench.core.trajectory import Trajectory
 
 # Spacing of the probes straight ahead of each sample.

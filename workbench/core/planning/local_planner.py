@@ -166,7 +166,6 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
     ws = np.linspace(w_lo, w_hi, lp.w_samples)
     vv, ww = np.meshgrid(vs, ws, indexing="ij")
     vv, ww = vv.ravel(), ww.ravel()
-    k = len(vv)
 
     steps = max(int(round(lp.horizon_s / lp.rollout_dt_s)), 1)
     dt = lp.horizon_s / steps
@@ -200,7 +199,7 @@ def plan_local(pose_xyp, v, w, fields: StaticFields, config, target_xy=None, ref
     if target_xy is None:
         if window is None:
             raise ValueError("plan_local needs a target_xy or a reference")
-        _, _, (i0, s0, arc) = window
+        _, _, (_, s0, arc) = window
         j = min(int(np.searchsorted(arc, s0 + lp.lookahead_m)), len(ref) - 1)
         target_xy = ref[j]
     end = rollouts[:, -1, :]

@@ -28,17 +28,17 @@ import inspect
 import time
 from contextlib import contextmanager
 from contextvars import ContextVar
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
-from workbench.core.safety import reference_checker
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import smooth_path
+from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
 
@@ -60,7 +60,7 @@ def tree_progress(callback):
         _TREE_PROGRESS.reset(token)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _reports_progress(planner) -> bool:
     return "progress" in inspect.signature(planner).parameters
 

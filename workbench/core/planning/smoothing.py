@@ -14,7 +14,6 @@ from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
-
 # --- smoothing: waypoints -> cubic B-spline -> velocity profile -> samples ---------------
 #
 # The B-spline's control polygon is the waypoint polyline with two extra control points
@@ -231,7 +230,10 @@ def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: fl
         return None
     h = fields.grid.resolution_m
     pts = dense[idx]
-    look = lambda q: fields.grid.lookup(fields.clearance_m, q, outside=0.0)
+
+    def look(q):
+        return fields.grid.lookup(fields.clearance_m, q, outside=0.0)
+
     grad = np.column_stack([look(pts + [h, 0]) - look(pts - [h, 0]), look(pts + [0, h]) - look(pts - [0, h])])
     norm = np.hypot(grad[:, 0], grad[:, 1])
     ok = norm > 1e-9

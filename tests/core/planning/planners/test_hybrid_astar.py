@@ -5,8 +5,8 @@ import pytest
 from small_maps import make_config, random_problem, rect_problem
 
 from workbench.core.geometry import wrap_angle
-from workbench.core.planning.planners.hybrid_astar import plan_hybrid_astar, turn_then_straight_m
 from workbench.core.planning.dubins import dubins_lengths
+from workbench.core.planning.planners.hybrid_astar import plan_hybrid_astar, turn_then_straight_m
 from workbench.core.validity import validity_checker
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from small_maps import make_config, random_problem
 
-from workbench.core.planning.planners import guided_rrtstar, rrtstar
 from workbench.core.planning.pipeline import solve, tree_progress
+from workbench.core.planning.planners import guided_rrtstar, rrtstar
 
 PLANNERS = [(guided_rrtstar, guided_rrtstar.plan_guided_rrtstar), (rrtstar, rrtstar.plan_rrtstar)]
 

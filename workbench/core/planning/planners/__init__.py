@@ -12,8 +12,8 @@ bindings only when they run (``ompl_peers`` imports them on first use).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from workbench.core.planning.planners import ompl_peers
 from workbench.core.planning.planners.astar import plan_astar, plan_theta_star

@@ -27,9 +27,9 @@ import time
 
 import numpy as np
 
+from workbench.core.geometry import path_length_m
 from workbench.core.maps.fields import Mover
 from workbench.core.planning.local_planner import plan_local, unicycle_rollouts
-from workbench.core.geometry import path_length_m
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
 from workbench.core.planning.planners.waypoints import sparse_waypoints
 from workbench.core.validity import validity_checker

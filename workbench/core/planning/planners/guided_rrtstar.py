@@ -27,9 +27,10 @@ inflated cells, so one vectorized lookup of the edge samples (half a cell apart)
 both the collision check and the cost. All candidate edges of a step go into one lookup.
 
 Nearest neighbours: a cKDTree rebuilt in batches plus a brute-force buffer of the newest
-nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The search stops at ``max_nodes``, at the time budget, or when the best cost has
-not improved by ``converge_tolerance`` for ``converge_iterations`` iterations. A final
-shortcut pass replaces sub-paths by straight edges where that does not raise the cost.
+nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The
+search stops at ``max_nodes``, at the time budget, or when the best cost has not improved
+by ``converge_tolerance`` for ``converge_iterations`` iterations. A final shortcut pass
+replaces sub-paths by straight edges where that does not raise the cost.
 
 ``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
 tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
@@ -478,8 +479,8 @@ def relax_vertices(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, steps
             padded = np.vstack([nanpt, p, nanpt])  # padded[i + 1] == p[i]
             k = len(idx)
             cands = np.concatenate([p[idx][:, None, :], p[idx][:, None, :] + step * dirs[None]], axis=1)  # (k, 9, 2)
-            rep = lambda a: np.repeat(a, 9, axis=0)
-            cost = local_cost(rep(padded[idx - 1]), rep(p[idx - 1]), cands.reshape(-1, 2), rep(p[idx + 1]), rep(padded[idx + 3]))
+            prev2, prev1, next1, next2 = (np.repeat(a, 9, axis=0) for a in (padded[idx - 1], p[idx - 1], p[idx + 1], padded[idx + 3]))
+            cost = local_cost(prev2, prev1, cands.reshape(-1, 2), next1, next2)
             cost = np.where(np.isfinite(cost), cost, np.inf).reshape(k, 9)
             best = np.argmin(cost, axis=1)
             move = (best > 0) & (cost[np.arange(k), best] < cost[:, 0] - _TINY)

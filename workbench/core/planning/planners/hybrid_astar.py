@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from workbench.core.geometry import path_length_m
-from workbench.core.planning.dubins import advance, word_segments, WORDS, DubinsPath
+from workbench.core.planning.dubins import WORDS, DubinsPath, advance, word_segments
 from workbench.core.planning.planners.astar import distances_from
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
 from workbench.core.planning.planners.waypoints import sparse_waypoints
