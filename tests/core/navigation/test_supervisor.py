@@ -1,4 +1,4 @@
-"""The Fig. 4 supervisor: triggers, eq. 12, the collision monitor, and recovery in unknown-intrusion."""
+"""The Fig. 4 supervisor: triggers, eq. 12, yielding to movers, and recovery in unknown-intrusion."""
 
 import math
 
@@ -7,10 +7,9 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.navigation.monitor import actuated_rollout, safe_command
 from workbench.core.navigation.supervisor import detect_trigger, joint_cost
 from workbench.core.trajectory import Trajectory
-from workbench.core.types import Command, RobotState
+from workbench.core.types import RobotState
 from workbench.sim.episode import Episode
 
 CFG = Config()
@@ -82,43 +81,10 @@ def test_joint_cost_prefers_the_smooth_candidate_and_rejects_a_colliding_one():
     assert joint_cost(straight, _robot(), fields, (blocker,), CFG) == math.inf
 
 
-def test_collision_monitor_stops_before_a_wall_and_lets_the_robot_go_elsewhere():
-    occ = np.zeros((50, 100), bool)
-    occ[:, 30:] = True  # wall at x = 3.0
-    fields = _fields(occ)
-    cmd, held = safe_command(Command(1.0, 0.0), (2.3, 2.5, 0.0), fields, (), CFG)
-    assert held and cmd.v_mps == 0.0
-    cmd, held = safe_command(Command(1.0, 0.0), (2.3, 2.5, math.pi), fields, (), CFG)
-    assert not held and cmd.v_mps == 1.0
 
 
-def test_collision_monitor_predicts_the_actuator_lag_of_a_robot_at_rest():
-    # From rest, (0.4, -1.5) does not curve at once: the turn rate builds up at
-    # alpha_max, slower than the speed, so the robot first drives nearly straight.
-    xs, ys, ps, t = actuated_rollout((0.0, 0.0, 0.0), (0.0, 0.0), np.array([[0.4, -1.5]]), np.array([1.0]), 0.3, CFG)
-    assert abs(ps[0, -1]) < 0.5 * 1.5 * t[-1]  # under half the turn of an instant command
-    assert xs[0, -1] > 0.03 and abs(ys[0, -1]) < 0.01
-    # Braking from 1.2 m/s covers about v^2 / (2 a) (plus the reaction), not less.
-    xs, _, _, _ = actuated_rollout((0.0, 0.0, 0.0), (1.2, 0.0), np.array([[1.2, 0.0]]), np.array([0.0]), 2.0, CFG)
-    assert xs[0, -1] >= 0.95 * 1.2**2 / (2 * CFG.robot.a_max_mps2)
-    # Driving at 0.4 m/s at a wall 3 cm ahead: the command is held.
-    occ = np.zeros((50, 100), bool)
-    occ[:, 30:] = True  # wall surface at x = 3.0
-    x = 3.0 - 0.5 * CFG.robot.length_m - 0.03
-    cmd, held = safe_command(Command(0.4, 0.0), (x, 2.5, 0.0), _fields(occ), (), CFG, robot_vw=(0.4, 0.0))
-    assert held and cmd.v_mps == 0.0
 
 
-def test_collision_monitor_moves_a_stopped_robot_out_of_a_movers_way():
-    # A mover comes straight at a standing robot from behind: standing still is a
-    # collision; driving on away from it keeps the wider gap.
-    behind = Mover((2.0 - 0.5 * CFG.robot.length_m - 0.3 - 0.5, 2.5), (0.8, 0.0), 0.3)
-    cmd, held = safe_command(Command(0.0, 0.0), (2.0, 2.5, 0.0), _fields(), (behind,), CFG, robot_vw=(0.0, 0.0))
-    assert held and cmd.v_mps > 0.0
-    # The same mover moving away: nothing to do.
-    away = Mover(behind.position_xy, (-0.8, 0.0), 0.3)
-    cmd, held = safe_command(Command(0.0, 0.0), (2.0, 2.5, 0.0), _fields(), (away,), CFG, robot_vw=(0.0, 0.0))
-    assert not held and cmd.v_mps == 0.0
 
 
 def test_supervisor_triggers_and_recovers_in_unknown_intrusion():
@@ -159,8 +125,3 @@ def test_yield_by_timing_gives_up_on_a_mover_coming_along_the_path():
     head_on = Mover((9.0, 2.5), (-0.5, 0.0), 0.3)
     assert yield_by_timing(ref, ref.arc_m, 0, _robot(v=1.0), (head_on,), CFG) is None
 
-
-def test_collision_monitor_stops_for_a_crossing_mover_rather_than_backing_away():
-    crossing = Mover((4.2, 0.6), (0.0, 0.8), 0.3)  # walks across 1.4 m ahead of the robot's front
-    cmd, held = safe_command(Command(1.0, 0.0), (2.0, 2.5, 0.0), _fields(), (crossing,), CFG, robot_vw=(1.0, 0.0))
-    assert held and cmd.v_mps == 0.0
