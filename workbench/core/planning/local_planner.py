@@ -27,9 +27,9 @@ One call, all candidates at once (no Python loop over rollouts):
    (moving away or along) are then valid, so the robot can back out instead of freezing.
    A safe rollout therefore always wins over an unsafe one.
 5. Terms, raw values >= 0, each normalised as DWA usually does: divided by its sum over
-   the valid candidates (term_i / sum_j term_j). Min-max scaling was tried and rejected:
-   inside a 0.05 s window the candidates differ by centimetres, and min-max blows a 1 cm
-   clearance difference up to the full [0, 1] range (the robot then refused to start).
+   the valid candidates (term_i / sum_j term_j), not min-max scaled: inside a 0.05 s
+   window the candidates differ by centimetres, and min-max would blow a 1 cm clearance
+   difference up to the full [0, 1] range (a robot at rest would then refuse to start).
    H = 1 - |heading error at the rollout end w.r.t. the bearing to the target| / pi;
    V = v / v_max; D = min(clearance, ``clearance_cap_m``) (far obstacles do not matter);
    T = mean of the normalised closeness 1 / (1 + e / 0.25 m), e the distance from the

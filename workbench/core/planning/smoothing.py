@@ -101,7 +101,7 @@ def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     # pointwise value: a small bend of a dense waypoint list is rounded over a centimetre
     # or two, between two samples, and its pointwise curvature spike is missed by every
     # sample. The feedforward then never turns there and the feedback has to, with a
-    # steady lateral lag (4 cm along a wall on random-nav 35% seed 15). The difference
+    # steady lateral lag of a few centimetres along the bend. The difference
     # keeps each bend's whole turn; on a wide curve it equals the pointwise value.
     kappa = np.gradient(np.unwrap(psi), s) if n > 2 else np.zeros(n)
     return u, s, xy, psi, kappa

@@ -14,8 +14,8 @@ narrower than its cells), a connected-component labelling of the free cells prov
 goal unreachable at once, or a *pooled* coarse grid (a block is passable if any of its
 cells is) shows roughly where the passages are; the full-resolution grid is then
 searched only in a band of ``corridor_half_width_m``
-around that pooled path (about 0.03 s instead of 0.17-0.27 s for the whole 600 x 600
-grid on the 25% maps 25000 and 25006), and over the whole grid only if the band misses.
+around that pooled path (a band of a few metres holds a small share of a 600 x 600 grid's
+cells, and the search's cost with it), and over the whole grid only if the band misses.
 
 Cost (eq. 10), accumulated along tree edges a->b of length L:
 
