@@ -19,9 +19,9 @@ from pathlib import Path
 
 from workbench.bench.report import line_plot, markdown_table, nanmean, percent, write_csv
 from workbench.bench.args import add_sweep_arguments, parse_densities
-from workbench.bench.runner import run_trials
+from workbench.bench.executors import backend_from_args
+from workbench.bench.runner import partial_path, run_trials
 from workbench.errors import InputError
-
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -66,6 +66,12 @@ def navigation_trial(spec: dict) -> dict:
     return row
 
 
+def failed_navigation_row(spec: dict, error: str) -> dict:
+    """The row of a trial that raised (or lost its worker for good)."""
+    return {"method": spec["method"], "density_pct": spec["density_pct"], "seed": spec["seed"], "success": False,
+            "collided": False, "reason": error}
+
+
 def summarize(rows: list[dict], methods: list[str], densities: list[float]) -> tuple[str, dict]:
     headers = ["method", "density %", "trials", "solvable", "success % (all)", "success % (solvable)",
                "collisions", "runtime s", "mean track err m", "min clearance m"]
@@ -88,7 +94,7 @@ def summarize(rows: list[dict], methods: list[str], densities: list[float]) -> t
 
 def main(args) -> int:
     from workbench.config import load_config, to_toml
-    from workbench.fileio import write_text_atomic
+    from workbench.fileio import check_writable, write_text_atomic
 
     densities = parse_densities(args.densities)
     methods = parse_methods(args.methods)
@@ -98,10 +104,14 @@ def main(args) -> int:
     text = to_toml(cfg)
     specs = [{"method": m, "density_pct": d, "seed": args.seed + i, "config_toml": text}
              for d in densities for i in range(args.trials) for m in methods]
-    rows = run_trials(navigation_trial, specs, workers=args.workers, desc="navigation")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "navigation_trials.csv", rows)
+    trials_csv = out / "navigation_trials.csv"
+    check_writable(trials_csv, "trials CSV")
+    with backend_from_args(args) as backend:
+        rows = run_trials(navigation_trial, specs, backend=backend, desc="navigation", failed_row=failed_navigation_row,
+                          partial=partial_path(trials_csv), resume=args.resume)
+    write_csv(trials_csv, rows)
+    partial_path(trials_csv).unlink()
     table, curves = summarize(rows, methods, densities)
     md = ("# Closed-loop navigation on random maps with 3 movers (section 4.1, Fig. 5)\n\n"
           f"{args.trials} maps per density, seeds {args.seed}..{args.seed + args.trials - 1}.\n\n" + table)

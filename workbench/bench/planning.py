@@ -19,7 +19,8 @@ import numpy as np
 from workbench.bench.report import line_plot, markdown_table, nanmedian, nanmean, percent, write_csv
 from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.ompl_log import log_paths, write_ompl_logs
-from workbench.bench.runner import run_trials
+from workbench.bench.executors import backend_from_args
+from workbench.bench.runner import partial_path, run_trials
 from workbench.config import Config, load_config, to_toml
 from workbench.errors import InputError
 from workbench.fileio import check_writable
@@ -90,6 +91,12 @@ def plan_trial(spec: dict) -> list[dict]:
             }
         )
     return rows
+
+
+def failed_plan_rows(spec: dict, error: str) -> list[dict]:
+    """The rows of a map whose trial raised: every planner failed, with the error as the reason."""
+    return [{"planner": name, "density_pct": spec["density"], "map_seed": spec["map_seed"], "success": False,
+             "reason": error} for name in spec["planners"]]
 
 
 def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> str:
@@ -171,10 +178,15 @@ def main(args) -> int:
         for d in densities
         for t in range(args.trials)
     ]
-    nested = run_trials(plan_trial, specs, workers=args.workers, desc="bench planning")
-    rows = [row for group in nested for row in group]
     out = Path(args.out)
-    write_csv(out / "planning_trials.csv", rows)
+    trials_csv = out / "planning_trials.csv"
+    check_writable(trials_csv, "trials CSV")
+    with backend_from_args(args) as backend:
+        nested = run_trials(plan_trial, specs, backend=backend, desc="bench planning", failed_row=failed_plan_rows,
+                            partial=partial_path(trials_csv), resume=args.resume)
+    rows = [row for group in nested for row in group]
+    write_csv(trials_csv, rows)
+    partial_path(trials_csv).unlink()
     summary = summarize(rows, planners, densities)
     (out / "planning_summary.md").parent.mkdir(parents=True, exist_ok=True)
     from workbench.fileio import write_text_atomic

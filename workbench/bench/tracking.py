@@ -22,7 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from workbench.bench.report import markdown_table, nanmean, percent, save_figure, write_csv
-from workbench.bench.runner import run_trials
+from workbench.bench.args import add_backend_arguments, add_resume_argument
+from workbench.bench.executors import backend_from_args
+from workbench.bench.runner import partial_path, run_trials
 from workbench.core.navigation.registry import METHODS, ablations_of
 from workbench.errors import InputError
 
@@ -36,7 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
     p.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma-separated scenario names or files")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    add_backend_arguments(p)
+    add_resume_argument(p)
     p.add_argument("--out", default="out/bench-tracking", help="output directory")
     p.add_argument("--config", help="config file")
 
@@ -62,6 +65,12 @@ def tracking_trial(spec: dict) -> dict:
     grid = np.arange(0.0, float(t[-1]) + 1e-9, SERIES_DT_S) if len(t) else np.zeros(0)
     row["_series"] = (grid.tolist(), np.interp(grid, t, np.nan_to_num(e, nan=0.0)).tolist() if len(t) else [])
     return row
+
+
+def failed_tracking_row(spec: dict, error: str) -> dict:
+    """The row of a run that raised (or lost its worker for good)."""
+    return {"scenario": spec["scenario"], "method": spec["method"], "seed": spec["seed"], "success": False,
+            "collided": False, "reason": error}
 
 
 def _stats(rows: list[dict]) -> list:
@@ -131,7 +140,7 @@ def error_plot(path, rows: list[dict], methods: list[str], scenario: str = "dyna
 def main(args) -> int:
     from workbench.bench.navigation import parse_methods
     from workbench.config import load_config, to_toml
-    from workbench.fileio import write_text_atomic
+    from workbench.fileio import check_writable, write_text_atomic
 
     methods = parse_methods(args.methods)
     scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
@@ -146,10 +155,14 @@ def main(args) -> int:
     text = to_toml(load_config(args.config))
     specs = [{"scenario": sc, "method": m, "seed": args.seed + i, "config_toml": text}
              for sc in scenarios for i in range(args.runs) for m in methods]
-    rows = run_trials(tracking_trial, specs, workers=args.workers, desc="tracking")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "tracking_trials.csv", [{k: v for k, v in r.items() if k != "_series"} for r in rows])
+    trials_csv = out / "tracking_trials.csv"
+    check_writable(trials_csv, "trials CSV")
+    with backend_from_args(args) as backend:
+        rows = run_trials(tracking_trial, specs, backend=backend, desc="tracking", failed_row=failed_tracking_row,
+                          partial=partial_path(trials_csv), resume=args.resume)
+    write_csv(trials_csv, [{k: v for k, v in r.items() if k != "_series"} for r in rows])
+    partial_path(trials_csv).unlink()
     md = (f"# Closed-loop tracking in the field scenarios (section 4.2)\n\n{args.runs} runs per scenario and method, "
           f"seeds {args.seed}..{args.seed + args.runs - 1}.\n\n" + summarize(rows, scenarios, methods))
     write_text_atomic(out / "tracking_table6.md", md)
