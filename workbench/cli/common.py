@@ -16,10 +16,6 @@ def add_seed_arg(p, default: int = 0) -> None:
     p.add_argument("--seed", type=int, default=default, help=f"random seed (default {default})")
 
 
-def add_workers_arg(p) -> None:
-    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
-
-
 def _plain(obj):
     if isinstance(obj, dict):
         return {k: _plain(v) for k, v in obj.items()}

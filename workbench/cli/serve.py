@@ -3,6 +3,7 @@
     workbench serve                                  # built-in scenario, http://127.0.0.1:8080
     workbench serve --scenario random-nav --method ipc --port 0
     workbench serve --map maps/warehouse.yaml --config tuned.toml --host 0.0.0.0
+    workbench serve --scheduler tcp://10.0.0.5:8786      # "Run PSO" evaluates on that Dask cluster
 """
 
 from __future__ import annotations
@@ -30,17 +31,23 @@ def register(sub, help_text: str) -> None:
     p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
     p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
     p.add_argument("--paused", action="store_true", help="open paused instead of playing")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="\"Run PSO\" evaluates on this Dask cluster "
+                   "(tcp://HOST:8786, or local:N worker processes started per run)")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
+    from workbench.bench.executors import check_scheduler
     from workbench.ui.app import WorkbenchApp
+    from workbench.ui.panels import PsoTuner
     from workbench.ui.session import DEFAULT_SCENARIO, Session, default_episode_factory
 
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port must be in 0..65535, got {args.port}")
     if args.map is not None and not Path(args.map).is_file():
         raise InputError(f"map file not found: {args.map}")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     t0 = time.monotonic()
     config = load_config(args.config)
     source = args.map or args.scenario or DEFAULT_SCENARIO
@@ -48,7 +55,7 @@ def main(args) -> int:
     session = Session(default_episode_factory, source=source, method=args.method, config=config, seed=args.seed,
                       speed=args.speed)
     # The server and the page come up first; the episode builds meanwhile in the sim thread.
-    app = WorkbenchApp(session, host=args.host, port=args.port).start()
+    app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler)).start()
     moved = args.port not in (0, app.port)
     note = f" (port {args.port} was busy)" if moved else ""
     print(f"workbench: {source} with {args.method} at {app.url}{note}", flush=True)

@@ -1,19 +1,25 @@
 """`workbench tune`: PSO tuning (eq. 4-5) of a controller's gains on simulated runs.
 
     workbench tune --controller adaptive --particles 30 --iterations 120 --workers 2 --out tuned.toml
+    workbench tune --controller adaptive --scheduler tcp://10.0.0.5:8786 --out tuned.toml
+    workbench tune --controller adaptive --out tuned.toml --resume tuned_checkpoint.json   # after Ctrl-C
 
 Writes ``tuned.toml`` (a partial config with only the tuned keys; use it with --config,
 every other parameter keeps its default),
 ``tuned_history.csv`` (iteration, best_J, mean_J) and ``tuned_history.png`` (best J
-against iteration) next to it. All three are written atomically.
+against iteration) next to it. All three are written atomically. While it runs, the swarm
+is checkpointed after every iteration to ``tuned_checkpoint.json`` (removed at the end);
+``--resume`` with that file and the same options continues to the same result.
 """
 
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 
-from workbench.cli.common import add_config_arg, add_seed_arg, add_workers_arg, print_json
+from workbench.bench.args import add_backend_arguments
+from workbench.cli.common import add_config_arg, add_seed_arg, print_json
 
 
 def register(sub, help_text: str) -> None:
@@ -23,11 +29,13 @@ def register(sub, help_text: str) -> None:
     p.add_argument("--controller", default="adaptive", choices=tunable_controller_names(), help="default: adaptive")
     p.add_argument("--particles", type=int, default=None, help="swarm size (default: pso.particles, 30)")
     p.add_argument("--iterations", type=int, default=None, help="iterations (default: pso.iterations, 120)")
-    add_workers_arg(p)
+    add_backend_arguments(p)
     add_seed_arg(p)
     add_config_arg(p)
     p.add_argument("--sim-seeds", type=int, default=1, metavar="N", help="simulation seeds 0..N-1 per reference (default 1)")
     p.add_argument("--out", required=True, metavar="tuned.toml", help="where to write the tuned config")
+    p.add_argument("--resume", metavar="CHECKPOINT", help="continue the run that wrote this checkpoint "
+                   "(tuned_checkpoint.json beside --out), started with the same options")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=main)
 
@@ -52,7 +60,13 @@ def _plot_png(history_best, history_mean, title: str) -> bytes:
     return buf.getvalue()
 
 
+def checkpoint_path(out: Path) -> Path:
+    """``tuned.toml`` -> ``tuned_checkpoint.json``: where the swarm is saved every iteration."""
+    return out.with_name(out.stem + "_checkpoint.json")
+
+
 def main(args) -> int:
+    from workbench.bench.executors import backend_from_args
     from workbench.bench.tuning import TUNING_REFERENCES, tune_controller, tuned_toml
     from workbench.config import load_config
     from workbench.errors import InputError
@@ -66,9 +80,17 @@ def main(args) -> int:
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
     cfg = load_config(args.config)
-    res = tune_controller(args.controller, cfg, particles=args.particles, iterations=args.iterations,
-                          workers=args.workers, seed=args.seed, sim_seeds=range(args.sim_seeds),
-                          progress=True)
+    checkpoint = checkpoint_path(out)
+    try:
+        with backend_from_args(args) as backend:
+            res = tune_controller(args.controller, cfg, particles=args.particles, iterations=args.iterations,
+                                  backend=backend, seed=args.seed, sim_seeds=range(args.sim_seeds), progress=True,
+                                  checkpoint=checkpoint, resume=Path(args.resume) if args.resume else None)
+    except KeyboardInterrupt:
+        if checkpoint.exists():
+            print(f"\nthe swarm is saved in {checkpoint}: the same command with --resume {checkpoint} continues",
+                  file=sys.stderr)
+        raise
     particles = args.particles if args.particles is not None else cfg.pso.particles
     iterations = args.iterations if args.iterations is not None else cfg.pso.iterations
     header = (
@@ -83,6 +105,7 @@ def main(args) -> int:
     rows = ["iteration,best_J,mean_J"] + [f"{i},{b:.9g},{m:.9g}" for i, (b, m) in enumerate(zip(res.history_best, res.history_mean))]
     write_text_atomic(csv_path, "\n".join(rows) + "\n")
     write_bytes_atomic(png_path, _plot_png(res.history_best, res.history_mean, f"PSO tuning: {args.controller}"))
+    checkpoint.unlink(missing_ok=True)
     summary = {
         "controller": args.controller,
         "default_J": res.default_cost,

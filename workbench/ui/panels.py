@@ -11,6 +11,7 @@ Sliders are bound to config paths; their ranges come from ``field_bounds``::
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import traceback
@@ -417,11 +418,12 @@ class PsoTuner:
 
     ``tune(config, progress, method, cancel)`` returns ``(tuned_config, best_j)`` and
     calls ``progress(fraction, best_j)`` as it goes; the default runs
-    :func:`workbench.ui.tuning_worker.tune_in_worker` in a worker process.
+    :func:`workbench.ui.tuning_worker.tune_in_worker` in a worker process, with its
+    evaluations on the Dask cluster at ``scheduler`` if one is given.
     """
 
-    def __init__(self, tune=None):
-        self._tune = tune or _default_tune
+    def __init__(self, tune=None, scheduler: str | None = None):
+        self._tune = tune or functools.partial(_default_tune, scheduler=scheduler)
         self._thread: threading.Thread | None = None
         self._cancel = threading.Event()
 
@@ -454,7 +456,7 @@ class PsoTuner:
             self._thread.join(timeout_s)
 
 
-def _default_tune(cfg: Config, progress, method: str, cancel: threading.Event):
+def _default_tune(cfg: Config, progress, method: str, cancel: threading.Event, scheduler: str | None = None):
     from workbench.ui.tuning_worker import controller_for_method, tune_in_worker
 
-    return tune_in_worker(cfg, controller_for_method(method), progress, cancel)
+    return tune_in_worker(cfg, controller_for_method(method), progress, cancel, scheduler=scheduler)

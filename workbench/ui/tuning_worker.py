@@ -2,11 +2,12 @@
 
 A process, not a thread: the tuning runs hundreds of simulated tracking runs, and in a
 thread they would compete with the sim thread and the frame pump for the GIL. The
-worker composes the control engineer's pieces (``workbench.bench.tuning``'s parameter
-box, cost J and position -> config, ``workbench.core.control.pso.pso_minimize``) and
-reports each iteration back through a queue::
+worker runs ``workbench.bench.tuning.tune_controller`` (in the worker itself, or with
+the evaluations on a Dask cluster: ``workbench serve --scheduler ...``) and reports
+each finished evaluation back through a queue::
 
     cfg, best_j = tune_in_worker(cfg, "adaptive", progress=lambda f, j: print(f, j))
+    cfg, best_j = tune_in_worker(cfg, "adaptive", print, scheduler="tcp://10.0.0.5:8786")
 """
 
 from __future__ import annotations
@@ -14,8 +15,6 @@ from __future__ import annotations
 import multiprocessing as mp
 import queue as queue_mod
 import threading
-
-import numpy as np
 
 from workbench.config import Config
 from workbench.errors import InputError, WorkbenchError
@@ -28,19 +27,27 @@ def controller_for_method(method: str) -> str:
     return method_spec(method).controller
 
 
-def tune_in_worker(cfg: Config, controller: str, progress, cancel: threading.Event | None = None, seed: int = 0):
-    """Run the PSO in a child process; ``progress(fraction, best_j)`` per iteration.
+def tune_in_worker(cfg: Config, controller: str, progress, cancel: threading.Event | None = None, seed: int = 0,
+                   scheduler: str | None = None):
+    """Run the PSO in a child process; ``progress(fraction, best_j)`` per finished evaluation.
 
-    Returns ``(tuned_config, best_j)``. ``cancel.set()`` stops the worker.
+    With ``scheduler`` (``tcp://HOST:PORT`` or ``local:N``) the child sends the
+    evaluations to that Dask cluster and only updates the swarm itself. Returns
+    ``(tuned_config, best_j)``. ``cancel.set()`` stops the worker.
     """
+    from workbench.bench.executors import check_scheduler
     from workbench.core.control.registry import tunable_controller_names
 
     if controller not in tunable_controller_names():
         raise InputError(f"the PSO cannot tune the '{controller}' controller "
                          f"(tunable: {', '.join(tunable_controller_names())})")
+    if scheduler is not None:
+        check_scheduler(scheduler)
     ctx = mp.get_context("spawn")  # a clean interpreter: no copy of the server's threads
     messages = ctx.Queue()
-    worker = ctx.Process(target=_worker, args=(cfg, controller, seed, messages), daemon=True, name="workbench-pso")
+    # A daemonic process may not start children, and a LocalCluster's workers are children.
+    worker = ctx.Process(target=_worker, args=(cfg, controller, seed, scheduler, messages), daemon=scheduler is None,
+                         name="workbench-pso")
     worker.start()
     try:
         while True:
@@ -64,25 +71,19 @@ def tune_in_worker(cfg: Config, controller: str, progress, cancel: threading.Eve
         worker.join(timeout=5.0)
 
 
-def _worker(cfg: Config, controller: str, seed: int, messages) -> None:
+def _worker(cfg: Config, controller: str, seed: int, scheduler: str | None, messages) -> None:
     try:
-        from workbench.bench.tuning import apply_position, config_cost, parameter_box
-        from workbench.core.control.pso import pso_minimize
+        from workbench.bench.executors import open_backend
+        from workbench.bench.tuning import tune_controller
 
-        lo, hi, current = parameter_box(cfg, controller)
-        iterations = cfg.pso.iterations
+        def on_progress(done: int, total: int, best: float) -> None:
+            messages.put(("progress", done / total, float(best)))
 
-        def evaluate(positions: np.ndarray) -> np.ndarray:
-            return np.array([config_cost(apply_position(cfg, controller, p), controller) for p in positions])
-
-        def on_iteration(it: int, best: float) -> None:
-            messages.put(("progress", it / iterations, float(best)))
-
-        result = pso_minimize(
-            evaluate, lo, hi, particles=cfg.pso.particles, iterations=iterations, inertia=cfg.pso.inertia,
-            c1=cfg.pso.c1, c2=cfg.pso.c2, rng=np.random.default_rng(seed), initial=current[None, :],
-            on_iteration=on_iteration,
-        )
-        messages.put(("done", apply_position(cfg, controller, result.best_position), float(result.best_cost)))
-    except Exception as exc:  # reported in the page by the parent
+        with open_backend(scheduler=scheduler) as backend:
+            result = tune_controller(controller, cfg, backend=backend, seed=seed, progress=False,
+                                     on_progress=on_progress)
+        messages.put(("done", result.config, float(result.best_cost)))
+    except WorkbenchError as exc:  # reported in the page by the parent
+        messages.put(("error", str(exc)))
+    except Exception as exc:
         messages.put(("error", f"{type(exc).__name__}: {exc}"))

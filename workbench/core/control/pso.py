@@ -5,8 +5,10 @@
     res.best_position, res.best_cost, res.history_best
 
 ``evaluate(positions (P, D)) -> costs (P,)`` sees the whole swarm at once, so the caller
-can spread the evaluations over processes (workbench.bench.tuning does). The swarm is
-deterministic for a given Generator and a deterministic ``evaluate``.
+can spread the evaluations over processes or a cluster (workbench.bench.tuning does)
+while the swarm's update stays here. The swarm is deterministic for a given Generator
+and a deterministic ``evaluate``; ``on_state``/``resume`` checkpoint and continue it
+(:class:`SwarmState`).
 
 Eq. 5: v <- w v + c1 r1 (p_i - x) + c2 r2 (g - x); x <- x + v, with r1, r2 ~ U(0, 1) per
 particle and dimension. Velocities are clamped to ``max_velocity_fraction`` of each
@@ -31,6 +33,40 @@ class PsoResult:
     evaluations: int
 
 
+@dataclass(frozen=True, eq=False)
+class SwarmState:
+    """Everything the swarm needs to go on after ``iteration``: a checkpoint.
+
+    ``to_dict()`` is plain JSON (floats and ints, the Generator's state included), and
+    ``pso_minimize(..., resume=SwarmState.from_dict(d))`` continues to the same result
+    as a run that was never stopped.
+    """
+
+    iteration: int
+    positions: np.ndarray
+    velocities: np.ndarray
+    best_positions: np.ndarray  # each particle's personal best
+    best_costs: np.ndarray
+    history_best: tuple[float, ...]
+    history_mean: tuple[float, ...]
+    evaluations: int
+    rng_state: dict
+
+    def to_dict(self) -> dict:
+        arrays = ("positions", "velocities", "best_positions", "best_costs")
+        out = {k: getattr(self, k).tolist() for k in arrays}
+        out.update(iteration=self.iteration, history_best=list(self.history_best),
+                   history_mean=list(self.history_mean), evaluations=self.evaluations, rng_state=self.rng_state)
+        return out
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SwarmState:
+        arrays = {k: np.asarray(d[k], dtype=float) for k in ("positions", "velocities", "best_positions", "best_costs")}
+        return cls(iteration=int(d["iteration"]), history_best=tuple(d["history_best"]),
+                   history_mean=tuple(d["history_mean"]), evaluations=int(d["evaluations"]),
+                   rng_state=d["rng_state"], **arrays)
+
+
 def pso_minimize(
     evaluate: Callable[[np.ndarray], np.ndarray],
     lower,
@@ -45,30 +81,54 @@ def pso_minimize(
     initial: np.ndarray | None = None,
     max_velocity_fraction: float = 0.2,
     on_iteration: Callable[[int, float], None] | None = None,
+    on_state: Callable[[SwarmState], None] | None = None,
+    resume: SwarmState | None = None,
 ) -> PsoResult:
-    """Minimise ``evaluate`` over the box [lower, upper]; ``initial`` rows seed the first particles."""
+    """Minimise ``evaluate`` over the box [lower, upper]; ``initial`` rows seed the first particles.
+
+    ``on_state`` receives the swarm after the initial evaluation and after every
+    iteration (to checkpoint it); ``resume`` starts from such a state instead of a new
+    swarm (``rng``'s state is then replaced by the checkpoint's).
+    """
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     if lo.shape != hi.shape or lo.ndim != 1 or np.any(hi < lo):
         raise ValueError("lower/upper must be 1-D and lower <= upper")
     span = hi - lo
     d = len(lo)
-    x = lo + rng.random((particles, d)) * span
-    if initial is not None:
-        init = np.clip(np.atleast_2d(np.asarray(initial, dtype=float)), lo, hi)[:particles]
-        x[: len(init)] = init
     v_max = max_velocity_fraction * span
-    v = (rng.random((particles, d)) * 2.0 - 1.0) * v_max
-    cost = np.asarray(evaluate(x), dtype=float).reshape(particles)
-    cost = np.where(np.isfinite(cost), cost, np.inf)
-    p_best, p_cost = x.copy(), cost.copy()
+    if resume is None:
+        x = lo + rng.random((particles, d)) * span
+        if initial is not None:
+            init = np.clip(np.atleast_2d(np.asarray(initial, dtype=float)), lo, hi)[:particles]
+            x[: len(init)] = init
+        v = (rng.random((particles, d)) * 2.0 - 1.0) * v_max
+        cost = np.asarray(evaluate(x), dtype=float).reshape(particles)
+        cost = np.where(np.isfinite(cost), cost, np.inf)
+        p_best, p_cost = x.copy(), cost.copy()
+        hist_best = [float(np.min(p_cost))]
+        hist_mean = [_finite_mean(cost)]
+        evaluations, first = particles, 1
+    else:
+        if resume.positions.shape != (particles, d):
+            raise ValueError(f"the checkpoint holds {resume.positions.shape} positions, not {(particles, d)}")
+        rng.bit_generator.state = resume.rng_state
+        x, v = resume.positions.copy(), resume.velocities.copy()
+        p_best, p_cost = resume.best_positions.copy(), resume.best_costs.copy()
+        hist_best, hist_mean = list(resume.history_best), list(resume.history_mean)
+        evaluations, first = resume.evaluations, resume.iteration + 1
     g = int(np.argmin(p_cost))
-    hist_best = [float(p_cost[g])]
-    hist_mean = [float(np.mean(cost[np.isfinite(cost)])) if np.any(np.isfinite(cost)) else np.inf]
-    if on_iteration:
-        on_iteration(0, hist_best[-1])
-    evaluations = particles
-    for it in range(1, iterations + 1):
+
+    def report(it: int) -> None:
+        if on_state:
+            on_state(SwarmState(it, x.copy(), v.copy(), p_best.copy(), p_cost.copy(), tuple(hist_best),
+                                tuple(hist_mean), evaluations, rng.bit_generator.state))
+        if on_iteration:
+            on_iteration(it, hist_best[-1])
+
+    if resume is None:
+        report(0)
+    for it in range(first, iterations + 1):
         r1 = rng.random((particles, d))
         r2 = rng.random((particles, d))
         v = inertia * v + c1 * r1 * (p_best - x) + c2 * r2 * (p_best[g] - x)
@@ -85,11 +145,14 @@ def pso_minimize(
         p_cost[better] = cost[better]
         g = int(np.argmin(p_cost))
         hist_best.append(float(p_cost[g]))
-        finite = np.isfinite(cost)
-        hist_mean.append(float(np.mean(cost[finite])) if np.any(finite) else np.inf)
-        if on_iteration:
-            on_iteration(it, hist_best[-1])
+        hist_mean.append(_finite_mean(cost))
+        report(it)
     return PsoResult(p_best[g].copy(), float(p_cost[g]), np.array(hist_best), np.array(hist_mean), evaluations)
+
+
+def _finite_mean(cost: np.ndarray) -> float:
+    finite = np.isfinite(cost)
+    return float(np.mean(cost[finite])) if np.any(finite) else np.inf
 
 
 def tracking_cost(e_y, e_psi, e_v, cmd_w, cmd_v, tracker_cfg) -> float:
