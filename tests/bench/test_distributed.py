@@ -78,3 +78,18 @@ def test_a_bad_scheduler_address_is_bad_input(tmp_path, capsys, bad):
     assert main([*SWEEP, "--out", str(tmp_path), "--scheduler", bad]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --scheduler") and "Traceback" not in err
+
+
+def test_an_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch):
+    import socket
+
+    from workbench.bench import executors
+
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1.0)
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert main([*SWEEP, "--out", str(tmp_path), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: cannot reach the Dask scheduler") and "Traceback" not in err
+    assert not list(tmp_path.iterdir())
