@@ -18,6 +18,7 @@ the run (trials hold the GIL, so threads would only queue behind each other);
 from __future__ import annotations
 
 import argparse
+import functools
 import re
 from concurrent.futures import Executor, ProcessPoolExecutor
 from concurrent.futures import as_completed as futures_as_completed
@@ -99,7 +100,10 @@ class DaskBackend(Backend):
     def outcomes(self, fn, args):
         from distributed import as_completed
 
-        futures = [self.client.submit(run_guarded, fn, arg, pure=False, retries=TASK_RETRIES) for arg in args]
+        args = list(args)
+        if not args:
+            return
+        futures = self.client.map(functools.partial(run_guarded, fn), args, pure=False, retries=TASK_RETRIES)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
             for future in as_completed(futures):
