@@ -107,6 +107,8 @@ def start_partial(path: Path, keep: bool) -> None:
     """Create ``path`` with its header, unless ``keep`` (resuming into it)."""
     if keep:
         return
+    if path.exists():
+        print(f"starting over: {path} is replaced (--resume would have continued it)", file=sys.stderr)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as f:
         csv.writer(f).writerow(PARTIAL_HEADER)
