@@ -12,9 +12,12 @@ across ticks)::
     result = ep.run_to_end()              # headless: until goal, collision or time limit
 
 The episode owns the plant, the command queue, the clock, the world's scripted events,
-sensing, the metrics log and the frames. The stack itself is a Navigator
-(``workbench.core.navigation.navigator``) built from the method name; the episode calls
-its public methods only and never knows which stack it runs. The collision monitor, the
+sensing and the frames. What the run measures (its log, the tracking error, the
+clearance, the recovery timing and the metrics) is kept by an ``EpisodeRecorder``
+(``workbench.sim.episode_log``) that the episode feeds once per planning and once per
+control period. The stack itself is a Navigator (``workbench.core.navigation.navigator``)
+built from the method name; the episode calls its public methods only and never knows
+which stack it runs. The collision monitor, the
 robot's safety layer shared by all methods, is part of every navigator's control step.
 
 Sensing is the same for every method: movers within ``supervisor.sensor_range_m`` of
@@ -34,19 +37,15 @@ from typing import ClassVar
 import numpy as np
 
 from workbench.config import Config, with_value
-from workbench.core.footprint import checker_for, robot_radius_m
-from workbench.core.geometry import closest_sample
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.navigation.monitor import footprint_points
 from workbench.core.navigation.navigator import NavigatorReport, Rebuilt
 from workbench.core.navigation.registry import make_navigator, method_spec
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 from workbench.sim import commands as cmd
-from workbench.sim.metrics import project_on_polyline
+from workbench.sim.episode_log import EpisodeRecorder
 from workbench.sim.movers import MoverSpec as SimMoverSpec
-from workbench.sim.nav_metrics import RecoveryTracker, episode_metrics
 from workbench.sim.plant import Plant
 from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cells
 
@@ -57,8 +56,6 @@ _FIELD_SECTIONS = ("map", "risk")
 # A robot held by the collision monitor counts as stalled until it has got this far
 # from where the hold began.
 _STALL_PROGRESS_M = 0.3
-# The clearance metric is exact (python-fcl) wherever the robot is closer than this to a wall.
-_EXACT_CLEARANCE_BELOW_M = 0.5
 
 
 def sim_mover(spec: MoverSpec) -> SimMoverSpec:
@@ -120,7 +117,6 @@ class Episode:
         self.fields = self.truth_fields  # what the robot knows (scripted obstacles join when sensed)
         self._unsensed: list[tuple[np.ndarray, np.ndarray, tuple[float, float]]] = []
         self._pending_events = list(sc.events)
-        self.outline = footprint_points(cfg)
         # The planners draw from a stream of their own, apart from the plant's disturbances.
         self.navigator = make_navigator(self.method, cfg, seed=[self.seed, 1], display=self.display)
         self.command = Command(0.0, 0.0)
@@ -128,18 +124,9 @@ class Episode:
         self.status = "running"
         self.reason = ""
         self.events: list[tuple] = []
-        self.recovery = RecoveryTracker(cfg.supervisor.recovery_error_m, cfg.supervisor.recovery_hold_s)
-        self.log: dict[str, list] = {k: [] for k in ("t", "x", "y", "psi", "v", "w", "sx", "sy", "spsi",
-                                                      "cmd_v", "cmd_w", "error_m", "lateral_m", "clearance_m",
-                                                      "stopped", "has_ref")}
-        self.telemetry_log: list[dict] = []
-        self.references: list[tuple[float, np.ndarray]] = []
-        self._error_reference = None  # what the tracking error was last measured against ...
-        self._error_index = None  # ... and its sample closest to the robot then
-        self._triggered = False  # the navigator reported a trigger in this planning period
+        self.recorder = EpisodeRecorder(cfg)
         self._held_since = None  # when the collision monitor first held the robot in this spot
         self._held_xy = (0.0, 0.0)
-        self._acc = {"n": 0, "sum": 0.0, "count": 0, "min_clear": math.inf, "max_lat": 0.0}
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
         self._display_cache: dict[str, tuple] = {}
@@ -317,10 +304,8 @@ class Episode:
         if stalled:
             self._held_since = t  # the next stall replan is due one stall period later
         report = self.navigator.plan_step(t, sensed, self.fields, movers, stalled=stalled)
-        self._triggered = report.trigger is not None
-        if self._triggered:
-            self.recovery.on_trigger(t)
-        self._take(report)
+        self.recorder.on_planning_period(t, report)
+        self.events.extend(report.events)
         for _ in range(self.steps_per_tick):
             if plant.step_count % self.steps_per_control == 0:
                 self._control_step()
@@ -346,16 +331,12 @@ class Episode:
         self.reason = reason
         kind = {"goal": "goal", "collided": "collision", "timeout": "timeout"}[status]
         self.events.append((round(t_s, 4), kind, reason))
-        self.recovery.close(t_s)
-        self.events.extend(self.recovery.pop_events())
+        self.events.extend(self.recorder.close(t_s))
 
     def _take(self, report: NavigatorReport) -> None:
-        """Log what the navigator reports: its events, and every new reference the tracking
-        error is measured against (the recording's references)."""
+        """Log a reset's or replan's report: its events and its new error references."""
         self.events.extend(report.events)
-        t = round(self.plant.time_s, 4)
-        for ref in report.error_references:
-            self.references.append((t, ref.as_array()))
+        self.recorder.add_references(self.plant.time_s, report)
 
     def _control_step(self) -> None:
         plant = self.plant
@@ -366,19 +347,9 @@ class Episode:
         self.command, tel = self.navigator.step(plant.time_s, sensed, self.fields, self._sensed_movers())
         self.stopped = tel.stopped
         self._note_hold(true)
-        err, lat = self._tracking_error(true)
-        clear = self._clearance(true)
-        L = self.log
-        for k, v in (("t", true.t_s), ("x", true.x_m), ("y", true.y_m), ("psi", true.psi_rad), ("v", true.v_mps),
-                     ("w", true.w_radps), ("sx", sensed.x_m), ("sy", sensed.y_m), ("spsi", sensed.psi_rad),
-                     ("cmd_v", self.command.v_mps), ("cmd_w", self.command.w_radps), ("error_m", err),
-                     ("lateral_m", lat), ("clearance_m", clear), ("stopped", float(self.stopped)),
-                     ("has_ref", float(tel.following))):
-            L[k].append(float(v))
-        self.telemetry_log.append(tel.controller)
-        ok = tel.following and not self.stopped and not self._triggered
-        self.recovery.on_sample(true.t_s, err, ok)
-        self.events.extend(self.recovery.pop_events())
+        self.events.extend(self.recorder.on_control_period(
+            true, sensed, self.command, tel, self.navigator.error_reference, self.truth_fields,
+            self.plant.world.movers))
 
     def _note_hold(self, true: RobotState) -> None:
         """When the current hold began (``_held_since``): a robot that is let go and held
@@ -389,40 +360,6 @@ class Episode:
         elif (not self.stopped and self._held_since is not None
               and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
             self._held_since = None
-
-
-    def _tracking_error(self, true: RobotState) -> tuple[float, float]:
-        """Distance from the true position to the navigator's error reference near its closest sample."""
-        ref = self.navigator.error_reference
-        if ref is None:
-            return math.nan, math.nan
-        if ref is not self._error_reference:
-            self._error_reference, self._error_index = ref, None
-        i = self._error_index = closest_sample(ref.x_m, ref.y_m, true.x_m, true.y_m, self._error_index,
-                                               headings=ref.psi_rad)
-        lo, hi = max(i - 3, 0), min(i + 4, len(ref))
-        proj = project_on_polyline(np.array([[true.x_m, true.y_m]]), ref.xy[lo:hi])
-        return float(proj.distance_m[0]), float(proj.lateral_m[0])
-
-    def _clearance(self, true: RobotState) -> float:
-        """Footprint to the nearest obstacle surface (walls, obstacles, movers) in metres."""
-        c, s = math.cos(true.psi_rad), math.sin(true.psi_rad)
-        o = self.outline
-        pts = np.column_stack([true.x_m + c * o[:, 0] - s * o[:, 1], true.y_m + s * o[:, 0] + c * o[:, 1]])
-        tf = self.truth_fields
-        # The exact footprint-to-box distance (python-fcl) of the true map where it can be
-        # small; far from walls the lower bound centre clearance - circumradius is logged.
-        bound = float(tf.clearance_at(np.array([true.x_m, true.y_m]))) - robot_radius_m(self.config)
-        if bound > _EXACT_CLEARANCE_BELOW_M:
-            clear = bound
-        else:
-            clear = checker_for(tf.grid, self.config.robot, tf.clearance_m).min_distance(
-                np.array([[true.x_m, true.y_m]]), np.array([true.psi_rad]))
-        for mv in self.plant.world.movers:
-            p = mv.position_xy
-            d = float(np.min(np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1]))) - mv.spec.bounding_radius_m
-            clear = min(clear, d)
-        return max(clear, 0.0)
 
     # --- world changes and sensing ------------------------------------------------------------
     def _fire_events(self, t_s: float) -> None:
@@ -480,10 +417,8 @@ class Episode:
         raw, tree = self._display_arrays("plan", nav.plan, _plan_arrays)
         rollouts, scores, chosen = self._display_arrays("local", nav.local_plan, _rollout_arrays)
         reference = self._display_arrays("reference", nav.reference, _reference_array)
-        tel = dict(self.telemetry_log[-1]) if self.telemetry_log else {}
-        tel.update(v=float(self.log["v"][-1]) if self.log["v"] else 0.0,
-                   error_m=float(self.log["error_m"][-1]) if self.log["error_m"] else math.nan,
-                   stopped=bool(self.stopped))
+        tel = self.recorder.latest()
+        tel.update(stopped=bool(self.stopped))
         self._frame = cmd.make_frame(
             t_s=plant.time_s, status=self.status, pose_xyp=plant.robot.pose(), robot=self.config.robot,
             start_xy=self.scenario.start_xy, goal_xy=self.scenario.goal_xy,
@@ -502,26 +437,8 @@ class Episode:
         return cached[1]
 
     def _running_metrics(self) -> dict:
-        # Incremental over the samples added since the last frame (the logs only grow).
-        acc = self._acc
-        errs, clear = self.log["error_m"], self.log["clearance_m"]
-        new_e = np.asarray(errs[acc["n"]:], float)
-        new_e = new_e[np.isfinite(new_e)]
-        acc["sum"] += float(new_e.sum())
-        acc["count"] += int(new_e.size)
-        if len(clear) > acc["n"]:
-            acc["min_clear"] = min(acc["min_clear"], min(clear[acc["n"]:]))
-        new_lat = np.abs(np.asarray(self.log["lateral_m"][acc["n"]:], float))
-        new_lat = new_lat[np.isfinite(new_lat)]
-        if new_lat.size:
-            acc["max_lat"] = max(acc["max_lat"], float(new_lat.max()))
-        acc["n"] = len(errs)
-        recoveries = self.recovery.times_s
-        return {"mean_tracking_error_m": acc["sum"] / acc["count"] if acc["count"] else math.nan,
-                "max_lateral_error_m": acc["max_lat"] if acc["count"] else math.nan,
-                "recovery_time_s": float(np.mean(recoveries)) if recoveries else 0.0,
-                "min_clearance_m": acc["min_clear"] if math.isfinite(acc["min_clear"]) else math.nan,
-                "plan_count": self.navigator.plan_count, "method": self.method, "scenario": self.scenario.name}
+        return {**self.recorder.running_metrics(), "plan_count": self.navigator.plan_count, "method": self.method,
+                "scenario": self.scenario.name}
 
     @property
     def grid(self) -> OccupancyGrid:
@@ -540,17 +457,12 @@ class Episode:
         return self.result()
 
     def result(self) -> EpisodeResult:
-        log = {k: np.asarray(v, float) for k, v in self.log.items()}
-        keys: dict = {}
-        for row in self.telemetry_log:
-            keys.update(dict.fromkeys(row))
-        for k in keys:
-            log[f"tel_{k}"] = np.array([float(r.get(k, math.nan)) for r in self.telemetry_log])
-        metrics = episode_metrics(log, self.events, self.status, self.plant.time_s, self.config, self.recovery.times_s)
+        log = self.recorder.columns()
+        metrics = self.recorder.metrics(log, self.events, self.status, self.plant.time_s)
         return EpisodeResult(scenario=self.scenario.name, method=self.method, seed=self.seed,
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
-                             references=tuple(self.references), wall_time_s=self._wall_s)
+                             references=tuple(self.recorder.references), wall_time_s=self._wall_s)
 
 
 def _plan_arrays(plan) -> tuple[np.ndarray, np.ndarray]:
