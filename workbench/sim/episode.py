@@ -39,7 +39,7 @@ import numpy as np
 from workbench.config import Config, with_value
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.navigation.navigator import NavigatorReport, Rebuilt
+from workbench.core.navigation.navigator import FOUNDATION_SECTIONS, NavigatorReport, Rebuilt
 from workbench.core.navigation.registry import make_navigator, method_spec
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
@@ -49,8 +49,6 @@ from workbench.sim.movers import MoverSpec as SimMoverSpec
 from workbench.sim.plant import Plant
 from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cells
 
-# The plant is built from these config sections: a change there starts the run again.
-_PLANT_SECTIONS = ("robot", "sim", "disturbance")
 # The robot's map fields are computed from these: a change there recomputes them.
 _FIELD_SECTIONS = ("map", "risk")
 # A robot held by the collision monitor counts as stalled until it has got this far
@@ -172,7 +170,7 @@ class Episode:
     def _on_set_param(self, c: cmd.SetParam) -> None:
         self.config = with_value(self.config, c.path, c.value)
         section = c.path.split(".")[0]
-        if section in _PLANT_SECTIONS:
+        if section in FOUNDATION_SECTIONS:  # the plant is built on them too: start the run again
             self._reset()
             return
         if section in _FIELD_SECTIONS:

@@ -39,6 +39,11 @@ from workbench.core.maps.fields import StaticFields
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 
+# The robot's shape and limits, the rates and the sensing delay: the plant and every piece
+# of a stack (the monitor's outline and command hold, the controllers' periods) are built
+# on them, so a change there means a reset.
+FOUNDATION_SECTIONS = frozenset({"robot", "sim", "disturbance"})
+
 
 class Rebuilt(enum.Flag):
     """What :meth:`Navigator.reconfigure` rebuilt for a new config."""

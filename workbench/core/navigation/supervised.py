@@ -22,7 +22,13 @@ from workbench.core.control.registry import controller_entry, make_controller
 from workbench.core.footprint import checker_for
 from workbench.core.maps.fields import StaticFields, static_fields
 from workbench.core.navigation.monitor import footprint_points, safe_command
-from workbench.core.navigation.navigator import ControlTelemetry, MethodSpec, NavigatorReport, Rebuilt
+from workbench.core.navigation.navigator import (
+    FOUNDATION_SECTIONS,
+    ControlTelemetry,
+    MethodSpec,
+    NavigatorReport,
+    Rebuilt,
+)
 from workbench.core.navigation.supervisor import PlanFn, Supervisor, SupervisorOutput
 from workbench.core.planning.local_planner import plan_local
 from workbench.core.planning.pipeline import solve
@@ -35,9 +41,6 @@ from workbench.core.types import Command, RobotState
 # map fields, the risk, the supervisor's triggers and replans, smoothing, the eq. 11
 # rollouts and the margins): a change there needs a new plan.
 _SHARED_PLANNING_SECTIONS = frozenset({"map", "risk", "global_planner", "smoothing", "local_planner", "supervisor"})
-# The robot's shape and limits, the rates and the sensing delay: every piece of a stack
-# (the monitor's outline and command hold, the controllers' periods) is built on them.
-_FOUNDATION_SECTIONS = frozenset({"robot", "sim", "disturbance"})
 
 
 def plan_fn_for(spec: MethodSpec) -> PlanFn:
@@ -122,7 +125,7 @@ class SupervisedNavigator:
         changed = changed_sections(self.config, new)
         self.config = new
         self._supervisor.reconfigure(new)
-        if changed & _FOUNDATION_SECTIONS:
+        if changed & FOUNDATION_SECTIONS:
             return Rebuilt.RESET
         rebuilt = Rebuilt.NOTHING
         if changed & self._controller_sections:
