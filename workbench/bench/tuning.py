@@ -6,7 +6,8 @@
     result.best_cost, result.default_cost, result.history_best
 
 Every controller gets the same effort: the same swarm settings, the same references
-(``TUNING_REFERENCES``), the same sim seeds, the same cost J (eq. 4, from the TRUE robot
+(``TUNING_REFERENCES`` unless ``references`` names others: built-ins and ``family:SEED``
+members of ``workbench.core.control.reference_family``), the same sim seeds, the same cost J (eq. 4, from the TRUE robot
 state). The swarm's first particle is the configured (default) gains, so the tuned J is
 never worse than the default's on these runs. What a controller tunes is its
 registration's ``parameter_space`` (``workbench.core.control.registry``).
@@ -27,7 +28,7 @@ import numpy as np
 from workbench.bench.executors import Backend, TrialFailed, open_backend
 from workbench.config import Config, config_to_dict, get_value, with_value
 from workbench.core.control.pso import SwarmState, pso_minimize, tracking_cost
-from workbench.core.control.references import builtin_reference
+from workbench.core.control.references import reference_by_name
 from workbench.core.control.registry import controller_entry, make_controller, tunable_controller_names
 from workbench.errors import InputError, WorkbenchError
 
@@ -64,7 +65,7 @@ def run_cost(cfg: Config, controller: str, reference: str, seed: int) -> float:
     """J of eq. 4 for one simulated run (plus COLLISION_PENALTY if the robot collided)."""
     from workbench.sim.tracking import run_tracking
 
-    ref = builtin_reference(reference, cfg)
+    ref = reference_by_name(reference, cfg)
     run = run_tracking(ref, make_controller(controller, cfg), cfg, seed=int(seed))
     e_y, e_psi, e_v = run_errors(run, ref)
     cost = tracking_cost(e_y, e_psi, e_v, run.cmd_w_radps, run.cmd_v_mps, cfg.tracker)
@@ -137,6 +138,7 @@ def tune_controller(
     on_progress: Callable[[int, int, float], None] | None = None,
     checkpoint: Path | None = None,
     resume: Path | None = None,
+    references=TUNING_REFERENCES,
 ) -> TuneResult:
     """Run the PSO of eq. 5 over the controller's parameter box; see the module doc.
 
@@ -154,11 +156,12 @@ def tune_controller(
         raise InputError("--particles and --iterations must be at least 1")
     lo, hi, cur = parameter_box(cfg, controller)
     sim_seeds = tuple(int(s) for s in sim_seeds)
+    references = tuple(references)
     job = {"controller": controller, "particles": particles, "iterations": iterations, "seed": seed,
-           "sim_seeds": list(sim_seeds), "references": list(TUNING_REFERENCES), "config": config_to_dict(cfg)}
+           "sim_seeds": list(sim_seeds), "references": list(references), "config": config_to_dict(cfg)}
     job = json.loads(json.dumps(job))  # as a checkpoint holds it (tuples become lists), so the two compare
     saved = read_checkpoint(resume, job) if resume is not None else None
-    runs = [(r, s) for r in TUNING_REFERENCES for s in sim_seeds]
+    runs = [(r, s) for r in references for s in sim_seeds]
     total = (iterations + 1) * particles * len(runs)
     done = saved["swarm"]["evaluations"] * len(runs) if saved else 0
     best = min(saved["swarm"]["history_best"]) if saved else math.inf

@@ -3,6 +3,7 @@
     workbench tune --controller adaptive --particles 30 --iterations 120 --workers 2 --out tuned.toml
     workbench tune --controller adaptive --scheduler tcp://10.0.0.5:8786 --out tuned.toml
     workbench tune --controller adaptive --out tuned.toml --resume tuned_checkpoint.json   # after Ctrl-C
+    workbench tune --controller fixed --references straight,curve,s-curve,jump,family:1000-1003 --out f.toml
 
 Writes ``tuned.toml`` (a partial config with only the tuned keys; use it with --config,
 every other parameter keeps its default),
@@ -32,6 +33,9 @@ def register(sub, help_text: str) -> None:
     add_backend_arguments(p)
     add_seed_arg(p)
     add_config_arg(p)
+    p.add_argument("--references", default="straight,curve,s-curve,jump", metavar="NAMES",
+                   help="training references, comma-separated: built-ins, family:SEED, family:A-B "
+                   "(default straight,curve,s-curve,jump)")
     p.add_argument("--sim-seeds", type=int, default=1, metavar="N", help="simulation seeds 0..N-1 per reference (default 1)")
     p.add_argument("--out", required=True, metavar="tuned.toml", help="where to write the tuned config")
     p.add_argument("--resume", metavar="CHECKPOINT", help="continue the run that wrote this checkpoint "
@@ -67,8 +71,9 @@ def checkpoint_path(out: Path) -> Path:
 
 def main(args) -> int:
     from workbench.bench.executors import backend_from_args
-    from workbench.bench.tuning import TUNING_REFERENCES, tune_controller, tuned_toml
+    from workbench.bench.tuning import tune_controller, tuned_toml
     from workbench.config import load_config
+    from workbench.core.control.reference_family import parse_reference_list
     from workbench.errors import InputError
     from workbench.fileio import write_bytes_atomic, write_text_atomic
 
@@ -79,13 +84,15 @@ def main(args) -> int:
         raise InputError("--sim-seeds must be at least 1")
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
+    references = parse_reference_list(args.references)
     cfg = load_config(args.config)
     checkpoint = checkpoint_path(out)
     try:
         with backend_from_args(args) as backend:
             res = tune_controller(args.controller, cfg, particles=args.particles, iterations=args.iterations,
                                   backend=backend, seed=args.seed, sim_seeds=range(args.sim_seeds), progress=True,
-                                  checkpoint=checkpoint, resume=Path(args.resume) if args.resume else None)
+                                  checkpoint=checkpoint, resume=Path(args.resume) if args.resume else None,
+                                  references=references)
     except KeyboardInterrupt:
         if checkpoint.exists():
             print(f"\nthe swarm is saved in {checkpoint}: the same command with --resume {checkpoint} continues",
@@ -95,8 +102,9 @@ def main(args) -> int:
     iterations = args.iterations if args.iterations is not None else cfg.pso.iterations
     header = (
         f"# workbench tune --controller {args.controller} --particles {particles} --iterations {iterations}"
-        f" --seed {args.seed} --sim-seeds {args.sim_seeds}" + (f" --config {args.config}" if args.config else "") + "\n"
-        f"# J (eq. 4, references {', '.join(TUNING_REFERENCES)}): {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
+        f" --seed {args.seed} --sim-seeds {args.sim_seeds} --references {','.join(references)}"
+        + (f" --config {args.config}" if args.config else "") + "\n"
+        f"# J (eq. 4, references {', '.join(references)}): {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
     )
     write_text_atomic(out, tuned_toml(res.parameters, res.best_position, header))
     stem = out.with_suffix("")

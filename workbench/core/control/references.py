@@ -2,13 +2,14 @@
 
     ref = builtin_reference("s-curve")              # straight | curve | s-curve | jump
     ref = load_reference_csv("my_ref.csv")           # columns t,x,y,psi,v,kappa (header)
-    ref = reference_by_name("curve", cfg)           # a built-in name or a .csv path
+    ref = reference_by_name("curve", cfg)           # a built-in name, family:SEED or a .csv path
 
 The built-ins are made from a curvature profile over arc length (sampled every 2 cm),
 with a speed profile that accelerates at 0.5 m/s^2 from rest to a cruise speed, respects
 the lateral-acceleration limit (``smoothing.a_lat_max_mps2``) and the robot's w_max, and
 brakes to rest at the end. ``jump`` is a straight line whose samples step 0.4 m sideways
-5 m in, as a replan with a discontinuity does.
+5 m in, as a replan with a discontinuity does. ``family:SEED`` draws a member of the
+seeded reference family (``reference_family.py``).
 """
 
 from __future__ import annotations
@@ -51,7 +52,10 @@ def _integrate_path(kappa: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def speed_profile(kappa: np.ndarray, ds_m: float, v_cruise: float, a_lat: float, w_max: float, accel: float) -> np.ndarray:
-    """Forward-backward pass: curvature and yaw-rate caps, then accel/brake limits, rest at both ends."""
+    """Forward-backward pass: curvature and yaw-rate caps, then accel/brake limits, rest at both ends.
+
+    ``v_cruise`` is one speed or one per sample (speed steps; a 0 is a stop there).
+    """
     cap = np.full(len(kappa), v_cruise)
     k = np.maximum(np.abs(kappa), 1e-9)
     cap = np.minimum(cap, np.sqrt(a_lat / k))
@@ -91,7 +95,7 @@ def builtin_reference(name: str, config=None) -> Trajectory:
     elif name == "jump":
         pieces = [(12.0, 0.0)]
     else:
-        raise InputError(f"unknown reference '{name}' (choose from {', '.join(BUILTIN_REFERENCES)} or a .csv file)")
+        raise InputError(f"unknown reference '{name}' (choose from {', '.join(BUILTIN_REFERENCES)}, family:SEED or a .csv file)")
     kappa = _kappa_profile(pieces, ramp_m=0.0 if name in ("straight", "jump") else 0.3)
     x, y, psi = _integrate_path(kappa)
     v = speed_profile(kappa, _DS_M, v_cruise, a_lat, w_max, accel)
@@ -145,9 +149,14 @@ def load_reference_csv(path: str | Path) -> Trajectory:
 
 
 def reference_by_name(name: str, config=None) -> Trajectory:
-    """A built-in reference by name, or a CSV file if ``name`` ends in .csv or is a file."""
+    """A built-in reference by name, ``family:SEED``, or a CSV file if ``name`` ends in .csv or is a file."""
+    from workbench.core.control.reference_family import family_member, parse_family_name
+
     if name in BUILTIN_REFERENCES:
         return builtin_reference(name, config)
+    seed = parse_family_name(name)
+    if seed is not None:
+        return family_member(seed, config).trajectory
     if name.lower().endswith(".csv") or Path(name).exists():
         return load_reference_csv(name)
-    raise InputError(f"unknown reference '{name}' (choose from {', '.join(BUILTIN_REFERENCES)} or a .csv file)")
+    raise InputError(f"unknown reference '{name}' (choose from {', '.join(BUILTIN_REFERENCES)}, family:SEED or a .csv file)")
