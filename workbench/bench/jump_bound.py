@@ -38,6 +38,7 @@ from workbench.config import Config
 from workbench.core.control.references import JUMP_AT_M, builtin_reference
 from workbench.core.control.registry import controller_names, make_controller
 from workbench.core.control.tuned_configs import with_tuned
+from workbench.core.trajectory import Trajectory
 from workbench.fileio import atomic_path
 from workbench.sim.metrics import project_on_polyline
 from workbench.sim.tracking import run_tracking
@@ -56,10 +57,14 @@ class Optimum:
 
 
 def _rollout(z: np.ndarray, n: int, v0: float, x0: np.ndarray, psi0: float, period: float,
-             lag: float, delay: int, free_speed: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions (n, 2), commanded w and v for the stacked increments z (no loop over periods)."""
-    w_cmd = np.cumsum(z[:n])
-    v_cmd = v0 + np.cumsum(z[n:]) if free_speed else np.full(n, v0)
+             lag: float, delay: int, free_speed: bool, block: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions (n, 2), commanded w and v for the stacked increments z (no loop over periods).
+
+    With ``block`` > 1 each increment holds for ``block`` periods (fewer decision variables)."""
+    m = len(z) // (2 if free_speed else 1)
+    dw = np.repeat(z[:m], block)[:n]
+    w_cmd = np.cumsum(dw)
+    v_cmd = v0 + np.cumsum(np.repeat(z[m:], block)[:n]) if free_speed else np.full(n, v0)
     # what the actuator makes of the commands: they act ``delay`` periods late, through the lag
     w_in = np.concatenate([np.zeros(delay), w_cmd[: n - delay]])
     v_in = np.concatenate([np.full(delay, v0), v_cmd[: n - delay]])
@@ -81,42 +86,60 @@ def _drop_collinear(xy: np.ndarray) -> np.ndarray:
 def optimal_jump_response(cfg: Config, free_speed: bool = False, horizon_s: float = HORIZON_S) -> Optimum:
     """The least error area after the step of ``jump`` that the robot's limits allow (see module doc)."""
     ref = builtin_reference("jump", cfg)
+    at = int(np.searchsorted(ref.x_m, JUMP_AT_M, side="right")) - 1  # last sample before the step
+    return optimal_response(ref, at, cfg, free_speed=free_speed, horizon_s=horizon_s)
+
+
+def optimal_response(ref: Trajectory, at: int, cfg: Config, free_speed: bool = False, horizon_s: float = HORIZON_S,
+                     block: int = 1, starts: int = STARTS) -> Optimum:
+    """The least error area over ``horizon_s`` from the reference's pose at sample ``at`` (a jump follows it).
+
+    The robot starts there at the reference speed of that sample; ``block`` holds each
+    command increment for that many periods (a coarser, cheaper search: its optimum is
+    still a feasible command sequence, so its area is achievable, only perhaps not least).
+    """
     rb = cfg.robot
     period = 1.0 / cfg.sim.control_hz
     n = int(round(horizon_s / period))
+    m = -(-n // block)
     lag = math.exp(-period / rb.actuator_tau_s) if rb.actuator_tau_s > 0 else 0.0
     latency = cfg.disturbance.sensor_latency_s if cfg.disturbance.enabled else 0.0
     delay = int(math.ceil(latency / period - 1e-9))
-    at = int(np.searchsorted(ref.x_m, JUMP_AT_M, side="right")) - 1  # last sample before the step
-    polyline = _drop_collinear(ref.xy)
     x0, psi0, v0 = ref.xy[at], float(ref.psi_rad[at]), float(ref.v_mps[at])
+    # only the stretch the robot can reach within the horizon matters: a short polyline is a fast projection
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m)))])
+    reach = (rb.v_max_mps if free_speed else v0) * horizon_s + 1.0
+    lo_i = int(np.searchsorted(arc, arc[at] - 1.0))
+    hi_i = int(np.searchsorted(arc, arc[at] + reach)) + 2
+    polyline = _drop_collinear(ref.xy[lo_i:hi_i])
 
     def area(z: np.ndarray) -> float:
-        xy, _, _ = _rollout(z, n, v0, x0, psi0, period, lag, delay, free_speed)
+        xy, _, _ = _rollout(z, n, v0, x0, psi0, period, lag, delay, free_speed, block)
         return float(project_on_polyline(xy, polyline).distance_m.sum() * period)
 
     dw, dv = rb.alpha_max_radps2 * period, rb.a_max_mps2 * period
-    bounds = [(-dw, dw)] * n + ([(-dv, dv)] * n if free_speed else [])
-    constraints = [{"type": "ineq", "fun": lambda z: rb.w_max_radps - np.abs(np.cumsum(z[:n]))}]
+    bounds = [(-dw, dw)] * m + ([(-dv, dv)] * m if free_speed else [])
+    constraints = [{"type": "ineq", "fun": lambda z: rb.w_max_radps - np.abs(np.cumsum(np.repeat(z[:m], block)[:n]))}]
     if free_speed:
-        constraints.append({"type": "ineq", "fun": lambda z: rb.v_max_mps - (v0 + np.cumsum(z[n:]))})
-        constraints.append({"type": "ineq", "fun": lambda z: v0 + np.cumsum(z[n:])})
+        constraints.append({"type": "ineq", "fun": lambda z: rb.v_max_mps - (v0 + np.cumsum(np.repeat(z[m:], block)[:n]))})
+        constraints.append({"type": "ineq", "fun": lambda z: v0 + np.cumsum(np.repeat(z[m:], block)[:n])})
     # start: turn towards the new line, counter-steer, straighten (a bang-bang lane change)
     guess = np.zeros(len(bounds))
-    q = max(1, int(0.4 / period))
+    q = max(1, int(0.4 / period / block))
     guess[:q], guess[q : 3 * q], guess[3 * q : 4 * q] = 0.8 * dw, -0.8 * dw, 0.8 * dw
-    if ref.y_m[at + 1] < ref.y_m[at]:
-        guess[:n] = -guess[:n]
+    ahead = ref.xy[min(at + 1, len(ref) - 1)] - x0
+    if math.cos(psi0) * ahead[1] - math.sin(psi0) * ahead[0] < 0:  # the new line lies to the right
+        guess[:m] = -guess[:m]
     rng = np.random.default_rng(0)
     best = None
-    for k in range(STARTS):
+    for k in range(starts):
         z0 = guess + (rng.normal(0.0, 0.1 * dw, len(guess)) if k else 0.0)
         z0 = np.clip(z0, [b[0] for b in bounds], [b[1] for b in bounds])
         res = scipy.optimize.minimize(area, z0, bounds=bounds, constraints=constraints, method="SLSQP",
                                       options={"maxiter": 500})
         if best is None or res.fun < best.fun:
             best = res
-    xy, w_cmd, v_cmd = _rollout(best.x, n, v0, x0, psi0, period, lag, delay, free_speed)
+    xy, w_cmd, v_cmd = _rollout(best.x, n, v0, x0, psi0, period, lag, delay, free_speed, block)
     err = project_on_polyline(xy, polyline).distance_m
     return Optimum(float(best.fun), np.arange(1, n + 1) * period, err, w_cmd, v_cmd)
 
