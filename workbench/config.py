@@ -155,6 +155,8 @@ class TrackerConfig:
     observer_gain_range: tuple[float, float] = bounded((0.0, 0.3), 0.0, 1.0, "PSO range of observer_gain (adaptive law only)")
     observer_gain_y_range: tuple[float, float] = bounded((0.0, 0.02), 0.0, 1.0, "PSO range of observer_gain_y (adaptive law only)")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
+    jump_handover: bool = bounded(True, doc="adaptive law: a detected reference jump is handed over along a planned lane change (false: the feedback meets the full jump, as the fixed law does; the jump still bypasses the observer)")
+    observer_deadzone_sigma: float = bounded(2.0, 0.0, 100.0, "adaptive law: the observer's estimate is applied only beyond this many std-devs of what the sensor noise alone (disturbance.pose_noise_*, velocity_noise) makes it wander; 0 applies it all")
 
 
 @dataclass(frozen=True)
@@ -169,6 +171,7 @@ class FuzzyConfig:
     gain_leak: float = bounded(0.02, 0.0, 1.0, "fraction of K - K_nominal removed per period (keeps K_tilde of eq. 7 bounded)")
     rate_filter_s: float = bounded(0.1, 0.0, 10.0, "low-pass time constant of the error rate ec (sensor noise)")
     per_channel: bool = bounded(False, doc="false: one Delta lambda from the lateral error, scaled per gain by Lambda (eq. 6); true: one inference per error channel")
+    certified_band: bool = bounded(True, doc="shrink the band until eq. 7's e'Pe provably decreases on the error model for every gain in it (core/control/gain_certificate.py), and hold the fixed gains at reference speeds outside the certified range")
     band: float = bounded(0.3, 0.0, 10.0, "the scheduled gains stay within K_nom*(1 -+ band) (and Omega): a small correction near the PSO values, as section 3.1 has it")
     relax_in_steady_state: bool = bounded(False, doc="false (the paper: near-zero error and rate -> output near zero): e_n = -|e|/e_scale uses the NB..ZO half, so the gains rise with large or growing error and fall back to the PSO value; true: e_n spans all of Table 2 (|e| = 0 -> PB column), so small steady errors also lower the gains below the PSO value")
     e_scale_range: tuple[float, float] = bounded((0.02, 1.0), 1e-6, 100.0, "PSO range of e_scale (adaptive law only)")

@@ -54,6 +54,7 @@ import scipy.linalg
 
 from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
+from workbench.core.control.gain_certificate import certified_box
 from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
@@ -251,6 +252,12 @@ class AdaptiveTracker:
         self.handover_alpha_cap = tr.jump_limit_fraction * rb.alpha_max_radps2
         self.lookahead_s = tr.lookahead_s
         self.P = lyapunov_p(self.k_nom, 0.5 * rb.v_max_mps, self.T, self.tau)
+        self.scheduled_v = (0.0, math.inf)  # reference speeds at which the scheduler may move the gains
+        if adaptive and fz.certified_band:
+            box = certified_box(self.k_nom, self.k_lo, self.k_hi, self.P, self.T, self.tau, 0.5 * rb.v_max_mps, rb.v_max_mps)
+            self.k_lo, self.k_hi, self.scheduled_v = box.k_lo, box.k_hi, (box.v_lo, box.v_hi)
+        self.handover_on = tr.jump_handover
+        self.obs_deadzone = self._observer_deadzone(config)
         lam_safe = np.maximum(self.lam, 1e-3)
         # K_tilde of eq. 7 is measured from the gains the update of eq. 6 settles at with no
         # error: K_nom itself, or (relax_in_steady_state) the relaxed fixed point below it
@@ -263,6 +270,21 @@ class AdaptiveTracker:
         else:
             self.k_ideal = self.k_nom if dl_rest == 0 else (self.k_lo if dl_rest < 0 else self.k_hi)
         self.gamma_inv = 1.0 / lam_safe  # Gamma = diag(Lambda): the adaptation rates
+
+    def _observer_deadzone(self, config) -> tuple[float, float, float]:
+        """Per channel, how far sensor noise alone moves the estimate (times observer_deadzone_sigma).
+
+        The residual of a noisy error against its prediction has std-dev about sqrt(2)
+        sigma (this period's noise and last period's); an estimate updated with gain g
+        averages it to sqrt(g / (2 - g)) of that. Below this the estimate is noise: using
+        it would feed the noise back as steering.
+        """
+        d, k = config.disturbance, config.tracker.observer_deadzone_sigma
+        if not d.enabled or k <= 0.0:
+            return (0.0, 0.0, 0.0)
+        sigma = (d.pose_noise_xy_m, d.pose_noise_psi_rad, d.velocity_noise_mps)
+        return tuple(k * math.sqrt(2.0) * s * math.sqrt(g / (2.0 - g)) if g > 0 else 0.0
+                     for s, g in zip(sigma, self.obs_gain))
 
     def initial_state(self, reference: Trajectory) -> TrackerState:
         return TrackerState(reference=reference, gains=self.k_nom)
@@ -307,15 +329,18 @@ class AdaptiveTracker:
             r = (e[0] - pred[0], e[1] - pred[1], e[2] - pred[2])
             if ho[2] > 0.0:
                 ho = (ho[0], ho[1] + T, ho[2])
-                if ho[1] >= ho[2]:
+                # done, or the robot is past the new line already: following the rest of the
+                # plan would carry it further beyond, so the plain feedback takes over
+                if ho[1] >= ho[2] or e[0] * ho[0] < 0.0:
                     ho = (0.0, 0.0, 0.0)
             if replaced or abs(r[0]) > self.jump_threshold_m:
                 # a reference jump: absorb it instead of treating it as a disturbance; the
                 # lateral part (plus what is left of a running hand-over) is handed over
                 # along a planned lane change, the heading part decays
-                left = handover(ho[0], ho[1], ho[2], v_r)[0] + r[0]
-                ho = (left, 0.0, handover_duration_s(left, v_r, self.handover_w_cap, self.handover_alpha_cap))
-                offset = (0.0, offset[1] + r[1])
+                if self.handover_on:
+                    left = handover(ho[0], ho[1], ho[2], v_r)[0] + r[0]
+                    ho = (left, 0.0, handover_duration_s(left, v_r, self.handover_w_cap, self.handover_alpha_cap))
+                    offset = (0.0, offset[1] + r[1])
                 jumps += 1
             else:
                 w_hat = tuple(
@@ -331,15 +356,18 @@ class AdaptiveTracker:
             plan_w = handover(ho[0], ho[1] + self.lookahead_s, ho[2], v_r)[2]
         e_fb = (e[0] - plan_y, wrap_angle(e[1] - offset[1] - plan_psi), e[2])
 
-        k_y, k_psi, k_v = state.gains
+        scheduled = self.scheduled_v[0] <= v_r <= self.scheduled_v[1]
+        # outside the certified speeds the fixed gains act (gain_certificate.py)
+        k_y, k_psi, k_v = state.gains if scheduled else self.k_nom
         # --- eq. 3: feedforward, feedback, disturbance compensation
         w_ff = err.v_ahead * err.kappa_ahead + plan_w
         v_ff = err.v_ahead
+        d_y, d_psi, d_v = (math.copysign(max(abs(w) - z, 0.0), w) for w, z in zip(w_hat, self.obs_deadzone))
         head_shift = 0.0
         if v_r > _MIN_V_FOR_LATERAL_MPS:
-            head_shift = clip(w_hat[0] / (T * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
-        fb_w = -k_y * e_fb[0] - k_psi * (e_fb[1] + head_shift) - w_hat[1] / T
-        fb_v = -k_v * e_fb[2] - (w_hat[2] / (1.0 - self.a_v))
+            head_shift = clip(d_y / (T * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
+        fb_w = -k_y * e_fb[0] - k_psi * (e_fb[1] + head_shift) - d_psi / T
+        fb_v = -k_v * e_fb[2] - (d_v / (1.0 - self.a_v))
         if state.started and self.rho > 0.0:
             # control-increment weight: minimiser of |fb - raw|^2 + rho |fb - fb_prev|^2
             fb_w = (fb_w + self.rho * state.fb[0]) / (1.0 + self.rho)
@@ -372,7 +400,7 @@ class AdaptiveTracker:
                     self.k_hi[i],
                 )
                 for i in range(3)
-            )
+            ) if scheduled else self.k_nom
 
         new_state = TrackerState(
             reference=reference,
