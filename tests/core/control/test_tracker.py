@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 from unicycle_sim import constant_speed_line, simulate
@@ -67,7 +69,8 @@ def test_tracks_builtin_curve_closely():
 
 
 def test_observer_converges_to_constant_disturbance():
-    cfg = Config()
+    # no dead zone: the estimate compensates all of it (the zone's own test is below)
+    cfg = with_value(Config(), "tracker.observer_deadzone_sigma", 0.0)
     ref = constant_speed_line(40.0)
     T = 1.0 / cfg.sim.control_hz
     yaw_d, drift = 0.2, 0.05
@@ -121,7 +124,9 @@ def test_handover_plan_runs_from_offset_to_zero_within_the_limits():
 
 
 def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
-    cfg = with_value(Config(), "fuzzy.relax_in_steady_state", True)
+    # the scheduler's own dynamics, in the whole band (the default certificate leaves the
+    # default gains no room: gain_certificate.py)
+    cfg = with_value(with_value(Config(), "fuzzy.relax_in_steady_state", True), "fuzzy.certified_band", False)
     ctrl = make_controller("adaptive", cfg)
     run = simulate(ctrl, constant_speed_line(), cfg, 20.0, start=(0.0, 0.2, 0.0), v0=0.8)
     k_nom, k_lo = cfg.tracker.k_y, cfg.tracker.k_y_range[0]
@@ -139,6 +144,24 @@ def test_projection_set_is_omega_cut_to_the_band_around_the_pso_gains(band):
     ctrl = AdaptiveTracker(cfg)
     tr = cfg.tracker
     for i, (k, rng_) in enumerate(((tr.k_y, tr.k_y_range), (tr.k_psi, tr.k_psi_range), (tr.k_v, tr.k_v_range))):
-        assert ctrl.k_lo[i] == pytest.approx(max(rng_[0], k * (1 - band)))
-        assert ctrl.k_hi[i] == pytest.approx(min(rng_[1], k * (1 + band)))
+        # the certificate (gain_certificate.py) may shrink the band further, never widen it
+        assert ctrl.k_lo[i] >= max(rng_[0], k * (1 - band)) - 1e-12
+        assert ctrl.k_hi[i] <= min(rng_[1], k * (1 + band)) + 1e-12
+        uncertified = AdaptiveTracker(with_value(cfg, "fuzzy.certified_band", False))
+        assert uncertified.k_lo[i] == pytest.approx(max(rng_[0], k * (1 - band)))
+        assert uncertified.k_hi[i] == pytest.approx(min(rng_[1], k * (1 + band)))
         assert rng_[0] <= ctrl.k_lo[i] <= k <= ctrl.k_hi[i] <= rng_[1]
+
+
+def test_observer_dead_zone_ignores_noise_sized_estimates_and_still_compensates_a_real_drift():
+    cfg = Config()
+    ctrl = AdaptiveTracker(cfg)
+    d, g = cfg.disturbance, cfg.tracker.observer_gain_y
+    assert ctrl.obs_deadzone[0] == pytest.approx(
+        cfg.tracker.observer_deadzone_sigma * math.sqrt(2.0) * d.pose_noise_xy_m * math.sqrt(g / (2.0 - g)))
+    assert AdaptiveTracker(with_value(cfg, "disturbance.enabled", False)).obs_deadzone == (0.0, 0.0, 0.0)
+    ref = constant_speed_line(40.0)
+    runs = {n: simulate(make_controller(n, cfg), ref, cfg, 40.0, v0=0.8, lateral_drift_mps=0.08)
+            for n in ("adaptive", "fixed")}
+    # a drift well beyond the noise's wander is still compensated, in part (the zone is subtracted)
+    assert abs(runs["adaptive"]["e_y"][-1]) < 0.8 * abs(runs["fixed"]["e_y"][-1])
