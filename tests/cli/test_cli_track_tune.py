@@ -49,3 +49,25 @@ def test_tune_writes_config_history_and_plot(tmp_path, capsys):
     lines = (tmp_path / "tuned_history.csv").read_text().splitlines()
     assert lines[0] == "iteration,best_J,mean_J" and len(lines) == 3
     assert (tmp_path / "tuned_history.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_track_follows_a_family_member(capsys):
+    assert _run(["track", "--reference", "family:4", "--controller", "fixed", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["reference"] == "family:4" and out["collided"] is False and out["reached_end"] is True
+
+
+@pytest.mark.parametrize("refs", ["jump,zigzag", "family:9-3", "family:", "jump,jump", "my.csv"])
+def test_tune_bad_references_exit_2_and_write_nothing(tmp_path, refs, capsys):
+    out = tmp_path / "t.toml"
+    assert _run(["tune", "--controller", "fixed", "--references", refs, "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("error: --references")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_tune_on_family_members_names_them_in_the_file(tmp_path):
+    out = tmp_path / "t.toml"
+    assert _run(["tune", "--controller", "fixed", "--particles", "1", "--iterations", "1",
+                 "--references", "straight,family:2", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "--references straight,family:2" in text and "references straight, family:2" in text

@@ -56,8 +56,8 @@ def test_no_gain_schedule_inside_the_band_lets_v_grow_on_the_error_model(seed, s
 
 
 def test_outside_the_certified_speeds_the_tracker_uses_the_fixed_gains():
-    from workbench.core.types import RobotState
     from workbench.core.trajectory import Trajectory
+    from workbench.core.types import RobotState
 
     n = 200
     x = np.arange(n) * 0.02
