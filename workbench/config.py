@@ -87,7 +87,8 @@ class GlobalPlannerConfig:
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
     guide_cell_m: float = bounded(0.3, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
     corridor_half_width_m: float = bounded(1.5, 0.1, 100.0, "when the coarse guide finds no passage, the full-resolution guide is searched this far around the pooled coarse path (a band costs a fraction of a whole-map search)")
-    time_budget_s: float = bounded(2.0, 0.01, 600.0, "wall-clock budget of one plan")
+    max_iterations: int = bounded(30_000, 1, 10_000_000, "sampling iterations of one tree search at most (with max_nodes and converge_iterations, counts bound the work, so a seed gives the same plan on any machine)")
+    safety_time_limit_s: float = bounded(30.0, 0.1, 3600.0, "wall-clock safety net of one plan, far above what the count bounds allow; reaching it is reported as a failure of its own, never the normal end of a search")
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
     margin_penalty: float = bounded(8.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m (a trade of path length against clearance)")
     ring_penalty: float = bounded(200.0, 0.0, 1e6, "extra cost per metre on the cells touching inflated obstacles")
@@ -255,7 +256,7 @@ class SupervisorConfig:
     recovery_error_m: float = bounded(0.1, 0.001, 10.0, "recovery ends when the tracking error stays below this")
     recovery_hold_s: float = bounded(1.0, 0.0, 60.0, "... for this long")
     local_max_nodes: int = bounded(200, 2, 1_000_000, "node cap of a windowed local replan")
-    local_time_budget_s: float = bounded(1.0, 0.01, 60.0, "wall-clock budget of a windowed local replan")
+    local_max_iterations: int = bounded(3000, 1, 10_000_000, "sampling iterations of a windowed local replan at most")
     centre_search_m: float = bounded(0.4, 0.0, 5.0, "ipc: a reference point closer to a wall than global_planner.preferred_clearance_m may move this far sideways toward more clearance (0 = off)")
     centre_ramp_m: float = bounded(1.5, 0.0, 50.0, "ipc: that sideways shift grows from 0 at the robot to full over this much of the reference")
     yield_horizon_s: float = bounded(6.0, 0.5, 60.0, "movers are predicted this far ahead when the robot slows down to let them cross first")
@@ -331,6 +332,7 @@ class HybridAStarConfig:
     goal_headings: int = bounded(16, 1, 360, "candidate final headings (the goal heading is free)")
     start_headings: int = bounded(16, 1, 360, "start headings seeded when the problem leaves it free")
     footprint_aware: bool = bounded(True, doc="check the oriented robot rectangle at every primitive sample (Dolgov et al.)")
+    max_expansions: int = bounded(20_000, 1, 100_000_000, "lattice nodes expanded at most: the count that bounds the search (2-5 s of work on a 2-core machine, the order of the other planners' caps)")
 
 
 @dataclass(frozen=True)

@@ -19,11 +19,8 @@ SWEEP = ["bench", "planning", "--densities", "25", "--trials", "4", "--planners"
 
 
 def sweep_rows(out, *where) -> list[dict]:
-    # A plan's wall-clock budget would make a row depend on how loaded the machine is;
-    # the rows must depend on the seeds alone.
-    config = out.parent / "budget.toml"
-    config.write_text("[global_planner]\ntime_budget_s = 600.0\n")
-    assert main([*SWEEP, "--out", str(out), "--config", str(config), *where]) == 0
+    # Counts bound every plan's work, so the rows depend on the seeds alone, not on load.
+    assert main([*SWEEP, "--out", str(out), *where]) == 0
     with (out / "planning_trials.csv").open() as f:
         return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in csv.DictReader(f)]
 

@@ -26,7 +26,7 @@ def synthetic_rows() -> list[dict]:
             failed = density == 25 and k == 1
             common = {
                 "density_pct": density, "map_seed": np.int64(map_seed), "solvable": np.bool_(True),
-                "reference_length_m": 70.0 + k, "reason": "over the time budget; 2.1 s" if failed else "",
+                "reference_length_m": 70.0 + k, "reason": "no path found within 2500 nodes; 2.1 s" if failed else "",
             }
             metrics = {
                 "path_length_m": NAN if failed else 75.0 + k, "length_ratio": NAN if failed else (75.0 + k) / (70.0 + k),

@@ -15,8 +15,8 @@ GOAL = (13.5, 13.0)
 
 
 def make_config(**values) -> Config:
-    """Defaults with a generous wall-clock budget, so results never depend on machine load."""
-    cfg = with_value(Config(), "global_planner.time_budget_s", 60.0)
+    """Defaults with ``values`` ({"section.key": value}) set."""
+    cfg = Config()
     for key, value in values.items():
         cfg = with_value(cfg, key, value)
     return cfg

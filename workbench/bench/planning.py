@@ -205,7 +205,7 @@ def main(args) -> int:
         setup = (f"workbench bench planning: {args.trials} random maps per density, start {specs[0]['start']}, "
                  f"goal {specs[0]['goal']}, planners {', '.join(planners)}; every planner on the same maps.\n"
                  f"config:\n{to_toml(config)}")
-        written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.time_budget_s,
+        written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.safety_time_limit_s,
                                   setup=setup, started=started)
         print(f"wrote OMPL log(s) {', '.join(map(str, written))}", file=sys.stderr)
     return 0

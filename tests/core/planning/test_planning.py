@@ -112,12 +112,46 @@ def test_registry_names_and_errors():
 def test_a_turn_the_grown_footprint_cannot_repair_is_repaired_against_the_exact_one():
     # 25% map 57: a 0.7 m passage right after the start, and a turn just past its exit
     # where only the robot's own rectangle (not the one grown by the monitor's margin)
-    # can be fitted. The wall-clock budget is not what this test is about: on a loaded
-    # machine the repair rounds alone outlast the default 2 s.
-    cfg = with_value(CFG, "global_planner.time_budget_s", 60.0)
+    # can be fitted.
+    cfg = CFG
     fields = static_fields(random_density_map(0.25, seed=57), cfg)
     problem = PlanProblem(fields=fields, start_xy=(2.0, 2.0), goal_xy=(55.0, 54.0), start_heading_rad=0.785)
     result = solve(problem, "ipc", cfg, np.random.default_rng(57))
     assert result.success, result.reason
     grown = smooth_path(result.path_xy, fields, cfg, footprint=reference_checker(fields, cfg))
     assert "footprint touches" in validate(grown, problem, cfg)
+
+
+class _SlowClock:
+    """time.perf_counter of a machine ``factor`` times slower: every read lies further ahead."""
+
+    def __init__(self, step_s: float):
+        import time
+
+        self.real, self.step_s, self.reads = time.perf_counter, step_s, 0
+
+    def __call__(self) -> float:
+        self.reads += 1
+        return self.real() + self.reads * self.step_s
+
+
+@pytest.mark.parametrize("planner", ["ipc", "rrtstar", "hybrid-astar"])
+def test_a_plan_does_not_depend_on_how_busy_the_machine_is(planner, monkeypatch):
+    # Counts bound the work; a clock that runs 20 ms ahead at every read (a plan that
+    # took seconds on a starved machine) must not change the plan.
+    problem = _problem(11, 0.25)
+    calm = solve(problem, planner, CFG, np.random.default_rng(4))
+    monkeypatch.setattr("time.perf_counter", _SlowClock(0.02))
+    busy = solve(problem, planner, CFG, np.random.default_rng(4))
+    assert calm.success and busy.success, (calm.reason, busy.reason)
+    assert busy.planning_time_s > calm.planning_time_s
+    np.testing.assert_array_equal(busy.path_xy, calm.path_xy)
+    np.testing.assert_array_equal(busy.trajectory.xy, calm.trajectory.xy)
+
+
+def test_the_wall_clock_safety_net_fails_a_plan_that_outruns_it_and_says_so(monkeypatch):
+    monkeypatch.setattr("time.perf_counter", _SlowClock(1.0))
+    cfg = with_value(CFG, "global_planner.safety_time_limit_s", 5.0)
+    result = solve(_problem(11, 0.25), "ipc", cfg, np.random.default_rng(4))
+    assert not result.success
+    assert "safety time limit of 5 s" in result.reason

@@ -137,12 +137,12 @@ class Supervisor:
 
     @property
     def window_config(self) -> Config:
-        """The config of windowed local plans: a node cap and budget sized for a few metres."""
+        """The config of windowed local plans: node and iteration caps sized for a few metres."""
         from workbench.config import with_value
 
         sv, gp = self.config.supervisor, self.config.global_planner
         cfg = with_value(self.config, "global_planner.max_nodes", min(gp.max_nodes, sv.local_max_nodes))
-        return with_value(cfg, "global_planner.time_budget_s", min(gp.time_budget_s, sv.local_time_budget_s))
+        return with_value(cfg, "global_planner.max_iterations", min(gp.max_iterations, sv.local_max_iterations))
 
     @property
     def reference(self) -> Trajectory | None:

@@ -9,8 +9,10 @@ the same functions (:mod:`workbench.core.planning.metrics`), so a benchmark comp
 planners, not post-processing. ``planning_time_s`` is the wall clock from the request to
 the validated trajectory. Success means: the planner found waypoints, the smoothed
 trajectory starts at the start, ends at the goal, stays off the inflated grid, the
-robot's oriented footprint (python-fcl) touches no real obstacle along it, all within
-``global_planner.time_budget_s``.
+robot's oriented footprint (python-fcl) touches no real obstacle along it. Counts bound
+every stage's work (nodes, iterations, repair rounds), so success never depends on how
+busy the machine is; ``global_planner.safety_time_limit_s`` is a wall-clock net far above
+them that the planners check.
 
 Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
 gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
@@ -132,8 +134,6 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     traj = brake_safe(traj, problem.fields, config)
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
-    if not reason and elapsed > config.global_planner.time_budget_s:
-        reason = f"over the time budget: {elapsed:.2f} s > {config.global_planner.time_budget_s:g} s"
     return PlanResult(
         success=not reason,
         path_xy=np.asarray(raw.path_xy, dtype=float),

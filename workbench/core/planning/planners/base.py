@@ -7,6 +7,7 @@ Any planner runs on any problem (OMPL's split of problem, validity and planner):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -57,3 +58,29 @@ def endpoint_problem(problem: PlanProblem) -> str:
     if not ok[1]:
         return "goal is off the map or inside an inflated obstacle"
     return ""
+
+
+class SafetyNet:
+    """The wall-clock safety net of one plan (``global_planner.safety_time_limit_s``).
+
+    Counts (nodes, iterations, expansions, repair rounds) bound every planner's work, so
+    a seed gives the same plan however busy the machine is. This limit sits far above
+    what the counts allow and only catches what they did not foresee (a huge map, a
+    starved process); reaching it is a failure that says so::
+
+        net = SafetyNet(config)
+        if net.tripped():
+            return PlanResult(False, ..., reason=net.reason)
+    """
+
+    def __init__(self, config):
+        self.limit_s = float(config.global_planner.safety_time_limit_s)
+        self.t0 = time.perf_counter()
+
+    def tripped(self) -> bool:
+        return time.perf_counter() - self.t0 > self.limit_s
+
+    @property
+    def reason(self) -> str:
+        return (f"safety time limit of {self.limit_s:g} s reached before the count bounds ended the search "
+                "(global_planner.safety_time_limit_s)")

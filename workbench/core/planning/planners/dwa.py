@@ -13,7 +13,8 @@ exactly for one period. The executed positions are the path. The run ends with
   appended when the last step to it is free);
 - failure "stuck": the distance to the goal did not shrink by ``stuck_progress_m`` within
   ``stuck_window_s`` of sim time (DWA's local minima: a wall across the straight guide);
-- failure on the wall-clock ``time_budget_s`` or the sim-time cap ``max_sim_time_s``.
+- failure at the sim-time cap ``max_sim_time_s`` (a count of periods; the wall-clock
+  ``safety_time_limit_s`` is only a net).
 
 Movers of the problem move at constant velocity during the run and are passed to the
 local planner at their current positions. Deterministic (rng unused).
@@ -30,7 +31,7 @@ import numpy as np
 from workbench.core.geometry import path_length_m
 from workbench.core.maps.fields import Mover
 from workbench.core.planning.local_planner import plan_local, unicycle_rollouts
-from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet, endpoint_problem
 from workbench.core.planning.planners.waypoints import sparse_waypoints
 from workbench.core.validity import validity_checker
 
@@ -53,6 +54,7 @@ def dwa_config(config):
 def plan_dwa(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResult:
     """Planner protocol: the local planner driven from start to goal in a kinematic sim."""
     t0 = time.perf_counter()
+    net = SafetyNet(config)
     dc = config.dwa
     gp = config.global_planner
     fields = problem.fields
@@ -92,8 +94,8 @@ def plan_dwa(problem: PlanProblem, config, rng: np.random.Generator) -> PlanResu
         if t_sim >= dc.max_sim_time_s:
             outcome = f"sim time cap of {dc.max_sim_time_s:g} s reached"
             break
-        if time.perf_counter() - t0 > gp.time_budget_s:
-            outcome = f"time budget of {gp.time_budget_s:g} s exceeded ({dist:.1f} m from the goal)"
+        if net.tripped():
+            outcome = f"{net.reason} ({dist:.1f} m from the goal)"
             break
         movers = tuple(Mover((m.position_xy[0] + m.velocity_xy[0] * t_sim, m.position_xy[1] + m.velocity_xy[1] * t_sim),
                              m.velocity_xy, m.radius_m) for m in problem.movers)

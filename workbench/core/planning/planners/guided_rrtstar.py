@@ -28,13 +28,15 @@ both the collision check and the cost. All candidate edges of a step go into one
 
 Nearest neighbours: a cKDTree rebuilt in batches plus a brute-force buffer of the newest
 nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The
-search stops at ``max_nodes``, at the time budget, or when the best cost has not improved
-by ``converge_tolerance`` for ``converge_iterations`` iterations. A final shortcut pass
+search stops at ``max_nodes``, after ``max_iterations`` samples, or when the best cost has
+not improved by ``converge_tolerance`` for ``converge_iterations`` iterations: counts, so
+the same seed gives the same plan on an idle or a busy machine (the wall-clock
+``safety_time_limit_s`` is only a net far above them). A final shortcut pass
 replaces sub-paths by straight edges where that does not raise the cost.
 
 ``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
 tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
-growing); the clock is read only every 32 iterations, as for the time budget.
+growing); the clock is read only every 32 iterations, as for the safety net.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ from scipy.spatial import cKDTree
 
 from workbench.core.geometry import densify, segment_samples, wrap_angle
 from workbench.core.maps.fields import risk_field
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.raster import Raster
 from workbench.core.validity import validity_checker
 
@@ -584,17 +586,20 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     goal_edge: list[float] = []
     best_cost, best_node = np.inf, -1
     last_progress_cost, last_progress_it = np.inf, 0
-    deadline = t0 + gp.time_budget_s
+    net = SafetyNet(config)
     next_report = time.perf_counter() + PROGRESS_PERIOD_S
     failed_goal_parent = -1
     it = 0
     while tree.n < gp.max_nodes:
+        if it >= gp.max_iterations:
+            stats["stopped"] = "iteration cap"
+            break
         it += 1
         if (it & 31) == 0:
             now = time.perf_counter()
-            if now > deadline:
-                stats["stopped"] = "time budget"
-                break
+            if net.tripped():
+                stats.update(nodes=tree.n, iterations=it, stopped="safety time limit")
+                return _fail(net.reason, t0, stats, tree)
             if progress is not None and now >= next_report:
                 progress(tree.edges())
                 next_report = time.perf_counter() + PROGRESS_PERIOD_S

@@ -41,7 +41,7 @@ import numpy as np
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.dubins import WORDS, DubinsPath, advance, word_segments
 from workbench.core.planning.planners.astar import distances_from
-from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet, endpoint_problem
 from workbench.core.planning.planners.waypoints import sparse_waypoints
 from workbench.core.validity import validity_checker
 
@@ -127,7 +127,7 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     """Planner protocol: Hybrid A* with Dubins analytic expansion (deterministic; rng unused)."""
     t0 = time.perf_counter()
     cfg = config.hybrid_astar
-    budget_s = config.global_planner.time_budget_s
+    net = SafetyNet(config)
     fields = problem.fields
     grid = fields.grid
     free = validity_checker(fields, config.robot if cfg.footprint_aware else None)
@@ -225,8 +225,11 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
             continue
         closed[key] = True
         expansions += 1
-        if expansions % 64 == 0 and time.perf_counter() - t0 > budget_s:
-            reason = f"time budget of {budget_s:g} s exceeded"
+        if expansions > cfg.max_expansions:
+            reason = f"expansion cap of {cfg.max_expansions} reached without reaching the goal"
+            break
+        if expansions % 64 == 0 and net.tripped():
+            reason = net.reason
             break
         h_here = (f - g) / w_h
         # The path always ends with a Dubins shot (a straight hop from a nearby node could

@@ -2,10 +2,11 @@
 
 They run through OMPL's Python bindings on the same problem as every other planner:
 the same map, the same validity checker (:mod:`workbench.core.validity`: a state is
-valid on the map off the inflated cells; motions checked at half a cell), the same time
-budget, and their waypoints go through the same smoothing and validation pipeline.
-Both stop at their first solution (cost threshold infinite), which is how OMPL's
-planners are usually timed against a budget.
+valid on the map off the inflated cells; motions checked at half a cell), the same
+wall-clock limit (``safety_time_limit_s``: OMPL's planners are bounded by time), and
+their waypoints go through the same smoothing and validation pipeline. Both stop at
+their first solution (cost threshold infinite), which is how OMPL's planners are
+usually timed.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def _plan(problem: PlanProblem, config, rng: np.random.Generator, planner_name: 
         planner.setRange(config.global_planner.step_m)
         planner.setGoalBias(config.global_planner.goal_bias)
     setup.setPlanner(planner)
-    status = setup.solve(config.global_planner.time_budget_s)
+    status = setup.solve(config.global_planner.safety_time_limit_s)
     elapsed = time.perf_counter() - t0
     if not setup.haveExactSolutionPath():
         return PlanResult(False, np.zeros((0, 2)), elapsed, reason=f"OMPL {planner_name}: {status}")

@@ -15,8 +15,9 @@ The usual algorithm, with the ipc planner's limits from ``[global_planner]``:
 - at most ``max_nodes`` nodes; a node within ``goal_tolerance_m`` of the goal (with a
   free segment to it) is a solution. With ``[rrtstar] continue_after_solution`` (the
   default, RRT*'s anytime behaviour) the tree keeps growing and improving until the node
-  cap, the time budget, or the ipc planner's convergence stop (no relative improvement
-  of ``converge_tolerance`` for ``converge_iterations`` iterations, same parameters);
+  cap, the iteration cap (``max_iterations``), or the ipc planner's convergence stop (no
+  relative improvement of ``converge_tolerance`` for ``converge_iterations`` iterations,
+  same parameters);
   otherwise it returns the first solution.
 
 Edge validity: the inflated grid at half-cell samples, and with ``[rrtstar]
@@ -40,7 +41,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from workbench.core.geometry import path_length_m
-from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet, endpoint_problem
 from workbench.core.validity import validity_checker
 
 PROGRESS_PERIOD_S = 0.02  # between progress reports (as the ipc planner's)
@@ -153,13 +154,17 @@ def plan_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progres
     iterations = 0
     stop_reason = "node cap reached"
     next_report = time.perf_counter() + PROGRESS_PERIOD_S
+    net = SafetyNet(config)
     while index.n < cap:
+        if iterations >= gp.max_iterations:
+            stop_reason = "iteration cap reached"
+            break
         iterations += 1
         if iterations % 32 == 0:
             now = time.perf_counter()
-            if now - t0 > gp.time_budget_s:
-                stop_reason = "time budget exceeded"
-                break
+            if net.tripped():
+                return PlanResult(False, np.zeros((0, 2)), time.perf_counter() - t0, reason=net.reason,
+                                  tree_edges=_edges(index, parent), stats={"nodes": index.n, "iterations": iterations})
             if progress is not None and now >= next_report:
                 progress(_edges(index, parent))
                 next_report = time.perf_counter() + PROGRESS_PERIOD_S
