@@ -22,6 +22,10 @@ def test_one_map_writes_csv_table_and_plot(tmp_path, capsys):
     assert [r["planner"] for r in rows] == ["ipc", "astar"]
     assert all(r["density_pct"] == "15" for r in rows)
     ipc = rows[0]
+    assert float(ipc["fields_time_s"]) > 0 and float(ipc["planner_time_s"]) <= float(ipc["planning_time_s"])
+    for stage in ("cost_field", "smoothing", "validation", "braking"):
+        assert float(ipc[f"stage_time_{stage}_s"]) >= 0
+    assert float(rows[1]["stage_time_planner_s"]) >= 0
     if ipc["success"] == "True":
         assert float(ipc["length_ratio"]) >= 0.999  # never shorter than the any-angle reference
     assert (out / "planning_success.png").stat().st_size > 0

@@ -28,6 +28,16 @@ def test_plan_prints_the_json_object(small_map, capsys):
     wp = np.array(out["waypoints"])
     assert np.allclose(wp[0], [1.5, 1.5]) and np.allclose(wp[-1], [13.5, 13.5])
     assert np.all(np.hypot(*np.diff(wp, axis=0).T) <= 0.25 + 0.06)
+    stages = out["stats"]["stage_times_s"]
+    assert {"cost_field", "smoothing", "validation", "braking"} <= set(stages)
+    assert all(t >= 0 for t in stages.values())
+    assert sum(stages.values()) <= out["planning_time_s"] + 1e-6
+
+
+def test_a_planner_without_stages_of_its_own_is_one_stage(small_map, capsys):
+    cli.main(["plan", "--map", str(small_map), "--start", "1.5", "1.5", "--goal", "13.5", "13.5", "--planner", "astar", "--json"])
+    stages = json.loads(capsys.readouterr().out)["stats"]["stage_times_s"]
+    assert list(stages) == ["planner", "smoothing", "validation", "braking"]
 
 
 def test_unreachable_goal_is_exit_1_with_one_line(tmp_path, capsys):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from datetime import datetime
 from pathlib import Path
 
@@ -64,7 +65,9 @@ def plan_trial(spec: dict) -> list[dict]:
     config = config_from_dict(spec["config"])
     density, map_seed = spec["density"], spec["map_seed"]
     grid = random_density_map(density / 100.0, seed=map_seed)
+    t0 = time.perf_counter()
     fields = static_fields(grid, config)
+    fields_time_s = time.perf_counter() - t0
     start, goal = tuple(spec["start"]), tuple(spec["goal"])
     solvable = bool(reachable(fields, start, goal))
     problem = PlanProblem(fields=fields, start_xy=start, goal_xy=goal)
@@ -81,13 +84,16 @@ def plan_trial(spec: dict) -> list[dict]:
                 "map_seed": map_seed,
                 "solvable": solvable,
                 "success": bool(result.success),
+                "fields_time_s": fields_time_s,
                 "planning_time_s": result.planning_time_s,
+                "planner_time_s": result.stats.get("planner_time_s", float("nan")),
                 "path_length_m": length,
                 "reference_length_m": ref_length,
                 "length_ratio": length / ref_length if np.isfinite(ref_length) else float("nan"),
                 "min_clearance_m": result.stats.get("min_clearance_m", float("nan")) if result.success else float("nan"),
                 "curvature_change_rate": result.stats.get("curvature_change_rate", float("nan")) if result.success else float("nan"),
                 "reason": result.reason,
+                **{f"stage_time_{stage}_s": t for stage, t in result.stats.get("stage_times_s", {}).items()},
             }
         )
     return rows

@@ -40,6 +40,7 @@ from workbench.core.planning.metrics import curvature_change_rate, min_clearance
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import smooth_path
+from workbench.core.planning.stages import StageClock
 from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
@@ -120,18 +121,27 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         raw = planner(problem, config, rng)
     stats = dict(raw.stats)
     stats["planner_time_s"] = raw.planning_time_s
+    # The planner's own stages if it reports them, else the planner as one stage.
+    clock = StageClock()
+    clock.times.update(stats.pop("stage_times_s", None) or {"planner": raw.planning_time_s})
+    stats["stage_times_s"] = clock.times
     if not raw.success or len(raw.path_xy) == 0:
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
     traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
+    clock.lap("smoothing")
     reason = validate(traj, problem, config)
+    clock.lap("validation")
     if reason:
         # Where the grown footprint's repairs cannot fit (a turn into a passage barely
         # wider than the robot), the exact footprint's may still.
         exact = validity_checker(problem.fields, config.robot).exact
         traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
+        clock.lap("smoothing")
         reason = validate(traj, problem, config)
+        clock.lap("validation")
     traj = brake_safe(traj, problem.fields, config)
+    clock.lap("braking")
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
     return PlanResult(

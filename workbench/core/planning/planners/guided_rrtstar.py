@@ -53,6 +53,7 @@ from scipy.spatial import cKDTree
 from workbench.core.geometry import densify, segment_samples, wrap_angle
 from workbench.core.maps.fields import risk_field
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
+from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
 from workbench.core.validity import validity_checker
 
@@ -527,10 +528,34 @@ def _fail(reason: str, t0: float, stats: dict, tree: _Tree | None = None) -> Pla
     )
 
 
+def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, str]:
+    """The guide before the tree has a solution, and which search found it (None: the goal
+    is unreachable)."""
+    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
+    if guide is not None:
+        return guide, "coarse"
+    # Only passages narrower than a coarse cell connect start and goal, or none does.
+    # Labelling the free cells (4-connected: the fine guide's diagonals need both side
+    # cells free, so it connects exactly these components) decides which, in ~4 ms.
+    # If connected, the pooled coarse grid (a block is passable if any of its cells
+    # is) shows roughly where the passages are, and the full-resolution grid is
+    # searched in a band around it, or, when the band misses, over the whole map.
+    labels, _ = ndimage.label(np.isfinite(density))
+    (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
+    if labels[sy, sx] != labels[gy, gx]:
+        return None, "none"
+    pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+    guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
+    if guide is not None:
+        return guide, "corridor"
+    return coarse_guide(fields, density, start, goal, fields.grid.resolution_m), "fine"
+
+
 def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
     """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10);
     ``progress(edges)`` sees the growing tree (see the module notes)."""
     t0 = time.perf_counter()
+    clock = StageClock()
     gp = config.global_planner
     fields = problem.fields
     start = np.asarray(problem.start_xy, dtype=float)
@@ -539,7 +564,8 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     density = cost_density(fields, phi, gp)
     edge_cost = EdgeCost(fields.grid, density)
     validity = validity_checker(fields)
-    stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none"}
+    clock.lap("cost_field")
+    stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none", "stage_times_s": clock.times}
     start_free, goal_free = validity.points_free(np.array([start, goal]))
     if not start_free:
         return _fail("start is inside an inflated obstacle or off the map", t0, stats)
@@ -555,28 +581,11 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         stats.update(first_solution_s=time.perf_counter() - t0, best_cost=float(direct_cost[0]), guide="direct")
         return PlanResult(True, path, time.perf_counter() - t0, stats=stats)
 
-    sampler = GuidedSampler(fields, goal, gp, rng)
-    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
-    stats["guide"] = "coarse"
+    guide, stats["guide"] = _first_guide(fields, density, start, goal, gp)
+    clock.lap("guide")
     if guide is None:
-        # Only passages narrower than a coarse cell connect start and goal, or none does.
-        # Labelling the free cells (4-connected: the fine guide's diagonals need both side
-        # cells free, so it connects exactly these components) decides which, in ~4 ms.
-        # If connected, the pooled coarse grid (a block is passable if any of its cells
-        # is) shows roughly where the passages are, and the full-resolution grid is
-        # searched in a band around it, or, when the band misses, over the whole map.
-        labels, _ = ndimage.label(np.isfinite(density))
-        (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
-        if labels[sy, sx] != labels[gy, gx]:
-            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-        pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
-        guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
-        stats["guide"] = "corridor"
-        if guide is None:
-            guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
-            stats["guide"] = "fine"
-        if guide is None:
-            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+        return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+    sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)
@@ -666,6 +675,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     else:
         stats["stopped"] = "node cap"
     stats.update(nodes=tree.n, iterations=it)
+    clock.lap("tree")
     if goal_nodes:
         totals = tree.cost[goal_nodes] + np.asarray(goal_edge)
         best_node = goal_nodes[int(np.argmin(totals))]
@@ -674,6 +684,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     raw = np.vstack([tree.path_to(best_node), goal])
     stats["tree_cost"] = path_cost(raw, edge_cost, gamma, sh)
     path = refine_path(raw, edge_cost, gamma, gp.shortcut_window, sh)
+    clock.lap("refinement")
     stats["best_cost"] = path_cost(path, edge_cost, gamma, sh)
     stats["raw_waypoints"] = len(raw)
     return PlanResult(True, path, time.perf_counter() - t0, tree_edges=tree.edges(), stats=stats)
