@@ -14,7 +14,12 @@ from workbench.bench.planning import plan_trial
 from workbench.bench.runner import read_partial, run_trials
 from workbench.cli import main
 
-TIMING_COLUMNS = {"planning_time_s"}
+
+def _is_timing(column: str) -> bool:
+    """Wall-clock columns (planning_time_s, fields_time_s, stage_time_<stage>_s, ...)."""
+    return column.endswith("time_s")
+
+
 SWEEP = ["bench", "planning", "--densities", "25", "--trials", "4", "--planners", "ipc"]
 
 
@@ -22,7 +27,7 @@ def sweep_rows(out, *where) -> list[dict]:
     # Counts bound every plan's work, so the rows depend on the seeds alone, not on load.
     assert main([*SWEEP, "--out", str(out), *where]) == 0
     with (out / "planning_trials.csv").open() as f:
-        return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in csv.DictReader(f)]
+        return [{k: v for k, v in r.items() if not _is_timing(k)} for r in csv.DictReader(f)]
 
 
 def test_serial_pool_local_cluster_and_loopback_cluster_give_the_same_rows(tmp_path):

@@ -100,7 +100,7 @@ def test_corner_at_the_exit_of_a_narrow_passage_is_moved_until_the_footprint_cle
     path = np.array([[8.1, 1.0], [8.1, 5.9], [9.5, 6.6], [14.0, 6.9]])
     assert validity_checker(f).polyline_free(path)
     # Corner tightening alone (the spline repair) still touches ...
-    _, xy, psi, _ = T._fit_curve(T._clean_polyline(path), f, CFG, checker)
+    _, xy, psi, _ = T._fit_curve(T.clean_polyline(path), f, CFG, checker)
     assert checker.collides(xy, psi).any()
     # ... the full repair does not, and stays off the inflated grid from start to goal.
     traj = smooth_path(path, f, CFG, footprint=checker)

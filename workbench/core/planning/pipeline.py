@@ -36,10 +36,11 @@ import numpy as np
 
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
+from workbench.core.planning.fillets import drivable, fillet_curve, made_drivable
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
-from workbench.core.planning.smoothing import smooth_path
+from workbench.core.planning.smoothing import heading_curvature, smooth_path, trajectory_along
 from workbench.core.planning.stages import StageClock
 from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
@@ -91,6 +92,38 @@ def validate(traj: Trajectory, problem: PlanProblem, config) -> str:
     return ""
 
 
+def smoothed(path_xy, problem: PlanProblem, config, clock: StageClock) -> tuple[Trajectory, str, str]:
+    """The trajectory of a raw path, why it is invalid ('' if valid), and which curve it is.
+
+    The B-spline first, repaired against the footprint grown by the monitor's margin;
+    where those repairs cannot fit (a turn into a passage barely wider than the robot),
+    repaired against the exact footprint; where neither validates, the polyline with
+    arc-rounded corners (:mod:`workbench.core.planning.fillets`), which is valid by
+    construction whenever the robot can drive the raw path itself. A smoothing stage
+    may improve a path, never lose it.
+    """
+    fields = problem.fields
+    attempts = (("b-spline", reference_checker(fields, config)),
+                ("b-spline (exact footprint)", validity_checker(fields, config.robot).exact))
+    for name, footprint in attempts:
+        traj = smooth_path(path_xy, fields, config, footprint=footprint)
+        clock.lap("smoothing")
+        reason = validate(traj, problem, config)
+        clock.lap("validation")
+        if not reason:
+            return traj, "", name
+    polyline = made_drivable(path_xy, fields, config)
+    curve = fillet_curve(polyline, fields, config)
+    if curve is None:
+        clock.lap("smoothing")
+        return traj, f"{reason}; no drivable polyline either: {drivable(polyline, fields, config.robot)}", "none"
+    traj = trajectory_along(curve.s_m, curve.xy, curve.psi_rad, heading_curvature(curve.s_m, curve.psi_rad), config)
+    clock.lap("smoothing")
+    reason = validate(traj, problem, config)
+    clock.lap("validation")
+    return traj, reason, "arc fillets"
+
+
 def measure(traj: Trajectory, problem: PlanProblem) -> dict:
     """The paper's 4.1 path metrics of a trajectory (see plan_metrics for definitions)."""
     return {
@@ -128,18 +161,7 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     if not raw.success or len(raw.path_xy) == 0:
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
-    traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
-    clock.lap("smoothing")
-    reason = validate(traj, problem, config)
-    clock.lap("validation")
-    if reason:
-        # Where the grown footprint's repairs cannot fit (a turn into a passage barely
-        # wider than the robot), the exact footprint's may still.
-        exact = validity_checker(problem.fields, config.robot).exact
-        traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
-        clock.lap("smoothing")
-        reason = validate(traj, problem, config)
-        clock.lap("validation")
+    traj, reason, stats["smoothing"] = smoothed(raw.path_xy, problem, config, clock)
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")
     elapsed = time.perf_counter() - t0

@@ -24,7 +24,7 @@ from workbench.errors import InputError
 # the curve tends to the polyline, so repair always converges to a free curve.
 
 
-def _clean_polyline(path_xy) -> np.ndarray:
+def clean_polyline(path_xy) -> np.ndarray:
     """Drop repeated points and collinear vertices (they carry no corner)."""
     p = np.asarray(path_xy, dtype=float).reshape(-1, 2)
     if len(p) == 0 or not np.all(np.isfinite(p)):
@@ -103,8 +103,12 @@ def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     # sample. The feedforward then never turns there and the feedback has to, with a
     # steady lateral lag of a few centimetres along the bend. The difference
     # keeps each bend's whole turn; on a wide curve it equals the pointwise value.
-    kappa = np.gradient(np.unwrap(psi), s) if n > 2 else np.zeros(n)
-    return u, s, xy, psi, kappa
+    return u, s, xy, psi, heading_curvature(s, psi)
+
+
+def heading_curvature(s_m: np.ndarray, psi_rad: np.ndarray) -> np.ndarray:
+    """Curvature of samples as their heading's change over arc length (see _sample_curve)."""
+    return np.gradient(np.unwrap(psi_rad), s_m) if len(s_m) > 2 else np.zeros(len(s_m))
 
 
 # Length over which curvature is averaged before its rate of change limits the speed.
@@ -312,7 +316,7 @@ def _polyline_poses(a: np.ndarray, c: np.ndarray, b: np.ndarray, spacing_m: floa
     return xy, psi, owner
 
 
-def _relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footprint,
+def relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footprint,
                             reach_m: float = 0.5, step_m: float = 0.05) -> np.ndarray | None:
     """Like :func:`_relocate_corners`, but each candidate is checked with the footprint itself.
 
@@ -368,8 +372,8 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
     and where the waypoints themselves bring it into contact, the polyline is pushed
     away from the obstacle (up the clearance gradient, 5 cm per round) and refitted.
     """
-    sm, robot = config.smoothing, config.robot
-    p = _clean_polyline(path_xy)
+    sm = config.smoothing
+    p = clean_polyline(path_xy)
     if len(p) == 1:
         # Start equals goal: a two-sample standstill reference.
         x = np.full(2, p[0, 0])
@@ -386,14 +390,20 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
             # then small pushes up the clearance gradient (contact along a segment).
             moved = _relocate_corners(p, xy[hits], fields, need_m) if round_ < 3 else None
             if moved is None:
-                moved = _relocate_corners_exact(p, xy[hits], fields, footprint)
+                moved = relocate_corners_exact(p, xy[hits], fields, footprint)
             if moved is None:
                 moved = _push_from_obstacles(p, xy[hits], fields, 0.05)
             if moved is None:
                 break
-            p = _clean_polyline(moved)
+            p = clean_polyline(moved)
             s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
-    v = velocity_profile(s, kappa, robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
+    return trajectory_along(s, xy, psi, kappa, config, v_start_mps)
+
+
+def trajectory_along(s_m, xy, psi_rad, kappa_1pm, config, v_start_mps: float = 0.0) -> Trajectory:
+    """The reference of a sampled curve: the smoothing's speed profile (from ``v_start_mps``
+    to a stop at the end) and the times it gives."""
+    sm = config.smoothing
+    v = velocity_profile(s_m, kappa_1pm, config.robot, sm.a_lat_max_mps2, v_start_mps=v_start_mps,
                          turn_rate_share=sm.turn_rate_share, turn_accel_share=sm.turn_accel_share)
-    t = _times(s, v)
-    return Trajectory(t, xy[:, 0].copy(), xy[:, 1].copy(), psi, v, kappa)
+    return Trajectory(_times(s_m, v), xy[:, 0].copy(), xy[:, 1].copy(), psi_rad, v, kappa_1pm)

@@ -1,0 +1,89 @@
+"""The smoothing stage may improve a path, never lose it: every raw path the robot can
+drive (segments heading along them, corners turned in place) becomes a valid trajectory."""
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from workbench.config import Config, with_value
+from workbench.core.maps.fields import static_fields
+from workbench.core.maps.mapgen import random_density_map
+from workbench.core.planning import planners as registry
+from workbench.core.planning.fillets import drivable, fillet_curve
+from workbench.core.planning.pipeline import smoothed, validate
+from workbench.core.planning.planners.base import PlanProblem
+from workbench.core.planning.smoothing import heading_curvature, trajectory_along
+from workbench.core.planning.stages import StageClock
+from workbench.core.validity import validity_checker
+
+CFG = Config()
+# Paths planned with this much inflation keep the footprint's circumradius plus the
+# grid's rounding from every obstacle, so the robot can drive them and turn anywhere.
+WIDE = with_value(CFG, "map.inflation_radius_m", 0.62)
+START, GOAL = (1.5, 1.5), (13.5, 13.5)
+
+
+def _raw_path(seed: int, density: float, planner: str, detours: int, rng_seed: int):
+    grid = random_density_map(density, seed, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    wide = static_fields(grid, WIDE)
+    raw = registry.get_planner(planner)(PlanProblem(wide, START, GOAL), WIDE, np.random.default_rng(rng_seed))
+    assume(raw.success)
+    path = np.asarray(raw.path_xy, dtype=float)
+    # Detours: a free point inserted after a random vertex (U-turns and zig-zags around
+    # one corner, the shapes a repair of the B-spline finds hardest).
+    rng = np.random.default_rng(rng_seed)
+    free = validity_checker(wide)
+    for _ in range(detours):
+        i = int(rng.integers(0, len(path) - 1))
+        q = path[i] + rng.uniform(-2.0, 2.0, 2)
+        candidate = np.insert(path, i + 1, q, axis=0)
+        if free.polyline_free(candidate[i:i + 3]):
+            path = candidate
+    return grid, path
+
+
+@given(st.integers(0, 10_000), st.sampled_from([0.1, 0.2, 0.3]), st.sampled_from(["astar", "theta-star", "rrtstar"]),
+       st.integers(0, 4), st.integers(0, 1000))
+@settings(max_examples=25, deadline=None)
+def test_every_drivable_raw_path_becomes_a_valid_trajectory(seed, density, planner, detours, rng_seed):
+    grid, path = _raw_path(seed, density, planner, detours, rng_seed)
+    fields = static_fields(grid, CFG)
+    assume(drivable(path, fields, CFG.robot) == "")
+    problem = PlanProblem(fields, START, GOAL)
+    _, reason, curve = smoothed(path, problem, CFG, StageClock())
+    assert reason == "", (curve, reason)
+    # The fallback alone is valid too, whatever the B-spline did.
+    arcs = fillet_curve(path, fields, CFG)
+    assert arcs is not None
+    traj = trajectory_along(arcs.s_m, arcs.xy, arcs.psi_rad, heading_curvature(arcs.s_m, arcs.psi_rad), CFG)
+    assert validate(traj, problem, CFG) == ""
+
+
+def test_the_fallback_is_used_and_reported_when_the_b_spline_cannot_be_repaired(monkeypatch):
+    import workbench.core.planning.pipeline as pipeline
+    from workbench.core.planning.smoothing import smooth_path
+
+    grid = random_density_map(0.2, 7, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    wide = static_fields(grid, WIDE)
+    path = registry.get_planner("astar")(PlanProblem(wide, START, GOAL), WIDE, np.random.default_rng(0)).path_xy
+    fields = static_fields(grid, CFG)
+    problem = PlanProblem(fields, START, GOAL)
+    assert drivable(path, fields, CFG.robot) == "" and len(path) > 3
+    # A B-spline that cuts every corner (no repairs, the start joined to the goal).
+    monkeypatch.setattr(pipeline, "smooth_path", lambda p, *a, **k: smooth_path(np.array([p[0], p[-1]]), *a, **k))
+    traj, reason, curve = smoothed(path, problem, CFG, StageClock())
+    assert validate(smooth_path(np.array([path[0], path[-1]]), fields, CFG), problem, CFG) != ""
+    assert (reason, curve) == ("", "arc fillets")
+    assert np.allclose(traj.xy[0], START) and np.allclose(traj.xy[-1], GOAL)
+
+
+def test_a_corner_arc_is_tangent_and_keeps_the_corner_turn():
+    grid = random_density_map(0.01, 0, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    fields = static_fields(grid, CFG)
+    path = np.array([[2.0, 2.0], [10.0, 2.0], [10.0, 10.0]])
+    arcs = fillet_curve(path, fields, CFG)
+    assert arcs is not None and arcs.radii_m[0] > 0.5
+    assert np.allclose(arcs.xy[0], path[0]) and np.allclose(arcs.xy[-1], path[-1])
+    step = np.hypot(*np.diff(arcs.xy, axis=0).T)
+    assert np.allclose(step, step[0], rtol=1e-3)  # uniform arc length (chords of the arc a hair shorter)
+    assert np.isclose(np.unwrap(arcs.psi_rad)[-1] - arcs.psi_rad[0], np.pi / 2)
