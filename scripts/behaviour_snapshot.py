@@ -6,9 +6,9 @@
 ``capture`` runs ``workbench run`` for every method on the three halls and random-nav at
 25 % (seeds 0-2), ``workbench plan`` for every planner of the project on the shipped maps
 and ``workbench track`` for every controller on the four built-in references, each as
-its own process of the checkout the script lies in, with time budgets no run reaches,
-and stores their JSON. ``compare`` runs the same again and lists every
-field that differs. Wall-clock figures (``wall_time_s``, ``planning_time_s``, the
+its own process of the checkout the script lies in with the default config (counts bound
+every plan's work, so no answer depends on the machine's load), and stores their JSON.
+``compare`` runs the same again and lists every field that differs. Wall-clock figures (``wall_time_s``, ``planning_time_s``, the
 seconds inside event texts) are left out: they differ between any two runs.
 """
 
@@ -18,7 +18,6 @@ import json
 import re
 import subprocess
 import sys
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -30,9 +29,7 @@ MAPS = {"warehouse": ((4.0, 14.5), (30.0, 9.1)), "office": ((2.5, 4.5), (16.75, 
 CONTROLLERS = ("adaptive", "fixed", "pid", "mpc")
 REFERENCES = ("straight", "curve", "s-curve", "jump")
 WALL_CLOCK_KEYS = {"wall_time_s", "planning_time_s", "planner_time_s", "first_solution_s", "first_solution_time_s",
-                   "real_time_factor"}
-# Budgets no run reaches, so that no result depends on how fast the machine is today.
-UNBOUNDED_BUDGETS = "[global_planner]\ntime_budget_s = 600.0\n[supervisor]\nlocal_time_budget_s = 60.0\n"
+                   "real_time_factor", "stage_times_s"}
 ROOT = Path(__file__).resolve().parents[1]
 _SECONDS = re.compile(r"\d+(\.\d+)? s\)")
 
@@ -65,20 +62,16 @@ def normalized(obj):
     return obj
 
 
-def run_case(args: list[str], config: Path) -> dict:
-    proc = subprocess.run([sys.executable, "-c", "from workbench.cli import main; raise SystemExit(main())", *args, "--json",
-                           "--config", str(config)], capture_output=True, text=True, cwd=ROOT)
+def run_case(args: list[str]) -> dict:
+    proc = subprocess.run([sys.executable, "-m", "workbench", *args, "--json"], capture_output=True, text=True, cwd=ROOT)
     if proc.returncode not in (0, 1):
         return {"exit_code": proc.returncode, "stderr": proc.stderr.strip().splitlines()[-1:]}
     return {"exit_code": proc.returncode, "json": normalized(json.loads(proc.stdout))}
 
 
 def run_all(selected: dict[str, list[str]]) -> dict[str, dict]:
-    with tempfile.TemporaryDirectory() as tmp:
-        config = Path(tmp) / "budgets.toml"
-        config.write_text(UNBOUNDED_BUDGETS)
-        with ThreadPoolExecutor(2) as pool:
-            return dict(zip(selected, pool.map(lambda a: run_case(a, config), selected.values())))
+    with ThreadPoolExecutor(2) as pool:
+        return dict(zip(selected, pool.map(run_case, selected.values())))
 
 
 def diff(a, b, where: str = "") -> list[str]:
