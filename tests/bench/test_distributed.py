@@ -17,7 +17,7 @@ from workbench.cli import main
 
 def _is_timing(column: str) -> bool:
     """Wall-clock columns (planning_time_s, fields_time_s, stage_time_<stage>_s, ...)."""
-    return column.endswith("time_s")
+    return column.endswith("time_s") or column.startswith("stage_time_")
 
 
 SWEEP = ["bench", "planning", "--densities", "25", "--trials", "4", "--planners", "ipc"]

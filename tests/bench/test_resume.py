@@ -47,8 +47,8 @@ def test_an_interrupted_sweep_resumes_to_the_rows_of_an_uninterrupted_one(tmp_pa
 
     assert main([*SWEEP, "--out", str(out), "--resume"]) == 0
     resumed = read_rows(out / "planning_trials.csv")
-    untimed = [{k: v for k, v in r.items() if not k.endswith("time_s")} for r in resumed]
-    assert untimed == [{k: v for k, v in r.items() if not k.endswith("time_s")} for r in whole]
+    untimed = [{k: v for k, v in r.items() if not (k.endswith("time_s") or k.startswith("stage_time_"))} for r in resumed]
+    assert untimed == [{k: v for k, v in r.items() if not (k.endswith("time_s") or k.startswith("stage_time_"))} for r in whole]
     kept_times = {f"{rows[0]['planning_time_s']:.6g}" for rows in kept.values()}
     assert kept_times <= {r["planning_time_s"] for r in resumed}  # the saved trials were reused, not rerun
     assert not partial.exists()
