@@ -50,7 +50,7 @@ def test_every_drivable_raw_path_becomes_a_valid_trajectory(seed, density, plann
     fields = static_fields(grid, CFG)
     assume(drivable(path, fields, CFG.robot) == "")
     problem = PlanProblem(fields, START, GOAL)
-    _, reason, curve = smoothed(path, problem, CFG, StageClock())
+    _, reason, curve, _ = smoothed(path, problem, CFG, StageClock())
     assert reason == "", (curve, reason)
     # The fallback alone is valid too, whatever the B-spline did.
     arcs = fillet_curve(path, fields, CFG)
@@ -71,7 +71,7 @@ def test_the_fallback_is_used_and_reported_when_the_b_spline_cannot_be_repaired(
     assert drivable(path, fields, CFG.robot) == "" and len(path) > 3
     # A B-spline that cuts every corner (no repairs, the start joined to the goal).
     monkeypatch.setattr(pipeline, "smooth_path", lambda p, *a, **k: smooth_path(np.array([p[0], p[-1]]), *a, **k))
-    traj, reason, curve = smoothed(path, problem, CFG, StageClock())
+    traj, reason, curve, _ = smoothed(path, problem, CFG, StageClock())
     assert validate(smooth_path(np.array([path[0], path[-1]]), fields, CFG), problem, CFG) != ""
     assert (reason, curve) == ("", "arc fillets")
     assert np.allclose(traj.xy[0], START) and np.allclose(traj.xy[-1], GOAL)
@@ -87,3 +87,39 @@ def test_a_corner_arc_is_tangent_and_keeps_the_corner_turn():
     step = np.hypot(*np.diff(arcs.xy, axis=0).T)
     assert np.allclose(step, step[0], rtol=1e-3)  # uniform arc length (chords of the arc a hair shorter)
     assert np.isclose(np.unwrap(arcs.psi_rad)[-1] - arcs.psi_rad[0], np.pi / 2)
+
+
+def test_a_spot_no_curve_can_pass_is_planned_around_and_reported(monkeypatch):
+    import workbench.core.planning.pipeline as pipeline
+
+    grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    problem = PlanProblem(static_fields(grid, CFG), START, GOAL)
+    first = pipeline.solve(problem, "astar", CFG, np.random.default_rng(0))
+    assert first.success and first.stats["reroutes"] == 0
+    spot = first.path_xy[len(first.path_xy) // 2]
+    real = pipeline.smoothed
+
+    def fails_near_spot(path_xy, attempt, config, clock):
+        # As if no curve could pass the middle of the first path.
+        traj, reason, curve, where = real(path_xy, attempt, config, clock)
+        near = np.hypot(*(traj.xy - spot).T).min() < 0.3
+        return (traj, "no curve passes here", "none", spot) if near else (traj, reason, curve, where)
+
+    monkeypatch.setattr(pipeline, "smoothed", fails_near_spot)
+    result = pipeline.solve(problem, "astar", CFG, np.random.default_rng(0))
+    assert result.success, result.reason
+    assert result.stats["reroutes"] >= 1 and result.stats["stage_times_s"]["reroute"] >= 0
+    assert np.hypot(*(result.trajectory.xy - spot).T).min() >= 0.3
+    assert validate(result.trajectory, problem, CFG) == ""  # valid on the original map
+
+
+def test_no_reroute_when_the_spot_is_at_the_start(monkeypatch):
+    import workbench.core.planning.pipeline as pipeline
+
+    grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    problem = PlanProblem(static_fields(grid, CFG), START, GOAL)
+    real = pipeline.smoothed
+    monkeypatch.setattr(pipeline, "smoothed",
+                        lambda *a: (real(*a)[0], "stuck at the start", "none", np.array(START)))
+    result = pipeline.solve(problem, "astar", CFG, np.random.default_rng(0))
+    assert not result.success and result.reason == "stuck at the start" and result.stats["reroutes"] == 0

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.geometry import segment_samples
-from workbench.core.planning.smoothing import clean_polyline, relocate_corners_exact
+from workbench.core.planning.smoothing import clean_polyline, push_from_obstacles, relocate_corners_exact
 from workbench.core.validity import validity_checker
 
 # Corner radii shrink by this factor per round; below MIN_RADIUS_M a corner turns in place.
@@ -130,14 +130,17 @@ def drivable(path_xy, fields, robot) -> str:
     return f"the robot cannot drive the path at ({bad[0, 0]:.2f}, {bad[0, 1]:.2f})" if len(bad) else ""
 
 
-def made_drivable(path_xy, fields, config, rounds: int = 4) -> np.ndarray:
-    """The polyline with the corners where the robot cannot turn in place moved to where it
-    can (:func:`workbench.core.planning.smoothing.relocate_corners_exact`), at most
-    ``rounds`` times; check the result with :func:`drivable`.
+def made_drivable(path_xy, fields, config, rounds: int = 6) -> np.ndarray:
+    """The polyline moved, at most ``rounds`` times, where the robot cannot drive it: corners
+    where it cannot turn in place to where it can
+    (:func:`workbench.core.planning.smoothing.relocate_corners_exact`), else the points
+    beside a touch up the clearance gradient (``push_from_obstacles``, 5 cm a round).
+    Check the result with :func:`drivable`.
 
     A planner that searches for the robot's centre on the inflated grid leaves corners
-    closer to walls than the footprint's circumradius, where only a curve, not a turn in
-    place, fits; this moves them."""
+    closer to walls than the footprint's circumradius, and segments that scrape a wall
+    (the inflation is measured between cell centres, so its margin over the robot's
+    half-width is less than a cell's rounding); this moves them off."""
     p = clean_polyline(path_xy)
     exact = validity_checker(fields, config.robot).exact
     for _ in range(rounds):
@@ -145,6 +148,8 @@ def made_drivable(path_xy, fields, config, rounds: int = 4) -> np.ndarray:
         if len(bad) == 0:
             break
         moved = relocate_corners_exact(p, bad, fields, exact)
+        if moved is None:
+            moved = push_from_obstacles(p, bad, fields, 0.05)
         if moved is None:
             break
         p = clean_polyline(moved)

@@ -71,29 +71,36 @@ def _reports_progress(planner) -> bool:
 
 def validate(traj: Trajectory, problem: PlanProblem, config) -> str:
     """'' if the trajectory is valid for the problem, else a one-line reason."""
+    return invalid_at(traj, problem, config)[0]
+
+
+def invalid_at(traj: Trajectory, problem: PlanProblem, config) -> tuple[str, np.ndarray | None]:
+    """Why the trajectory is invalid for the problem ('' if it is valid) and the first
+    point where it is (None when valid or when an end is wrong)."""
     fields = problem.fields
     xy = traj.xy
     tol = 1e-6
     if np.hypot(*(xy[0] - problem.start_xy)) > tol:
-        return f"trajectory does not start at the start ({xy[0, 0]:.2f}, {xy[0, 1]:.2f})"
+        return f"trajectory does not start at the start ({xy[0, 0]:.2f}, {xy[0, 1]:.2f})", None
     if np.hypot(*(xy[-1] - problem.goal_xy)) > tol:
-        return f"trajectory does not end at the goal ({xy[-1, 0]:.2f}, {xy[-1, 1]:.2f})"
+        return f"trajectory does not end at the goal ({xy[-1, 0]:.2f}, {xy[-1, 1]:.2f})", None
     validity = validity_checker(fields, config.robot)
     free = validity.points_free(xy)
     if not free.all():
-        x, y = xy[np.flatnonzero(~free)[0]]
-        return f"smoothed trajectory enters the inflated obstacles at ({x:.2f}, {y:.2f})"
+        at = xy[np.flatnonzero(~free)[0]]
+        return f"smoothed trajectory enters the inflated obstacles at ({at[0]:.2f}, {at[1]:.2f})", at
     step = max(int(round(FOOTPRINT_SPACING_M / config.smoothing.sample_spacing_m)), 1)
     idx = np.unique(np.append(np.arange(0, len(traj), step), len(traj) - 1))
     clear = validity.poses_free_exact(xy[idx], traj.psi_rad[idx])
     if not clear.all():
-        x, y = xy[idx[np.flatnonzero(~clear)[0]]]
-        return f"robot footprint touches an obstacle at ({x:.2f}, {y:.2f})"
-    return ""
+        at = xy[idx[np.flatnonzero(~clear)[0]]]
+        return f"robot footprint touches an obstacle at ({at[0]:.2f}, {at[1]:.2f})", at
+    return "", None
 
 
-def smoothed(path_xy, problem: PlanProblem, config, clock: StageClock) -> tuple[Trajectory, str, str]:
-    """The trajectory of a raw path, why it is invalid ('' if valid), and which curve it is.
+def smoothed(path_xy, problem: PlanProblem, config, clock: StageClock) -> tuple[Trajectory, str, str, np.ndarray | None]:
+    """The trajectory of a raw path, why it is invalid ('' if valid), which curve it is,
+    and where the best attempt failed (None if valid).
 
     The B-spline first, repaired against the footprint grown by the monitor's margin;
     where those repairs cannot fit (a turn into a passage barely wider than the robot),
@@ -108,20 +115,46 @@ def smoothed(path_xy, problem: PlanProblem, config, clock: StageClock) -> tuple[
     for name, footprint in attempts:
         traj = smooth_path(path_xy, fields, config, footprint=footprint)
         clock.lap("smoothing")
-        reason = validate(traj, problem, config)
+        reason, where = invalid_at(traj, problem, config)
         clock.lap("validation")
         if not reason:
-            return traj, "", name
+            return traj, "", name, None
     polyline = made_drivable(path_xy, fields, config)
     curve = fillet_curve(polyline, fields, config)
     if curve is None:
         clock.lap("smoothing")
-        return traj, f"{reason}; no drivable polyline either: {drivable(polyline, fields, config.robot)}", "none"
-    traj = trajectory_along(curve.s_m, curve.xy, curve.psi_rad, heading_curvature(curve.s_m, curve.psi_rad), config)
+        return traj, f"{reason}; no drivable polyline either: {drivable(polyline, fields, config.robot)}", "none", where
+    arcs = trajectory_along(curve.s_m, curve.xy, curve.psi_rad, heading_curvature(curve.s_m, curve.psi_rad), config)
     clock.lap("smoothing")
-    reason = validate(traj, problem, config)
+    arc_reason = validate(arcs, problem, config)
     clock.lap("validation")
-    return traj, reason, "arc fillets"
+    if arc_reason:
+        return traj, reason, "none", where
+    return arcs, "", "arc fillets", None
+
+
+def rerouted(problem: PlanProblem, original: PlanProblem, where: np.ndarray, config) -> PlanProblem | None:
+    """``problem`` with the disc the robot's footprint sweeps around ``where`` blocked, so that
+    the planner routes around a spot no curve of the smoothing stage could pass (None
+    when the spot is next to the start or goal, which must stay free).
+
+    The cells are blocked for planning only: the trajectory is still validated against
+    the original map, so this can cost a detour, never validity."""
+    robot_r = 0.5 * float(np.hypot(config.robot.length_m, config.robot.width_m))
+    keep_free = robot_r + problem.fields.inflation_radius_m + problem.fields.grid.resolution_m
+    ends = np.array([original.start_xy, original.goal_xy], dtype=float)
+    if np.min(np.hypot(*(ends - where).T)) < keep_free:
+        return None
+    grid = problem.fields.grid
+    n = int(np.ceil(robot_r / grid.resolution_m))
+    dr, dc = np.mgrid[-n:n + 1, -n:n + 1]
+    inside = np.hypot(dr, dc) * grid.resolution_m <= robot_r
+    col, row = grid.world_to_cell(where)
+    rows, cols = row + dr[inside], col + dc[inside]
+    on_map = (rows >= 0) & (rows < grid.height) & (cols >= 0) & (cols < grid.width)
+    rows, cols = rows[on_map], cols[on_map]
+    blocked = grid.with_cells(rows, cols, True)
+    return dataclasses.replace(problem, fields=problem.fields.updated(blocked, rows, cols, config))
 
 
 def measure(traj: Trajectory, problem: PlanProblem) -> dict:
@@ -148,20 +181,29 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     t0 = time.perf_counter()
     planner = get_planner(planner_name)
     progress = progress if progress is not None else _TREE_PROGRESS.get()
-    if progress is not None and _reports_progress(planner):
-        raw = planner(problem, config, rng, progress=progress)
-    else:
-        raw = planner(problem, config, rng)
-    stats = dict(raw.stats)
-    stats["planner_time_s"] = raw.planning_time_s
-    # The planner's own stages if it reports them, else the planner as one stage.
     clock = StageClock()
-    clock.times.update(stats.pop("stage_times_s", None) or {"planner": raw.planning_time_s})
-    stats["stage_times_s"] = clock.times
-    if not raw.success or len(raw.path_xy) == 0:
-        return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
-                                   reason=raw.reason or "planner returned no path", stats=stats)
-    traj, reason, stats["smoothing"] = smoothed(raw.path_xy, problem, config, clock)
+    attempt, reason = problem, ""
+    for reroutes in range(config.global_planner.reroute_attempts + 1):
+        if progress is not None and _reports_progress(planner):
+            raw = planner(attempt, config, rng, progress=progress)
+        else:
+            raw = planner(attempt, config, rng)
+        stats = dict(raw.stats)
+        stats["planner_time_s"] = raw.planning_time_s
+        # The planner's own stages if it reports them, else the planner as one stage.
+        clock.add(stats.pop("stage_times_s", None) or {"planner": raw.planning_time_s})
+        stats.update(stage_times_s=clock.times, reroutes=reroutes)
+        if not raw.success or len(raw.path_xy) == 0:
+            why = raw.reason or "planner returned no path"
+            return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0, stats=stats,
+                                       reason=f"{reason}; no route around it: {why}" if reroutes else why)
+        traj, reason, stats["smoothing"], where = smoothed(raw.path_xy, attempt, config, clock)
+        if not reason or where is None or reroutes == config.global_planner.reroute_attempts:
+            break
+        attempt = rerouted(attempt, problem, where, config)
+        clock.lap("reroute")
+        if attempt is None:
+            break
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")
     elapsed = time.perf_counter() - t0

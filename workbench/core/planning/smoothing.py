@@ -220,7 +220,7 @@ def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ..
     return s, xy, psi, kappa
 
 
-def _push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: float) -> np.ndarray | None:
+def push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: float) -> np.ndarray | None:
     """The polyline with the points nearest to ``touch_xy`` moved up the clearance gradient.
 
     The polyline is densified (0.2 m) so a touch in the middle of a segment moves a point
@@ -392,7 +392,7 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
             if moved is None:
                 moved = relocate_corners_exact(p, xy[hits], fields, footprint)
             if moved is None:
-                moved = _push_from_obstacles(p, xy[hits], fields, 0.05)
+                moved = push_from_obstacles(p, xy[hits], fields, 0.05)
             if moved is None:
                 break
             p = clean_polyline(moved)

@@ -24,3 +24,9 @@ class StageClock:
         now = time.perf_counter()
         self.times[stage] = self.times.get(stage, 0.0) + now - self._last
         self._last = now
+
+    def add(self, times: dict[str, float]) -> None:
+        """Add stages timed elsewhere (a planner's own) that ran up to now."""
+        for stage, seconds in times.items():
+            self.times[stage] = self.times.get(stage, 0.0) + seconds
+        self._last = time.perf_counter()
