@@ -16,6 +16,12 @@ def add_seed_arg(p, default: int = 0) -> None:
     p.add_argument("--seed", type=int, default=default, help=f"random seed (default {default})")
 
 
+def add_endpoint_args(p) -> None:
+    """``--start X Y`` / ``--goal X Y``: override the scenario's or map's own start and goal."""
+    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="start in world metres (default: the scenario's or map's)")
+    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal in world metres (default: the scenario's or map's)")
+
+
 def _plain(obj):
     if isinstance(obj, dict):
         return {k: _plain(v) for k, v in obj.items()}

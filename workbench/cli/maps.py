@@ -82,7 +82,7 @@ def _random(args) -> int:
         raise InputError(f"--out must end in .yaml, .yml or .map, got {out}")
     grid = random_density_map(d, seed=args.seed, size_m=tuple(args.size), resolution_m=args.resolution,
                               start_xy=tuple(args.start), goal_xy=tuple(args.goal))
-    written = save_map(grid, out)
+    written = save_map(grid, out, endpoints={"start": tuple(args.start), "goal": tuple(args.goal)})
     summary = _summary(grid, args.config)
     summary.update(files=[str(p) for p in written], seed=args.seed, density_target=d)
     if args.json:
@@ -181,6 +181,7 @@ def _builtin(args) -> int:
             raise InputError(f"unknown built-in map '{name}' (known: {', '.join(BUILTIN_MAPS)})")
     out = Path(args.out)
     for name in names:
-        written = save_ros_map(builtin_map(name), out / f"{name}.yaml")
+        m = BUILTIN_MAPS[name]
+        written = save_ros_map(builtin_map(name), out / f"{name}.yaml", endpoints={"start": m.start_xy, "goal": m.goal_xy})
         print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
     return 0

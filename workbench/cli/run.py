@@ -10,7 +10,7 @@ Always ends: at the goal, at a collision, or at the scenario's time limit (then
 
 from __future__ import annotations
 
-from workbench.cli.common import add_config_arg, add_seed_arg, print_json
+from workbench.cli.common import add_config_arg, add_endpoint_args, add_seed_arg, print_json
 
 PRINTED = ("success", "collided", "mean_tracking_error_m", "max_lateral_error_m", "recovery_time_s",
            "runtime_s", "min_clearance_m", "reason")
@@ -26,6 +26,7 @@ def register(sub, help_text: str) -> None:
     p.add_argument("--method", default="ipc", choices=method_names(), help="default: ipc")
     add_seed_arg(p)
     add_config_arg(p)
+    add_endpoint_args(p)
     p.add_argument("--density", type=float, default=None, help="map density of generated maps (random-nav), e.g. 0.25")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--record", metavar="OUT.mcap", help="write the whole run to an MCAP file (Foxglove reads it)")
@@ -41,7 +42,8 @@ def main(args) -> int:
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
     cfg = load_config(args.config)
-    scenario = load_scenario(args.scenario, density=args.density, seed=args.seed)
+    scenario = load_scenario(args.scenario, density=args.density, seed=args.seed, config=cfg)
+    scenario = scenario.with_endpoints(args.start, args.goal)
     episode = Episode(scenario, args.method, cfg, seed=args.seed, display=False)
     result = episode.run_to_end()
     if args.record:

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from workbench.cli.common import add_config_arg, add_seed_arg
+from workbench.cli.common import add_config_arg, add_endpoint_args, add_seed_arg
 from workbench.config import load_config
 from workbench.errors import InputError
 
@@ -26,6 +26,7 @@ def register(sub, help_text: str) -> None:
     src.add_argument("--scenario", metavar="NAME|FILE", help="a built-in scenario name or a scenario file")
     add_config_arg(p)
     add_seed_arg(p)
+    add_endpoint_args(p)
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 for all)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; taken -> the next free one; 0 = any)")
     p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
@@ -38,6 +39,7 @@ def register(sub, help_text: str) -> None:
 
 def main(args) -> int:
     from workbench.bench.executors import check_scheduler
+    from workbench.sim.commands import SetGoal, SetStart
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.panels import PsoTuner
     from workbench.ui.session import DEFAULT_SCENARIO, Session, default_episode_factory
@@ -51,9 +53,12 @@ def main(args) -> int:
     t0 = time.monotonic()
     config = load_config(args.config)
     source = args.map or args.scenario or DEFAULT_SCENARIO
-    _check_source(source)
+    _check_source(source, config, args)
     session = Session(default_episode_factory, source=source, method=args.method, config=config, seed=args.seed,
                       speed=args.speed)
+    for xy, command in ((args.start, SetStart), (args.goal, SetGoal)):
+        if xy is not None:  # checked above; applied as the episode is built
+            session.submit(command(tuple(xy), origin="command line"))
     # The server and the page come up first; the episode builds meanwhile in the sim thread.
     app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler)).start()
     moved = args.port not in (0, app.port)
@@ -75,14 +80,16 @@ def main(args) -> int:
     return 0
 
 
-def _check_source(source: str) -> None:
-    """Refuse an unknown scenario name or a broken file before any server starts."""
+def _check_source(source: str, config, args) -> None:
+    """Refuse an unknown scenario name, a broken file or a bad --start/--goal before any
+    server starts."""
     from workbench.sim.scenario import load_scenario, scenario_names
 
     path = Path(source)
     if path.suffix.lower() in (".toml", ".yaml", ".yml", ".map"):
         if not path.is_file():
             raise InputError(f"scenario or map file not found: {source}")
-        load_scenario(path)  # parse errors name the file and field
     elif source not in scenario_names():
         raise InputError(f"unknown scenario '{source}' (valid: {', '.join(scenario_names())}, or a file)")
+    scenario = load_scenario(source, seed=args.seed, config=config)  # parse errors name the file and field
+    scenario.with_endpoints(args.start, args.goal)

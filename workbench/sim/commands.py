@@ -54,11 +54,13 @@ class AddMover:
 @dataclass(frozen=True)
 class SetStart:
     xy: tuple[float, float]
+    origin: str = "set in the page"  # what the page says the start came from
 
 
 @dataclass(frozen=True)
 class SetGoal:
     xy: tuple[float, float]
+    origin: str = "set in the page"
 
 
 @dataclass(frozen=True)

@@ -91,7 +91,7 @@ class Episode:
         self.config = config or Config()
         self.seed = int(seed)
         self.display = display  # False (headless): skip display-only work such as live rollouts
-        self.scenario = load_scenario(scenario, seed=self.seed) if isinstance(scenario, str) else scenario
+        self.scenario = load_scenario(scenario, seed=self.seed, config=self.config) if isinstance(scenario, str) else scenario
         self.method = method_spec(method).name
         self._undo: list = []  # one callable per edit, undoing it
         self._grid_version = 0
@@ -202,13 +202,13 @@ class Episode:
     def _on_set_start(self, c: cmd.SetStart) -> None:
         self._check_point(c.xy, "start")
         self._remember_scenario()
-        self.scenario = self.scenario.with_start(c.xy)
+        self.scenario = self.scenario.with_start(c.xy, c.origin)
         self._reset()
 
     def _on_set_goal(self, c: cmd.SetGoal) -> None:
         self._check_point(c.xy, "goal")
         self._remember_scenario()
-        self.scenario = self.scenario.with_goal(c.xy)
+        self.scenario = self.scenario.with_goal(c.xy, c.origin)
         self._reset()
 
     def _remember_scenario(self) -> None:
@@ -225,7 +225,7 @@ class Episode:
         self._reset()
 
     def _on_load_scenario(self, c: cmd.LoadScenario) -> None:
-        self.scenario = load_scenario(c.source, seed=self.seed)
+        self.scenario = load_scenario(c.source, seed=self.seed, config=self.config)
         self._undo.clear()
         self._grid_version += 1
         self._field_version += 1

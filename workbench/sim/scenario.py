@@ -103,12 +103,28 @@ class Scenario:
     source: str = ""
     description: str = ""
     params: dict = field(default_factory=dict)  # e.g. density and seed of random-nav
+    # Where start and goal came from, for the page to say (a scenario file, a map file's
+    # start/goal keys, the farthest free pair, --start/--goal, a click in the page).
+    start_from: str = "scenario file"
+    goal_from: str = "scenario file"
 
-    def with_start(self, xy) -> Scenario:
-        return replace(self, start_xy=(float(xy[0]), float(xy[1])))
+    def with_start(self, xy, origin: str = "set in the page") -> Scenario:
+        return replace(self, start_xy=(float(xy[0]), float(xy[1])), start_from=origin)
 
-    def with_goal(self, xy) -> Scenario:
-        return replace(self, goal_xy=(float(xy[0]), float(xy[1])))
+    def with_goal(self, xy, origin: str = "set in the page") -> Scenario:
+        return replace(self, goal_xy=(float(xy[0]), float(xy[1])), goal_from=origin)
+
+    def with_endpoints(self, start_xy=None, goal_xy=None, origin: str = "command line") -> Scenario:
+        """Start and/or goal replaced and checked: InputError if one is off the map or
+        the robot's body there would overlap an obstacle (``--start X Y --goal X Y``)."""
+        sc = self
+        for what, xy in (("start", start_xy), ("goal", goal_xy)):
+            if xy is None:
+                continue
+            point = _point(xy, self.source or self.name, f"--{what}")
+            _check_free(self.grid, point, f"--{what}", None)
+            sc = sc.with_start(point, origin) if what == "start" else sc.with_goal(point, origin)
+        return sc
 
 
 def scenario_names() -> list[str]:
@@ -116,16 +132,18 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-def load_scenario(source: str | Path, density: float | None = None, seed: int = 0) -> Scenario:
+def load_scenario(source: str | Path, density: float | None = None, seed: int = 0, config=None) -> Scenario:
     """A built-in scenario by name or a scenario file by path; a plain map file gets defaults.
 
     ``density`` overrides the map density of generated maps; ``seed`` draws generated
-    maps and random movers (same seed, same scenario).
+    maps and random movers (same seed, same scenario). ``config`` (default: the paper's)
+    sizes the robot for which a plain map without start/goal keys gets its farthest
+    free pair.
     """
     source = str(source)
     path = Path(source)
     if path.suffix.lower() in (".yaml", ".yml", ".map") and path.exists():
-        return _from_plain_map(path)
+        return _from_plain_map(path, config)
     if path.suffix.lower() != ".toml":
         path = SCENARIO_DIR / f"{source}.toml"
         if not path.exists():
@@ -317,29 +335,47 @@ def _clear_disks(grid: OccupancyGrid, points) -> OccupancyGrid:
     return OccupancyGrid(grid.occupied & ~mask, grid.resolution_m, grid.origin_xy)
 
 
-def _from_plain_map(path: Path) -> Scenario:
-    """A plain map file as a scenario: start and goal must be set afterwards (SetStart/SetGoal)."""
-    from workbench.core.maps.mapio import load_map
+def _from_plain_map(path: Path, config=None) -> Scenario:
+    """A plain map file as a scenario: the start and goal of its YAML's ``start``/``goal``
+    keys, and for a missing one the end of the farthest free pair (where the robot, and
+    the monitor's margin around it, can turn on the spot)."""
+    from workbench.config import Config
+    from workbench.core.footprint import robot_radius_m
+    from workbench.core.maps.fields import static_fields
+    from workbench.core.maps.mapio import load_map, read_ros_endpoints
+    from workbench.core.planning.endpoints import farthest_free_pair
+    from workbench.core.safety import wall_margin_m
 
     grid = load_map(path)
-    free = np.argwhere(~grid.occupied)
-    if len(free) == 0:
-        raise InputError(f"map {path} has no free cell")
-    a = grid.cell_to_world(free[0][::-1])
-    b = grid.cell_to_world(free[-1][::-1])
-    return Scenario(name=path.stem, grid=grid, start_xy=(float(a[0]), float(a[1])), start_heading_rad=None,
-                    goal_xy=(float(b[0]), float(b[1])), source=str(path))
+    given = read_ros_endpoints(path)
+    found = {}
+    if len(given) < 2:
+        cfg = config or Config()
+        try:
+            pair = farthest_free_pair(static_fields(grid, cfg), robot_radius_m(cfg) + wall_margin_m(cfg))
+        except InputError as exc:
+            raise InputError(f"map {path}: {exc}") from None
+        found = dict(zip(("start", "goal"), pair))
+    ends = {**found, **given}
+    origin = {k: "map file" if k in given else "farthest free pair" for k in ends}
+    for what in ("start", "goal"):
+        if what in given:
+            _check_free(grid, ends[what], what, str(path))
+    return Scenario(name=path.stem, grid=grid, start_xy=ends["start"], start_heading_rad=None, goal_xy=ends["goal"],
+                    source=str(path), start_from=origin["start"], goal_from=origin["goal"])
 
 
 # --- validation -----------------------------------------------------------------------
 
 
-def _check_free(grid: OccupancyGrid, xy, what: str, label: str) -> None:
+def _check_free(grid: OccupancyGrid, xy, what: str, label: str | None) -> None:
+    where = f"scenario {label}: " if label else ""
     if not bool(grid.in_bounds(np.asarray(xy))):
-        raise InputError(f"scenario {label}: {what} {tuple(xy)} is off the map")
+        xmin, ymin, xmax, ymax = grid.bounds_m
+        raise InputError(f"{where}{what} ({xy[0]:g}, {xy[1]:g}) is off the map [{xmin:g}, {xmax:g}] x [{ymin:g}, {ymax:g}] m")
     # The robot's body must fit: no occupied cell within its half-width of the centre.
     if _disc_hits(grid, xy, 0.29):
-        raise InputError(f"scenario {label}: {what} {tuple(xy)} is inside an obstacle")
+        raise InputError(f"{where}{what} ({xy[0]:g}, {xy[1]:g}) is inside an obstacle")
 
 
 def _check_mover(grid: OccupancyGrid, m: MoverSpec, what: str, label: str) -> None:

@@ -81,12 +81,13 @@ def load_map(path: str | Path, resolution_m: float = MOVINGAI_DEFAULT_RESOLUTION
     raise InputError(f"{path}: unknown map format '{path.suffix}' (expected .yaml, .yml or .map)")
 
 
-def save_map(grid: OccupancyGrid, path: str | Path) -> list[Path]:
-    """Write ``grid`` in the format given by the extension; returns the files written."""
+def save_map(grid: OccupancyGrid, path: str | Path, endpoints: dict | None = None) -> list[Path]:
+    """Write ``grid`` in the format given by the extension; returns the files written.
+    ``endpoints`` (start/goal) go into a ROS YAML; MovingAI files have no place for them."""
     path = Path(path)
     ext = path.suffix.lower()
     if ext in ROS_EXTENSIONS:
-        return save_ros_map(grid, path)
+        return save_ros_map(grid, path, endpoints=endpoints)
     if ext in MOVINGAI_EXTENSIONS:
         save_movingai(grid, path)
         return [path]
@@ -307,6 +308,31 @@ def load_ros_map(path: str | Path) -> OccupancyGrid:
     return load_ros_map_layers(path)[0]
 
 
+ENDPOINT_KEYS = ("start", "goal")
+
+
+def read_ros_endpoints(path: str | Path) -> dict[str, tuple[float, float]]:
+    """The optional ``start: [x, y]`` / ``goal: [x, y]`` (world metres) of a map YAML.
+
+    map_server and Nav2 ignore keys they do not know, so a map can carry the task it was
+    made for; a key that is present but malformed is an InputError naming it.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in ROS_EXTENSIONS:
+        return {}
+    data = _read_yaml(path)
+    out = {}
+    for key in ENDPOINT_KEYS:
+        if key not in data:
+            continue
+        value = data[key]
+        xy = [_as_number(v) for v in value] if isinstance(value, (list, tuple)) else []
+        if len(xy) != 2 or any(v is None or not math.isfinite(v) for v in xy):
+            raise InputError(f"{path}: field '{key}' must be [x, y] finite numbers in metres, got {value!r}")
+        out[key] = (xy[0], xy[1])
+    return out
+
+
 # --- ROS map_server: writing ---------------------------------------------------------
 
 
@@ -335,7 +361,9 @@ def _yaml_float(v: float) -> str:
     return text
 
 
-def ros_yaml_text(grid: OccupancyGrid, image_name: str) -> str:
+def ros_yaml_text(grid: OccupancyGrid, image_name: str, endpoints: dict | None = None) -> str:
+    """The map_server YAML; ``endpoints`` ({"start": (x, y), "goal": (x, y)}) adds the
+    optional start/goal keys that :func:`read_ros_endpoints` reads back."""
     ox, oy = grid.origin_xy
     # A JSON string is a valid YAML double-quoted scalar: safe for any file name.
     image = image_name if re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9._-]*", image_name) else json.dumps(image_name)
@@ -347,10 +375,11 @@ def ros_yaml_text(grid: OccupancyGrid, image_name: str) -> str:
         "negate: 0\n"
         f"occupied_thresh: {DEFAULT_OCCUPIED_THRESH}\n"
         f"free_thresh: {DEFAULT_FREE_THRESH}\n"
-    )
+    ) + "".join(f"{key}: [{_yaml_float(xy[0])}, {_yaml_float(xy[1])}]\n" for key, xy in (endpoints or {}).items())
 
 
-def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str = "pgm") -> list[Path]:
+def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str = "pgm",
+                 endpoints: dict | None = None) -> list[Path]:
     """Write ``NAME.yaml`` and ``NAME.pgm`` (or ``.png``) beside it; returns both paths.
 
     Both files are encoded in memory first and written to temporary files; the image is
@@ -365,7 +394,7 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str =
         raise InputError(f"image format must be pgm or png, got {image_format!r}")
     image_path = yaml_path.with_suffix("." + fmt)
     image_bytes = encode_pgm(grid) if fmt == "pgm" else encode_png(grid)
-    yaml_bytes = ros_yaml_text(grid, image_path.name).encode()
+    yaml_bytes = ros_yaml_text(grid, image_path.name, endpoints).encode()
     with atomic_path(yaml_path) as yaml_tmp, atomic_path(image_path) as image_tmp:
         image_tmp.write_bytes(image_bytes)
         yaml_tmp.write_bytes(yaml_bytes)
@@ -375,14 +404,16 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, image_format: str =
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,100}$")
 
 
-def ros_map_zip_bytes(grid: OccupancyGrid, name: str) -> bytes:
-    """``NAME.yaml`` + ``NAME.pgm`` in a zip archive, for the browser's export button."""
+def ros_map_zip_bytes(grid: OccupancyGrid, name: str, endpoints: dict | None = None) -> bytes:
+    """``NAME.yaml`` + ``NAME.pgm`` in a zip archive, for the browser's export button
+    (``endpoints`` as in :func:`ros_yaml_text`)."""
     if not isinstance(name, str) or not _SAFE_NAME.match(name) or name.endswith((".yaml", ".yml")):
         raise InputError(f"map name must be letters, digits, '.', '_' or '-' without extension, got {name!r}")
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         # A fixed timestamp keeps the archive byte-identical for the same map.
-        for member, data in ((f"{name}.yaml", ros_yaml_text(grid, f"{name}.pgm").encode()), (f"{name}.pgm", encode_pgm(grid))):
+        for member, data in ((f"{name}.yaml", ros_yaml_text(grid, f"{name}.pgm", endpoints).encode()),
+                             (f"{name}.pgm", encode_pgm(grid))):
             zf.writestr(zipfile.ZipInfo(member, date_time=(2000, 1, 1, 0, 0, 0)), data, compress_type=zipfile.ZIP_DEFLATED)
     return buf.getvalue()
 
