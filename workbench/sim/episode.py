@@ -41,6 +41,7 @@ from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.navigator import FOUNDATION_SECTIONS, NavigatorReport, Rebuilt
 from workbench.core.navigation.registry import make_navigator, method_spec
+from workbench.core.planning.reachability import proven_unreachable
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 from workbench.sim import commands as cmd
@@ -129,7 +130,9 @@ class Episode:
         self._frame: cmd.Frame | None = None
         self._display_cache: dict[str, tuple] = {}
         t0 = time.perf_counter()
-        self._take(self.navigator.reset(0.0, self.plant.sense(), self.fields, self._sensed_movers(), sc.goal_xy))
+        self._checked_fields = None  # the robot's map the goal was last proven reachable (or not) in
+        if not self._end_if_goal_cut_off():
+            self._take(self.navigator.reset(0.0, self.plant.sense(), self.fields, self._sensed_movers(), sc.goal_xy))
         self._wall_s += time.perf_counter() - t0
         self._build_frame()
 
@@ -166,6 +169,8 @@ class Episode:
         before = g.occupied[rows, cols].copy()
         self._paint(rows, cols, c.occupied)
         self._undo.append(lambda: self._paint(rows, cols, before))
+        if self.status == "failed":  # the run ended with the goal cut off: erasing may have opened a way
+            self._reset()
 
     def _on_set_param(self, c: cmd.SetParam) -> None:
         self.config = with_value(self.config, c.path, c.value)
@@ -291,11 +296,28 @@ class Episode:
         if error is not None:
             raise error
 
+    def _end_if_goal_cut_off(self) -> bool:
+        """End the run at once when the robot's map proves the goal unreachable from where
+        the robot stands (checked whenever that map changes): the goal is static, so
+        waiting out the time limit could not change the outcome."""
+        if self.fields is self._checked_fields:
+            return False
+        self._checked_fields = self.fields
+        x, y, _ = self.plant.robot.pose()
+        gx, gy = self.scenario.goal_xy
+        if not proven_unreachable(self.fields, (x, y), (gx, gy)):
+            return False
+        self._end("failed", f"no path to the goal: ({gx:g}, {gy:g}) is cut off from the robot at ({x:.2f}, {y:.2f}) "
+                            "by obstacles (inflated)", self.plant.time_s)
+        return True
+
     def _step_period(self) -> None:
         plant = self.plant
         t = plant.time_s
         self._fire_events(t)
         self._sense_obstacles()
+        if self._end_if_goal_cut_off():
+            return
         sensed = plant.sense()
         movers = self._sensed_movers()
         stalled = self._held_since is not None and t - self._held_since >= self.config.supervisor.stall_replan_s
@@ -327,7 +349,7 @@ class Episode:
     def _end(self, status: str, reason: str, t_s: float) -> None:
         self.status = status
         self.reason = reason
-        kind = {"goal": "goal", "collided": "collision", "timeout": "timeout"}[status]
+        kind = {"goal": "goal", "collided": "collision", "timeout": "timeout", "failed": "no_path"}[status]
         self.events.append((round(t_s, 4), kind, reason))
         self.events.extend(self.recorder.close(t_s))
 

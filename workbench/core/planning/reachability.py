@@ -97,3 +97,14 @@ def check_reachable(fields: StaticFields, start_xy, goal_xy) -> None:
             f"({float(start_xy[0]):g}, {float(start_xy[1]):g}): no free corridor wider than "
             f"twice the inflation radius ({2 * fields.inflation_radius_m:.2f} m) connects them"
         )
+
+
+def proven_unreachable(fields: StaticFields, start_xy, goal_xy) -> bool:
+    """True only when no plan can exist: start and goal both free in the inflated grid
+    and in different regions of it. An endpoint inside the inflation band proves nothing
+    (a planner may still back out of it), so that case is False, as is a reachable goal.
+    Obstacles only ever add to what the robot knows, so a goal proven cut off in its map
+    stays cut off until someone erases cells."""
+    if not validity_checker(fields).points_free(np.array([start_xy, goal_xy], dtype=float)).all():
+        return False
+    return not reachable(fields, start_xy, goal_xy)
