@@ -31,7 +31,7 @@ def register(sub, help_text: str) -> None:
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; taken -> the next free one; 0 = any)")
     p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
     p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
-    p.add_argument("--paused", action="store_true", help="open paused instead of playing")
+    p.add_argument("--paused", action="store_true", help="stay paused (default: play once the first tab connects)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="\"Run PSO\" evaluates on this Dask cluster "
                    "(tcp://HOST:8786, or local:N worker processes started per run)")
     p.set_defaults(func=main)
@@ -42,10 +42,12 @@ def main(args) -> int:
     from workbench.sim.commands import SetGoal, SetStart
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.panels import PsoTuner
-    from workbench.ui.session import DEFAULT_SCENARIO, Session, default_episode_factory
+    from workbench.ui.session import DEFAULT_SCENARIO, SPEED_MAX, SPEED_MIN, Session, default_episode_factory
 
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port must be in 0..65535, got {args.port}")
+    if not SPEED_MIN <= args.speed <= SPEED_MAX:  # NaN fails too
+        raise InputError(f"--speed must be in {SPEED_MIN:g}..{SPEED_MAX:g}, got {args.speed:g}")
     if args.map is not None and not Path(args.map).is_file():
         raise InputError(f"map file not found: {args.map}")
     if args.scheduler is not None:
@@ -60,15 +62,14 @@ def main(args) -> int:
         if xy is not None:  # checked above; applied as the episode is built
             session.submit(command(tuple(xy), origin="command line"))
     # The server and the page come up first; the episode builds meanwhile in the sim thread.
-    app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler)).start()
+    app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler),
+                       play_on_connect=not args.paused).start()
     moved = args.port not in (0, app.port)
     note = f" (port {args.port} was busy)" if moved else ""
     print(f"workbench: {source} with {args.method} at {app.url}{note}", flush=True)
     if not session.wait_ready():
         app.stop()
         raise InputError(session.build_error or f"cannot load {source}")
-    if not args.paused:
-        session.play()
     print(f"workbench: ready in {time.monotonic() - t0:.1f} s; Ctrl-C stops", file=sys.stderr, flush=True)
     try:
         while True:

@@ -256,9 +256,9 @@ class Episode:
     def _check_point(self, xy, what: str) -> None:
         p = np.asarray(xy, float)
         if p.shape != (2,) or not np.all(np.isfinite(p)) or not bool(self.truth_fields.grid.in_bounds(p)):
-            raise InputError(f"{what} {tuple(xy)} is off the map")
+            raise InputError(f"{what} {_xy_text(xy)} is off the map")
         if bool(self.truth_fields.grid.is_occupied(p)):
-            raise InputError(f"{what} {tuple(xy)} is inside an obstacle")
+            raise InputError(f"{what} {_xy_text(xy)} is inside an obstacle")
 
     def _paint(self, rows: np.ndarray, cols: np.ndarray, occupied) -> None:
         """Cells changed in the world, the robot's map and the fields (local update)."""
@@ -458,7 +458,8 @@ class Episode:
 
     def _running_metrics(self) -> dict:
         return {**self.recorder.running_metrics(), "plan_count": self.navigator.plan_count, "method": self.method,
-                "scenario": self.scenario.name}
+                "scenario": self.scenario.name, "start_from": self.scenario.start_from,
+                "goal_from": self.scenario.goal_from}
 
     @property
     def grid(self) -> OccupancyGrid:
@@ -483,6 +484,14 @@ class Episode:
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
                              references=tuple(self.recorder.references), wall_time_s=self._wall_s)
+
+
+def _xy_text(xy) -> str:
+    """A point for a message: two decimals (centimetres), not 17 digits of a click."""
+    try:
+        return "(" + ", ".join(f"{float(v):.2f}" for v in xy) + ")"
+    except (TypeError, ValueError):
+        return repr(xy)
 
 
 def _plan_arrays(plan) -> tuple[np.ndarray, np.ndarray]:

@@ -1,6 +1,6 @@
 """The browser workbench: a viser server, one session, and the frame pump between them.
 
-    app = WorkbenchApp(session, host="127.0.0.1", port=8080).start()
+    app = WorkbenchApp(session, host="127.0.0.1", port=8080, play_on_connect=True).start()
     print(app.url)          # the port actually bound (viser moves on if it is busy)
     ...
     app.stop()
@@ -208,8 +208,12 @@ class RasterPump:
 
 
 class WorkbenchApp:
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None):
+    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None,
+                 play_on_connect: bool = False):
         self.session = session
+        # Play once the first tab connects: a run that starts with the server would be
+        # over (or far along) before anyone looks at it.
+        self.play_on_connect = play_on_connect
         self.host = host
         self.requested_port = port
         self.maps_dir = maps_dir if maps_dir is not None else _default_maps_dir()
@@ -298,6 +302,9 @@ class WorkbenchApp:
             self._aim(client)
 
     def _on_connect(self, client) -> None:
+        if self.play_on_connect:
+            self.play_on_connect = False  # the first tab only: later tabs join the run as it is
+            self.session.play()
         self._aim(client)
         fitted = []
 

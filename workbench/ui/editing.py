@@ -176,7 +176,12 @@ class EditControls:
             self.mover_velocity = gui.add_vector2("Mover velocity (m/s)", (0.5, 0.0), step=0.05)
             self.mover_radius = gui.add_slider("Mover radius (m)", 0.1, 2.0, 0.05, 0.3)
             self.undo = gui.add_button("Undo edit")
-        self.undo.on_click(guard(lambda event: session.submit(Undo())))
+        self.undo.on_click(guard(lambda event: self._undo()))
+
+    def _undo(self) -> None:
+        self.session.submit(Undo())
+        self.session.notify("Undo", "Taking back a start, goal or mover starts the run again from t = 0; "
+                            "taking back painted cells does not.", error=False)
 
     def handle_click(self, origin, direction) -> object | None:
         """Turn one click ray into a command and submit it; returns the command."""
@@ -196,6 +201,10 @@ class EditControls:
         )
         if command is not None:
             self.session.submit(command)
+            if isinstance(command, (SetStart, SetGoal)):  # the episode restarts on them: say so
+                what = "start" if isinstance(command, SetStart) else "goal"
+                self.session.notify(f"New {what}", f"The run starts again from t = 0 with {what} "
+                                    f"({command.xy[0]:.2f}, {command.xy[1]:.2f}); Undo edit takes it back.", error=False)
         return command
 
     def handle_drag(self, view: CameraView, screen_min, screen_max) -> object | None:

@@ -132,6 +132,36 @@ def metrics_markdown(frame) -> str:
     return "| Metric | Value |\n|---|---|\n" + body
 
 
+# How a finished run's status reads in the page.
+_ENDINGS = {"goal": "goal reached", "collided": "collided", "timeout": "time limit reached", "failed": "no path to the goal"}
+
+
+def status_markdown(frame, playing: bool, speed: float) -> str:
+    """The Sim panel's status: transport state while the run goes on, how it ended once
+    it is over (a finished run is not "playing": nothing moves any more), and where the
+    start and goal came from."""
+    ending = _ENDINGS.get(frame.status)
+    if ending is None:
+        state = "playing" if playing else "paused"
+        line = f"**{state}** x{speed:g} · {frame.status} · t = {frame.t_s:.1f} s"
+    else:
+        # The end event's detail says why (collided with what, which goal is cut off).
+        detail = next((d for _, kind, d in reversed(frame.events) if kind in ("collision", "timeout", "no_path")), "")
+        line = f"**finished**: {ending} at t = {frame.t_s:.1f} s"
+        if detail:
+            line += f" ({detail.removeprefix('no path to the goal: ')})"
+    m = frame.metrics or {}
+    ends = " · ".join(
+        f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) {_origin_text(m.get(f'{what}_from'))}".rstrip()
+        for what, xy in (("start", frame.start_xy), ("goal", frame.goal_xy)))
+    return f"{line}\n\n{ends}"
+
+
+def _origin_text(origin: str | None) -> str:
+    return {None: "", "map file": "from the map file", "farthest free pair": "(farthest free pair: the map names none)",
+            "scenario file": "from the scenario", "command line": "from --start/--goal"}.get(origin, origin)
+
+
 def scenario_choices(maps_dir: Path | None) -> tuple[str, ...]:
     """The built-in scenarios, then scenario and map files under ``maps/``."""
     builtin = scenario_names()
@@ -299,18 +329,27 @@ class Panels:
         value = slider.value
         if isinstance(get_value(Config(), path), int):
             value = int(round(value))
-        self.session.set_param(path, value)
+        if value == get_value(self.session.config, path):
+            return  # the value in force (also the echo of showing it again below): no edit, no replan
+        try:
+            self.session.set_param(path, value)
+        except WorkbenchError:
+            # Refused: nothing changed, so the box and the slider show the value in force again
+            # (left alone, the page keeps the typed value and later sends its own clamped one).
+            self._show(slider, get_value(self.session.config, path))
+            raise
+
+    def _show(self, slider, value) -> None:
+        self._syncing = True
+        try:
+            slider.value = min(max(value, slider.min), slider.max)
+        finally:
+            self._syncing = False
 
     def sync_sliders(self, cfg: Config) -> None:
         """Show ``cfg`` in the sliders without sending the values back as edits."""
-        self._syncing = True
-        try:
-            for path, slider in self.sliders.items():
-                lo, hi = slider.min, slider.max
-                v = get_value(cfg, path)
-                slider.value = min(max(v, lo), hi)
-        finally:
-            self._syncing = False
+        for path, slider in self.sliders.items():
+            self._show(slider, get_value(cfg, path))
 
     # --- sim ------------------------------------------------------------------------------
     def _on_scenario(self, event) -> None:
@@ -337,7 +376,10 @@ class Panels:
         from workbench.core.maps.mapio import ros_map_zip_bytes
 
         grid = self.current_grid()
-        data = ros_map_zip_bytes(grid, "workbench-map")
+        _, frame = self.session.latest()
+        # The start and goal in force travel with the map (keys that ROS tools ignore).
+        endpoints = None if frame is None else {"start": frame.start_xy, "goal": frame.goal_xy}
+        data = ros_map_zip_bytes(grid, "workbench-map", endpoints)
         _client(self.server, event).send_file_download("workbench-map.zip", data, save_immediately=True)
 
     def _on_upload_config(self, event) -> None:
@@ -394,10 +436,9 @@ class Panels:
                 self.plots[title].data = data
 
     def update_readouts(self, frame) -> None:
-        state = "playing" if self.session.playing else "paused"
         for handle, text in (
             (self.metrics, metrics_markdown(frame)),
-            (self.status, f"**{state}** x{self.session.speed:g} · {frame.status} · t = {frame.t_s:.1f} s"),
+            (self.status, status_markdown(frame, self.session.playing, self.session.speed)),
         ):
             if handle.content != text:  # unchanged text: no message
                 handle.content = text
