@@ -76,20 +76,39 @@ def save_figure(fig, path: str | Path) -> None:
     write_bytes_atomic(path, buf.getvalue())
 
 
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+_DODGE = 0.012  # share of the x range between neighbouring series' points
+
+
 def line_plot(path, series: dict[str, tuple[Sequence[float], Sequence[float]]], xlabel: str, ylabel: str, title: str) -> None:
-    """One line per named series (x, y), markers on the points, saved as PNG."""
+    """One line per named series (x, y), saved as PNG. Series often agree exactly (every
+    planner at 100 %), so each gets its own marker and is shifted sideways a little, and
+    one x value alone (a single density) is drawn as labelled bars side by side: points
+    on top of each other would hide all but the last series."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for name, (x, y) in series.items():
-        ax.plot(x, y, marker="o", label=name)
-    ax.set_xlabel(xlabel)
+    xs = sorted({float(v) for x, _ in series.values() for v in x})
+    if len(xs) == 1:
+        names = list(series)
+        values = [float(y[0]) if len(y) else np.nan for _, y in series.values()]
+        bars = ax.bar(names, values, color=[f"C{i}" for i in range(len(names))])
+        ax.bar_label(bars, labels=[f"{v:.3g}" for v in values], padding=2)
+        ax.set_xlabel(f"{xlabel} = {xs[0]:g}")
+        ax.tick_params(axis="x", labelrotation=20)
+    else:
+        step = _DODGE * (xs[-1] - xs[0])
+        for i, (name, (x, y)) in enumerate(series.items()):
+            shift = (i - (len(series) - 1) / 2) * step
+            ax.plot(np.asarray(x, float) + shift, y, marker=_MARKERS[i % len(_MARKERS)], label=name, alpha=0.85)
+        ax.set_xticks(xs)
+        ax.set_xlabel(xlabel)
+        ax.legend()
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend()
     save_figure(fig, path)
     plt.close(fig)

@@ -183,7 +183,9 @@ class Episode:
             self.fields = self.truth_fields
             self._field_version += 1
         rebuilt = self.navigator.reconfigure(self.config)
-        if Rebuilt.RESET in rebuilt:
+        if Rebuilt.RESET in rebuilt or (Rebuilt.PLANNER in rebuilt and self.status != "running"):
+            # A run that is over has no way left to plan: replanning at the goal would plan
+            # from the goal to itself (an empty picture); the new planner runs from the start.
             self._reset()
         elif Rebuilt.PLANNER in rebuilt:
             self._replan(f"{c.path} changed")

@@ -100,6 +100,29 @@ def heatmap_rgba(values: np.ndarray, vmax: float | None = None, max_px: int = HE
     return out
 
 
+def field_vmax(choice: str, risk_cfg) -> float:
+    """The fixed top of a field's colour scale: O, D and S lie in [0, 1] and Phi (eq. 8)
+    in [0, lambda1 + lambda2 + lambda3], so a colour means the same value on every map
+    (scaling to each map's own maximum turned obstacles yellow on one map, green on another)."""
+    if choice == "Phi":
+        top = risk_cfg.lambda1 + risk_cfg.lambda2 + risk_cfg.lambda3
+        return top if top > 0 else 1.0
+    return 1.0
+
+
+FIELD_TITLES = {"Phi": "risk Phi = l1 O + l2 D + l3 S (eq. 8)", "O": "occupancy risk O", "D": "mover risk D",
+                "S": "narrow-passage risk S"}
+
+
+def colorbar_html(choice: str, vmax: float) -> str:
+    """A legend for the heatmap: the colormap as a gradient from 0 to ``vmax``."""
+    stops = ", ".join(f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in _COLORMAP_ANCHORS)
+    ticks = "".join(f"<span>{v:.3g}</span>" for v in np.linspace(0.0, vmax, 5))
+    return (f'<div style="font-size:0.8em;padding:0 0.75em">{FIELD_TITLES[choice]}'
+            f'<div style="height:10px;border-radius:2px;background:linear-gradient(to right, {stops})"></div>'
+            f'<div style="display:flex;justify-content:space-between">{ticks}</div></div>')
+
+
 def movers_from_frame(frame, prediction_step_s: float) -> list[Mover]:
     """Movers as the risk field sees them; velocity from the first predicted step."""
     xy = np.asarray(frame.movers_xy, dtype=float).reshape(-1, 2)
@@ -162,8 +185,21 @@ def trajectory_segments(reference: np.ndarray, v_max_mps: float, z: float = Z_TR
     return pts, colors
 
 
-def rollout_segments(rollouts_xy: np.ndarray, scores: np.ndarray, z: float = Z_ROLLOUT):
-    """All rollouts as segments coloured by normalized score; rejected (NaN) ones grey."""
+def inside_prefix(rollouts_xy: np.ndarray, bounds_m) -> np.ndarray:
+    """(N, S) bool: the samples of each rollout before it first leaves the map. A rollout
+    runs on past the border in the local planner's arithmetic, but the border is a wall:
+    what lies beyond it is nowhere the robot can go, so it is not drawn."""
+    r = np.asarray(rollouts_xy, dtype=float)
+    if bounds_m is None:
+        return np.ones(r.shape[:2], bool)
+    xmin, ymin, xmax, ymax = bounds_m
+    inside = (r[..., 0] >= xmin) & (r[..., 0] <= xmax) & (r[..., 1] >= ymin) & (r[..., 1] <= ymax)
+    return np.cumprod(inside, axis=1).astype(bool)
+
+
+def rollout_segments(rollouts_xy: np.ndarray, scores: np.ndarray, z: float = Z_ROLLOUT, bounds_m=None):
+    """All rollouts as segments coloured by normalized score; rejected (NaN) ones grey;
+    with ``bounds_m`` (xmin, ymin, xmax, ymax) each cut where it leaves the map."""
     r = np.asarray(rollouts_xy, dtype=float)
     if r.ndim != 3 or r.shape[0] == 0 or r.shape[1] < 2:
         return np.zeros((0, 2, 3)), np.zeros((0, 2, 3))
@@ -179,7 +215,8 @@ def rollout_segments(rollouts_xy: np.ndarray, scores: np.ndarray, z: float = Z_R
     rgb = ramp_red_green(norm)
     rgb[~ok] = (0.6, 0.6, 0.6)
     colors = np.repeat(rgb[:, None, None, :], s - 1, axis=1).repeat(2, axis=2).reshape(-1, 2, 3)
-    return pts, colors
+    keep = inside_prefix(r, bounds_m)[:, 1:].reshape(-1)
+    return pts[keep], colors[keep]
 
 
 def ring_segments(centers_xy: np.ndarray, radii: np.ndarray, z: float, sides: int = 16) -> np.ndarray:
@@ -415,7 +452,8 @@ class SceneLayers:
         if key == self._field_key and not (dynamic and now_s - self._field_sent_at >= self.dynamic_field_period_s):
             return
         values = field_values(self.field_choice, fields, frame, risk_cfg)
-        self._put_map_image("/risk/image", heatmap_rgba(values), fields.grid, Z_FIELD)
+        self._put_map_image("/risk/image", heatmap_rgba(values, vmax=field_vmax(self.field_choice, risk_cfg)),
+                            fields.grid, Z_FIELD)
         self._field_key = key
         self._field_sent_at = now_s
 
@@ -425,11 +463,14 @@ class SceneLayers:
         self._segments("/trajectory/spline", pts, colors if len(pts) else (0, 0, 0), 0.08)
 
     def _draw_rollouts(self, frame) -> None:
-        pts, colors = rollout_segments(frame.rollouts_xy, frame.rollout_scores)
+        pts, colors = rollout_segments(frame.rollouts_xy, frame.rollout_scores, bounds_m=self._map_bounds)
         self._segments("/rollouts/all", pts, colors if len(pts) else (0, 0, 0), 0.015)
         chosen = int(frame.chosen_rollout)
         r = np.asarray(frame.rollouts_xy)
-        best = polyline_segments(r[chosen], Z_ROLLOUT + 0.005) if 0 <= chosen < len(r) else np.zeros((0, 2, 3))
+        if 0 <= chosen < len(r):
+            best = polyline_segments(r[chosen][inside_prefix(r[chosen : chosen + 1], self._map_bounds)[0]], Z_ROLLOUT + 0.005)
+        else:
+            best = np.zeros((0, 2, 3))
         self._segments("/rollouts/chosen", best, (0.1, 0.1, 1.0), 0.05)
 
     def _draw_dynamic(self, frame) -> None:

@@ -24,6 +24,7 @@ from workbench.config import Config, field_bounds, get_value, parse_toml, to_tom
 from workbench.core.navigation.registry import method_names
 from workbench.errors import WorkbenchError
 from workbench.sim.scenario import scenario_names
+from workbench.ui.layers import colorbar_html, field_vmax
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
@@ -266,7 +267,8 @@ class Panels:
                 box.on_update(g(lambda e, n=name, b=box: layers.set_visible(n, b.value)))
                 self.layer_boxes[name] = box
             self.field_choice = gui.add_dropdown("Risk field", ("Phi", "O", "D", "S"), initial_value=layers.field_choice)
-            self.field_choice.on_update(g(lambda e: layers.set_field_choice(self.field_choice.value)))
+            self.field_choice.on_update(g(self._on_field_choice))
+            self.field_legend = gui.add_html(self._legend())
             self.view_3d = gui.add_checkbox("3D view", initial_value=False)
             self.view_3d.on_update(g(lambda e: layers.set_3d(self.view_3d.value)))
 
@@ -350,6 +352,15 @@ class Panels:
         """Show ``cfg`` in the sliders without sending the values back as edits."""
         for path, slider in self.sliders.items():
             self._show(slider, get_value(cfg, path))
+
+    # --- layers ---------------------------------------------------------------------------
+    def _on_field_choice(self, event) -> None:
+        self.layers.set_field_choice(self.field_choice.value)
+        self.field_legend.content = self._legend()
+
+    def _legend(self) -> str:
+        choice = self.layers.field_choice
+        return colorbar_html(choice, field_vmax(choice, self.session.config.risk))
 
     # --- sim ------------------------------------------------------------------------------
     def _on_scenario(self, event) -> None:
@@ -437,6 +448,7 @@ class Panels:
 
     def update_readouts(self, frame) -> None:
         for handle, text in (
+            (self.field_legend, self._legend()),  # Phi's scale follows the lambda sliders
             (self.metrics, metrics_markdown(frame)),
             (self.status, status_markdown(frame, self.session.playing, self.session.speed)),
         ):

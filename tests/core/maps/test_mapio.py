@@ -299,7 +299,7 @@ def test_failed_save_leaves_no_files(tmp_path, monkeypatch):
     def boom(_grid):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(mapio, "ros_yaml_text", lambda g, n: boom(g))
+    monkeypatch.setattr(mapio, "ros_yaml_text", lambda g, n, endpoints=None: boom(g))
     with pytest.raises(RuntimeError):
         save_ros_map(_grid(), tmp_path / "m.yaml")
     assert list(tmp_path.iterdir()) == []
