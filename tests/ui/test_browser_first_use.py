@@ -1,0 +1,97 @@
+"""First use in real headless Chromium: the run waits for the first tab, says how it
+ended, and a refused parameter leaves the box, the slider and the config as they were.
+
+Uses the helpers of test_browser.py; its own server, because the run must not have
+started before this test's tab connects.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from test_browser import ARTIFACTS, CHROMIUM, VIEWPORT, _open_folder, _slider_box, _wait, playwright_sync
+
+from workbench.config import parse_toml
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def app():
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    # As `workbench serve --speed 10` starts it: built, paused, playing once a tab connects.
+    session = Session(default_episode_factory, source="known-static", speed=10.0)
+    app = WorkbenchApp(session, host="127.0.0.1", port=0, play_on_connect=True).start()
+    assert session.wait_ready(60.0), session.build_error
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    ARTIFACTS.mkdir(exist_ok=True)
+    with playwright_sync.sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM, headless=True,
+            args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--no-first-run"],
+            viewport=VIEWPORT, accept_downloads=True)
+        yield ctx
+        ctx.close()
+
+
+@pytest.fixture(scope="module")
+def page(app, browser):
+    import time
+
+    time.sleep(1.0)  # time in which a run that did not wait would already move
+    assert not app.session.playing and app.session.latest()[1].t_s == 0.0
+    pg = browser.new_page()
+    pg.goto(app.url)
+    pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
+    return pg
+
+
+def test_the_run_waits_for_the_first_tab_then_says_how_it_ended(app, page):
+    assert _wait(lambda: app.session.playing, timeout=10.0)
+    page.get_by_text("finished: goal reached at t =").first.wait_for(timeout=90_000)
+    assert app.session.latest()[1].status == "goal"
+    assert page.get_by_text("playing x").count() == 0
+    page.get_by_text("start (1.20, 5.00) from the scenario").first.wait_for(timeout=10_000)
+    page.screenshot(path=str(ARTIFACTS / "browser-finished.png"))
+
+
+def _download_config(page):
+    _open_folder(page, "Files")
+    with page.expect_download(timeout=15_000) as info:
+        page.get_by_role("button", name="Download config (TOML)").click()
+    cfg = parse_toml(Path(info.value.path()).read_text())
+    _open_folder(page, "Files")  # closed again, so the sliders above stay where they are
+    return cfg
+
+
+@pytest.mark.parametrize("label, path, typed", [("eta", "global_planner.eta", "50"),
+                                                ("goal_bias", "global_planner.goal_bias", "-1")])
+def test_a_refused_value_changes_nothing(app, page, label, path, typed):
+    section, key = path.split(".")
+    before = getattr(getattr(app.session.config, section), key)
+    if not page.get_by_text("Global planner (eq. 9-10)", exact=True).first.is_visible():
+        _open_folder(page, "Parameters")
+        _open_folder(page, "Global planner (eq. 9-10)")
+    box = _slider_box(page, label)
+    box.wait_for(timeout=10_000)
+    box.fill(typed)
+    box.press("Enter")
+    page.get_by_text("out of range").first.wait_for(timeout=15_000)
+    assert _wait(lambda: float(box.input_value()) == before, timeout=10.0), box.input_value()
+    slider = app.panels.sliders[path]
+    assert slider.value == before
+    box.blur()  # where the page used to send its own clamped value
+    page.wait_for_timeout(1000)
+    assert getattr(getattr(app.session.config, section), key) == before
+    assert getattr(getattr(app.session.episode.config, section), key) == before
+    assert getattr(getattr(_download_config(page), section), key) == before
+    page.screenshot(path=str(ARTIFACTS / f"browser-refused-{label}.png"))
