@@ -2,7 +2,7 @@
 
     workbench serve                                  # built-in scenario, http://127.0.0.1:8080
     workbench serve --scenario random-nav --method ipc --port 0
-    workbench serve --map maps/warehouse.yaml --config tuned.toml --host 0.0.0.0
+    workbench serve --map maps/warehouse.yaml --config tuned/adaptive.toml --host 0.0.0.0
     workbench serve --scheduler tcp://10.0.0.5:8786      # "Run PSO" evaluates on that Dask cluster
 """
 
