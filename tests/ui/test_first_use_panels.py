@@ -66,3 +66,28 @@ def test_rollouts_are_cut_where_they_leave_the_map():
     assert pts[..., 0].max() <= 5.0
     pts_all, _ = layers.rollout_segments(np.stack([inside, leaving]), np.array([1.0, 0.5]))
     assert len(pts_all) == 20  # without bounds: everything, as before
+
+
+def test_start_goal_and_undo_say_that_they_restart_the_run():
+    import viser
+    from fake_episode import FakeEpisode
+
+    from workbench.ui.app import episode_grid
+    from workbench.ui.editing import EditControls
+    from workbench.ui.session import Session
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    session = Session(FakeEpisode, source="fake").start()
+    try:
+        assert session.wait_ready(10.0)
+        edit = EditControls(server.gui, session, lambda: episode_grid(session.episode), lambda fn: fn)
+        edit.mode.value = "goal"
+        edit.handle_click((2.123456789, 3.0, 10.0), (0.0, 0.0, -1.0))
+        edit.undo_last()
+        notices = session.pop_notices()
+        assert [n.title for n in notices] == ["New goal", "Undo"] and not any(n.error for n in notices)
+        assert "starts again from t = 0 with goal (2.12, 3.00)" in notices[0].body
+        assert "starts the run again from t = 0" in notices[1].body
+    finally:
+        session.close()
+        server.stop()

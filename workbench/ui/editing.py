@@ -176,9 +176,9 @@ class EditControls:
             self.mover_velocity = gui.add_vector2("Mover velocity (m/s)", (0.5, 0.0), step=0.05)
             self.mover_radius = gui.add_slider("Mover radius (m)", 0.1, 2.0, 0.05, 0.3)
             self.undo = gui.add_button("Undo edit")
-        self.undo.on_click(guard(lambda event: self._undo()))
+        self.undo.on_click(guard(lambda event: self.undo_last()))
 
-    def _undo(self) -> None:
+    def undo_last(self) -> None:
         self.session.submit(Undo())
         self.session.notify("Undo", "Taking back a start, goal or mover starts the run again from t = 0; "
                             "taking back painted cells does not.", error=False)
