@@ -24,6 +24,7 @@ from workbench.config import Config, field_bounds, get_value, parse_toml, to_tom
 from workbench.core.navigation.registry import method_names
 from workbench.errors import WorkbenchError
 from workbench.sim.scenario import scenario_names
+from workbench.ui.layers import colorbar_html, field_vmax
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
@@ -132,6 +133,36 @@ def metrics_markdown(frame) -> str:
     return "| Metric | Value |\n|---|---|\n" + body
 
 
+# How a finished run's status reads in the page.
+_ENDINGS = {"goal": "goal reached", "collided": "collided", "timeout": "time limit reached", "failed": "no path to the goal"}
+
+
+def status_markdown(frame, playing: bool, speed: float) -> str:
+    """The Sim panel's status: transport state while the run goes on, how it ended once
+    it is over (a finished run is not "playing": nothing moves any more), and where the
+    start and goal came from."""
+    ending = _ENDINGS.get(frame.status)
+    if ending is None:
+        state = "playing" if playing else "paused"
+        line = f"**{state}** x{speed:g} · {frame.status} · t = {frame.t_s:.1f} s"
+    else:
+        # The end event's detail says why (collided with what, which goal is cut off).
+        detail = next((d for _, kind, d in reversed(frame.events) if kind in ("collision", "timeout", "no_path")), "")
+        line = f"**finished**: {ending} at t = {frame.t_s:.1f} s"
+        if detail:
+            line += f" ({detail.removeprefix('no path to the goal: ')})"
+    m = frame.metrics or {}
+    ends = " · ".join(
+        f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) {_origin_text(m.get(f'{what}_from'))}".rstrip()
+        for what, xy in (("start", frame.start_xy), ("goal", frame.goal_xy)))
+    return f"{line}\n\n{ends}"
+
+
+def _origin_text(origin: str | None) -> str:
+    return {None: "", "map file": "from the map file", "farthest free pair": "(farthest free pair: the map names none)",
+            "scenario file": "from the scenario", "command line": "from --start/--goal"}.get(origin, origin)
+
+
 def scenario_choices(maps_dir: Path | None) -> tuple[str, ...]:
     """The built-in scenarios, then scenario and map files under ``maps/``."""
     builtin = scenario_names()
@@ -236,7 +267,8 @@ class Panels:
                 box.on_update(g(lambda e, n=name, b=box: layers.set_visible(n, b.value)))
                 self.layer_boxes[name] = box
             self.field_choice = gui.add_dropdown("Risk field", ("Phi", "O", "D", "S"), initial_value=layers.field_choice)
-            self.field_choice.on_update(g(lambda e: layers.set_field_choice(self.field_choice.value)))
+            self.field_choice.on_update(g(self._on_field_choice))
+            self.field_legend = gui.add_html(self._legend())
             self.view_3d = gui.add_checkbox("3D view", initial_value=False)
             self.view_3d.on_update(g(lambda e: layers.set_3d(self.view_3d.value)))
 
@@ -299,18 +331,36 @@ class Panels:
         value = slider.value
         if isinstance(get_value(Config(), path), int):
             value = int(round(value))
-        self.session.set_param(path, value)
+        if value == get_value(self.session.config, path):
+            return  # the value in force (also the echo of showing it again below): no edit, no replan
+        try:
+            self.session.set_param(path, value)
+        except WorkbenchError:
+            # Refused: nothing changed, so the box and the slider show the value in force again
+            # (left alone, the page keeps the typed value and later sends its own clamped one).
+            self._show(slider, get_value(self.session.config, path))
+            raise
+
+    def _show(self, slider, value) -> None:
+        self._syncing = True
+        try:
+            slider.value = min(max(value, slider.min), slider.max)
+        finally:
+            self._syncing = False
 
     def sync_sliders(self, cfg: Config) -> None:
         """Show ``cfg`` in the sliders without sending the values back as edits."""
-        self._syncing = True
-        try:
-            for path, slider in self.sliders.items():
-                lo, hi = slider.min, slider.max
-                v = get_value(cfg, path)
-                slider.value = min(max(v, lo), hi)
-        finally:
-            self._syncing = False
+        for path, slider in self.sliders.items():
+            self._show(slider, get_value(cfg, path))
+
+    # --- layers ---------------------------------------------------------------------------
+    def _on_field_choice(self, event) -> None:
+        self.layers.set_field_choice(self.field_choice.value)
+        self.field_legend.content = self._legend()
+
+    def _legend(self) -> str:
+        choice = self.layers.field_choice
+        return colorbar_html(choice, field_vmax(choice, self.session.config.risk))
 
     # --- sim ------------------------------------------------------------------------------
     def _on_scenario(self, event) -> None:
@@ -337,7 +387,10 @@ class Panels:
         from workbench.core.maps.mapio import ros_map_zip_bytes
 
         grid = self.current_grid()
-        data = ros_map_zip_bytes(grid, "workbench-map")
+        _, frame = self.session.latest()
+        # The start and goal in force travel with the map (keys that ROS tools ignore).
+        endpoints = None if frame is None else {"start": frame.start_xy, "goal": frame.goal_xy}
+        data = ros_map_zip_bytes(grid, "workbench-map", endpoints)
         _client(self.server, event).send_file_download("workbench-map.zip", data, save_immediately=True)
 
     def _on_upload_config(self, event) -> None:
@@ -394,10 +447,10 @@ class Panels:
                 self.plots[title].data = data
 
     def update_readouts(self, frame) -> None:
-        state = "playing" if self.session.playing else "paused"
         for handle, text in (
+            (self.field_legend, self._legend()),  # Phi's scale follows the lambda sliders
             (self.metrics, metrics_markdown(frame)),
-            (self.status, f"**{state}** x{self.session.speed:g} · {frame.status} · t = {frame.t_s:.1f} s"),
+            (self.status, status_markdown(frame, self.session.playing, self.session.speed)),
         ):
             if handle.content != text:  # unchanged text: no message
                 handle.content = text
