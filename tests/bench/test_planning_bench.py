@@ -36,3 +36,45 @@ def test_one_map_writes_csv_table_and_plot(tmp_path, capsys):
 def test_unknown_planner_is_bad_input(tmp_path, capsys):
     assert main(["bench", "planning", "--planners", "ipc,rrt-connect", "--out", str(tmp_path)]) == 2
     assert "rrt-connect" in capsys.readouterr().err
+
+
+def test_map_files_are_planned_with_their_own_start_and_goal(tmp_path):
+    from workbench.core.maps.mapgen import random_density_map
+    from workbench.core.maps.mapio import read_ros_endpoints, save_map
+
+    grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=(1.5, 1.5), goal_xy=(13.5, 13.5))
+    path = tmp_path / "small.yaml"
+    save_map(grid, path, endpoints={"start": (1.5, 1.5), "goal": (13.5, 13.5)})
+    assert read_ros_endpoints(path) == {"start": (1.5, 1.5), "goal": (13.5, 13.5)}
+    out = tmp_path / "bench"
+    assert main(["bench", "planning", "--maps", str(path), "--planners", "astar", "--out", str(out)]) == 0
+    (row,) = list(csv.DictReader((out / "planning_trials.csv").open()))
+    assert row["map"] == "small.yaml" and row["success"] == "True"
+    assert float(row["density_pct"]) == round(100 * grid.occupied.mean(), 1)
+    assert "### small.yaml" in (out / "planning_summary.md").read_text()
+
+
+def test_a_packed_map_travels_whole():
+    from workbench.bench.planning import pack_grid, unpack_grid
+    from workbench.core.maps.mapgen import random_density_map
+
+    grid = random_density_map(0.3, 2, size_m=(7.3, 4.1), resolution_m=0.05, start_xy=None, goal_xy=None)
+    back = unpack_grid(pack_grid(grid))
+    assert back.shape == grid.shape and (back.occupied == grid.occupied).all()
+    assert back.resolution_m == grid.resolution_m and back.origin_xy == grid.origin_xy
+
+
+def test_random_maps_of_another_size_and_resolution(tmp_path):
+    out = tmp_path / "bench"
+    code = main(["bench", "planning", "--map-size", "8,16", "--resolution", "0.05", "--densities", "15", "--trials", "1",
+                 "--planners", "astar", "--out", str(out)])
+    assert code == 0
+    (row,) = list(csv.DictReader((out / "planning_trials.csv").open()))
+    assert row["map"] == "" and row["solvable"] in ("True", "False")
+
+
+@pytest.mark.parametrize("option", [["--map-size", "1,60"], ["--map-size", "sixty"], ["--resolution", "0"],
+                                    ["--maps", "no/such.yaml"]])
+def test_bad_map_options_are_bad_input(tmp_path, capsys, option):
+    assert main(["bench", "planning", *option, "--trials", "1", "--out", str(tmp_path / "b")]) == 2
+    assert "error:" in capsys.readouterr().err

@@ -10,6 +10,7 @@ Outputs in ``--out``: ``planning_trials.csv`` (every planner on every map),
 from __future__ import annotations
 
 import argparse
+import base64
 import sys
 import time
 from datetime import datetime
@@ -23,6 +24,7 @@ from workbench.bench.ompl_log import log_paths, write_ompl_logs
 from workbench.bench.report import line_plot, markdown_table, nanmean, nanmedian, percent, write_csv
 from workbench.bench.runner import partial_path, run_trials
 from workbench.config import Config, load_config, to_toml
+from workbench.core.maps.mapgen import PAPER_GOAL_XY, PAPER_SIZE_M, PAPER_START_XY
 from workbench.errors import InputError
 from workbench.fileio import check_writable
 
@@ -33,6 +35,11 @@ REFERENCE_PLANNER = "theta-star"  # any-angle shortest-length reference
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_sweep_arguments(p, "out/bench-planning")
     p.add_argument("--planners", default=DEFAULT_PLANNERS, help=f"comma-separated (default {DEFAULT_PLANNERS})")
+    p.add_argument("--map-size", default="60,60", metavar="W,H", help="random maps' size in metres (default 60,60, the "
+                   "paper's; start and goal then sit 2 m from two corners, as the paper's (2, 2) -> (55, 54))")
+    p.add_argument("--resolution", type=float, default=0.1, help="random maps' cell size in metres (default 0.1)")
+    p.add_argument("--maps", metavar="FILE,...", help="plan on these map files instead of random maps (their YAML "
+                   "start/goal keys, else the farthest free pair); --densities and --trials are then not used")
     p.add_argument("--ompl-log", metavar="FILE", help="also write OMPL benchmark logs for ompl_benchmark_statistics.py / "
                    "Planner Arena: FILE for one density, FILE's stem + -density<D> for each of several")
 
@@ -64,7 +71,12 @@ def plan_trial(spec: dict) -> list[dict]:
 
     config = config_from_dict(spec["config"])
     density, map_seed = spec["density"], spec["map_seed"]
-    grid = random_density_map(density / 100.0, seed=map_seed)
+    if "grid" in spec:
+        grid = unpack_grid(spec["grid"])
+    else:
+        grid = random_density_map(density / 100.0, seed=map_seed, size_m=tuple(spec["size_m"]),
+                                  resolution_m=spec["resolution_m"], start_xy=tuple(spec["start"]),
+                                  goal_xy=tuple(spec["goal"]))
     t0 = time.perf_counter()
     fields = static_fields(grid, config)
     fields_time_s = time.perf_counter() - t0
@@ -80,6 +92,7 @@ def plan_trial(spec: dict) -> list[dict]:
         rows.append(
             {
                 "planner": name,
+                "map": spec.get("map", ""),
                 "density_pct": density,
                 "map_seed": map_seed,
                 "solvable": solvable,
@@ -97,6 +110,44 @@ def plan_trial(spec: dict) -> list[dict]:
             }
         )
     return rows
+
+
+def pack_grid(grid) -> dict:
+    """A map as a trial carries it: its bits, shape, resolution and origin (no shared file system)."""
+    return {"bits": base64.b64encode(np.packbits(grid.occupied).tobytes()).decode("ascii"), "shape": list(grid.shape),
+            "resolution_m": grid.resolution_m, "origin_xy": list(grid.origin_xy)}
+
+
+def unpack_grid(packed: dict):
+    from workbench.core.maps.grid import OccupancyGrid
+
+    h, w = packed["shape"]
+    bits = np.unpackbits(np.frombuffer(base64.b64decode(packed["bits"]), dtype=np.uint8), count=h * w)
+    return OccupancyGrid(bits.reshape(h, w).astype(bool), packed["resolution_m"], tuple(packed["origin_xy"]))
+
+
+def random_map_endpoints(size_m: tuple[float, float]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The paper's start and goal on its 60 x 60 m map; on another size, 2 m in from the
+    same two corners (1 m on maps under 20 m)."""
+    if tuple(size_m) == PAPER_SIZE_M:
+        return PAPER_START_XY, PAPER_GOAL_XY
+    inset = 2.0 if min(size_m) >= 20.0 else 1.0
+    return (inset, inset), (size_m[0] - inset, size_m[1] - inset)
+
+
+def map_file_specs(names: str, config, base: dict) -> list[dict]:
+    """One trial per map file: the map packed into the spec, its start and goal."""
+    from workbench.sim.scenario import load_scenario
+
+    specs = []
+    for k, name in enumerate(n.strip() for n in names.split(",") if n.strip()):
+        if not Path(name).is_file():
+            raise InputError(f"--maps: {name} is not a file")
+        scenario = load_scenario(name, config=config)
+        specs.append(dict(base, map=Path(name).name, grid=pack_grid(scenario.grid), map_seed=k,
+                          density=round(100.0 * float(scenario.grid.occupied.mean()), 1),
+                          start=tuple(scenario.start_xy), goal=tuple(scenario.goal_xy)))
+    return specs
 
 
 def failed_plan_rows(spec: dict, error: str) -> list[dict]:
@@ -129,7 +180,9 @@ def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> 
             ])
         n_maps = len({r["map_seed"] for r in rows if r["density_pct"] == d})
         n_solvable = len({r["map_seed"] for r in rows if r["density_pct"] == d and r["solvable"]})
-        out.append(f"### density {d:g}% ({n_maps} maps, {n_solvable} solvable)\n\n" + markdown_table(headers, table))
+        files = sorted({r.get("map", "") for r in rows if r["density_pct"] == d} - {""})
+        title = f"{', '.join(files)} (density {d:g}%)" if files else f"density {d:g}% ({n_maps} maps, {n_solvable} solvable)"
+        out.append(f"### {title}\n\n" + markdown_table(headers, table))
     out.append(ratio_table(rows, planners, densities))
     return "\n".join(out)
 
@@ -155,9 +208,21 @@ def ratio_table(rows: list[dict], planners: list[str], densities: list[float]) -
     return "### ipc against the others (same maps)\n\n" + markdown_table(headers, table)
 
 
+def _map_size(text: str) -> tuple[float, float]:
+    try:
+        w, h = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--map-size must be W,H in metres, got '{text}'") from None
+    if not all(np.isfinite(v) and 2.0 <= v <= 500.0 for v in (w, h)):
+        raise InputError(f"--map-size sides must be in 2..500 m, got '{text}'")
+    return (w, h)
+
+
 def main(args) -> int:
     config: Config = load_config(args.config)
-    densities = parse_densities(args.densities)
+    size_m = _map_size(args.map_size)
+    if not (np.isfinite(args.resolution) and 0.01 <= args.resolution <= 1.0):
+        raise InputError(f"--resolution must be in 0.01..1 m, got {args.resolution:g}")
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     known = available_planners()
     unknown = [p for p in planners if p not in known]
@@ -167,23 +232,20 @@ def main(args) -> int:
         raise InputError("--trials must be at least 1")
     from workbench.config import config_to_dict
 
+    base = {"seed": args.seed, "planners": planners, "config": config_to_dict(config)}
+    if args.maps:
+        specs = map_file_specs(args.maps, config, base)
+        densities = list(dict.fromkeys(s["density"] for s in specs))
+    else:
+        densities = parse_densities(args.densities)
+        start, goal = random_map_endpoints(size_m)
+        specs = [dict(base, density=d, map_seed=args.seed * 100_003 + int(round(d * 1000)) + t, size_m=size_m,
+                      resolution_m=args.resolution, start=start, goal=goal)
+                 for d in densities for t in range(args.trials)]
     if args.ompl_log:  # checked now: a bad path must not cost the sweep
         for path in log_paths(args.ompl_log, densities).values():
             check_writable(path, "OMPL log")
     started = datetime.now()
-    specs = [
-        {
-            "density": d,
-            "map_seed": args.seed * 100_003 + int(round(d * 1000)) + t,
-            "seed": args.seed,
-            "planners": planners,
-            "config": config_to_dict(config),
-            "start": (2.0, 2.0),
-            "goal": (55.0, 54.0),
-        }
-        for d in densities
-        for t in range(args.trials)
-    ]
     out = Path(args.out)
     trials_csv = out / "planning_trials.csv"
     check_writable(trials_csv, "trials CSV")
@@ -208,8 +270,10 @@ def main(args) -> int:
     sys.stdout.write(summary)
     print(f"wrote {out}/planning_trials.csv, planning_summary.md, planning_success.png", file=sys.stderr)
     if args.ompl_log:
-        setup = (f"workbench bench planning: {args.trials} random maps per density, start {specs[0]['start']}, "
-                 f"goal {specs[0]['goal']}, planners {', '.join(planners)}; every planner on the same maps.\n"
+        maps = (f"the maps {args.maps}" if args.maps else
+                f"{args.trials} random {size_m[0]:g} x {size_m[1]:g} m maps at {args.resolution:g} m per density, "
+                f"start {specs[0]['start']}, goal {specs[0]['goal']}")
+        setup = (f"workbench bench planning: {maps}, planners {', '.join(planners)}; every planner on the same maps.\n"
                  f"config:\n{to_toml(config)}")
         written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.safety_time_limit_s,
                                   setup=setup, started=started)
