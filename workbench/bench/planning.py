@@ -105,6 +105,8 @@ def plan_trial(spec: dict) -> list[dict]:
                 "length_ratio": length / ref_length if np.isfinite(ref_length) else float("nan"),
                 "min_clearance_m": result.stats.get("min_clearance_m", float("nan")) if result.success else float("nan"),
                 "curvature_change_rate": result.stats.get("curvature_change_rate", float("nan")) if result.success else float("nan"),
+                "smoothing": result.stats.get("smoothing", ""),
+                "reroutes": result.stats.get("reroutes", 0),
                 "reason": result.reason,
                 **{f"stage_time_{stage}_s": t for stage, t in result.stats.get("stage_times_s", {}).items()},
             }
