@@ -161,3 +161,11 @@ def make_frame(*, t_s: float, status: str, pose_xyp, robot, start_xy, goal_xy, g
 
 def _given(array, empty_shape) -> np.ndarray:
     return np.zeros(empty_shape) if array is None else np.asarray(array, float)
+
+
+@dataclass(frozen=True)
+class SetMethods:
+    """Compare these methods side by side (one to ``workbench.sim.compare.MAX_COMPARED``), each in its
+    own episode on the current scenario, all restarted at t = 0 (workbench.sim.compare)."""
+
+    names: tuple[str, ...]

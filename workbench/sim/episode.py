@@ -125,6 +125,7 @@ class Episode:
         self.recorder = EpisodeRecorder(cfg)
         self._held_since = None  # when the collision monitor first held the robot in this spot
         self._held_xy = (0.0, 0.0)
+        self.hold_count = 0  # holds begun so far, counted as the stall replan counts them
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
         self._display_cache: dict[str, tuple] = {}
@@ -355,6 +356,7 @@ class Episode:
         still in the same hold."""
         if self.stopped and self._held_since is None:
             self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
+            self.hold_count += 1
         elif (not self.stopped and self._held_since is not None
               and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
             self._held_since = None
@@ -436,7 +438,7 @@ class Episode:
 
     def _running_metrics(self) -> dict:
         return {**self.recorder.running_metrics(), "plan_count": self.navigator.plan_count, "method": self.method,
-                "scenario": self.scenario.name}
+                "scenario": self.scenario.name, "monitor_holds": self.hold_count}
 
     @property
     def grid(self) -> OccupancyGrid:
