@@ -152,6 +152,6 @@ def test_lockstep_results_are_the_separate_runs(tmp_path):
     for result in together:
         alone = Episode(load_scenario("dynamic-crossing"), result.method, UNBOUNDED, seed=3, display=False).run_to_end()
         assert result.success == alone.success and result.reason == alone.reason
-        assert {k: v for k, v in result.metrics.items()} == alone.metrics
+        assert result.metrics == alone.metrics
         assert np.array_equal(result.log["x"], alone.log["x"]) and np.array_equal(result.log["cmd_w"], alone.log["cmd_w"])
         assert [e[:2] for e in result.events] == [e[:2] for e in alone.events]

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.ui.compare import ComparePanel
 from workbench.ui.editing import attach_editing
 from workbench.ui.layers import SceneLayers
 from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
@@ -242,6 +243,7 @@ class WorkbenchApp:
         self.panels = Panels(
             self.server, self.session, self.layers, self.maps_dir, self.current_grid, tuner=self.tuner
         )
+        self.compare = ComparePanel(self.server, self.session, self.layers, self.panels, self.guard)
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
         self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
         self.server.on_client_connect(self._on_connect)
@@ -268,7 +270,9 @@ class WorkbenchApp:
         if self.replay.active:
             return  # the replay owns the scene while it is open
         with self.server.atomic():
-            self.layers.draw_vectors(frame)
+            # Compare mode: the shared layers once, then each method's in its colour.
+            self.layers.draw_vectors(self.compare.shared(frame))
+            self.compare.draw(frame, now_s)
 
     def draw_rasters(self, frame, now_s: float) -> None:
         """Grid image, 3D mesh and risk heatmap (the raster pump; only when changed)."""

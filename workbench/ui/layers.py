@@ -318,27 +318,10 @@ class SceneLayers:
         return handle
 
     def _segments(self, name: str, points, colors, thickness: float) -> None:
-        if len(points) == 0:
-            # viser wants at least one segment; a zero-length one draws nothing.
-            points = np.zeros((1, 2, 3))
-            colors = np.zeros((1, 2, 3))
-        points = np.asarray(points, dtype=np.float32)
-        colors = _colors_u8(colors, points.shape)
         handle = self._handles.get(name)
-        if handle is not None and handle.points.shape == points.shape:
-            # Same size: update in place (no new node, no flicker), and only what changed:
-            # every property set is one more websocket message.
-            if not np.array_equal(handle.points, points):
-                handle.points = points
-            if not np.array_equal(handle.colors, colors):
-                handle.colors = colors
-            return
-        self._put(
-            name,
-            lambda vis: self.scene.add_line_segments(
-                name, points, colors, thickness=thickness, thickness_units="world", visible=vis
-            ),
-        )
+        layer = name.split("/")[1]
+        self._handles[name] = send_segments(self.scene, handle, name, points, colors, thickness,
+                                            self.visible[layer] and self._shown_in_mode(name))
 
     # --- per-frame update ----------------------------------------------------------------
     def draw(self, frame, grid, fields, risk_cfg, now_s: float) -> None:
@@ -479,6 +462,27 @@ class SceneLayers:
             position = (float(xy[0]), float(xy[1]), 0.3)
             if tuple(handle.position) != position:
                 handle.position = position
+
+
+def send_segments(scene, handle, name: str, points, colors, thickness: float, visible: bool = True):
+    """Line segments ``name`` with ``points`` (N, 2, 3) in ``colors`` (one RGB or one per
+    point): ``handle``, the node sent before, updated in place when the count is the
+    same, else a new node (shown if ``visible``). Returns the node's handle."""
+    if len(points) == 0:
+        # viser wants at least one segment; a zero-length one draws nothing.
+        points = np.zeros((1, 2, 3))
+        colors = np.zeros((1, 2, 3))
+    points = np.asarray(points, dtype=np.float32)
+    colors = _colors_u8(colors, points.shape)
+    if handle is not None and handle.points.shape == points.shape:
+        # Same size: update in place (no new node, no flicker), and only what changed:
+        # every property set is one more websocket message.
+        if not np.array_equal(handle.points, points):
+            handle.points = points
+        if not np.array_equal(handle.colors, colors):
+            handle.colors = colors
+        return handle
+    return scene.add_line_segments(name, points, colors, thickness=thickness, thickness_units="world", visible=visible)
 
 
 def _colors_u8(colors, shape) -> np.ndarray:

@@ -60,11 +60,12 @@ UI_ONLY_SECTIONS = ("pso",)
 
 
 def default_episode_factory(source: str, method: str, config: Config, seed: int):
-    """The real closed-loop episode for a scenario name or file (imported late on purpose:
-    the UI tests run with a fake episode and must not need the sim stack)."""
-    from workbench.sim.episode import Episode
+    """The real closed loop for a scenario name or file: one method's episode, which a
+    SetMethods command turns into several side by side (workbench.sim.compare; imported
+    late on purpose: the UI tests run with a fake episode and must not need the sim stack)."""
+    from workbench.sim.compare import LockstepEpisodes
 
-    return Episode(source, method, config, seed)
+    return LockstepEpisodes(source, (method,), config, seed)
 
 
 @dataclass(frozen=True)
