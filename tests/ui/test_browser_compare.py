@@ -1,0 +1,119 @@
+"""Compare mode end to end in real headless Chromium: two methods, an obstacle painted on
+their path, both replan in the same tick, the table fills, the download parses.
+
+The page fixture and the helpers are test_browser.py's; this module brings its own
+server (two methods whose first plans succeed on this hall and seed, budgets no plan
+reaches, so the run does not depend on the machine's load).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import zipfile
+
+import numpy as np
+import pytest
+from test_browser import ARTIFACTS, _control_for, _open_folder, _slider_box, _wait, page, world_to_pixel
+
+from workbench.config import Config, parse_toml, with_value
+
+__all__ = ["page"]  # the fixture, imported so that it runs against this module's `app`
+
+pytestmark = pytest.mark.browser
+METHODS = ("ipc", "rrtstar-pid")
+
+
+@pytest.fixture(scope="module")
+def app():
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    cfg = with_value(with_value(Config(), "global_planner.time_budget_s", 600.0), "supervisor.local_time_budget_s", 60.0)
+    session = Session(default_episode_factory, source="known-static", config=cfg, seed=2)
+    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    assert session.wait_ready(60.0), session.build_error
+    yield app
+    app.stop()
+
+
+def _point_on_both_paths(frame, ahead_m=2.0):
+    """``ahead_m`` along the first method's reference from its robot, moved halfway to the
+    second method's reference: a disc there blocks both."""
+    ref = frame.lanes[0].reference
+    x, y = frame.lanes[0].pose_xyp[:2]
+    s = np.r_[0.0, np.cumsum(np.hypot(np.diff(ref[:, 1]), np.diff(ref[:, 2])))]
+    i = int(np.argmin(np.hypot(ref[:, 1] - x, ref[:, 2] - y)))
+    j = min(int(np.searchsorted(s, s[i] + ahead_m)), len(ref) - 1)
+    other = frame.lanes[1].reference[:, 1:3]
+    k = int(np.argmin(np.hypot(other[:, 0] - ref[j, 1], other[:, 1] - ref[j, 2])))
+    return 0.5 * (ref[j, 1:3] + other[k])
+
+
+def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_path):
+    session = app.session
+    _open_folder(page, "Compare")
+    _control_for(page, "rrtstar-pid").first.check()
+    page.get_by_role("button", name="Compare checked methods").click()
+    assert _wait(lambda: getattr(session.episode, "methods", ()) == METHODS, timeout=30.0)
+    assert _wait(lambda: app.compare.methods == METHODS)
+    page.get_by_text("show rrtstar-pid").first.wait_for(timeout=10_000)  # a toggle per method
+
+    page.get_by_role("button", name="Play").click()
+    assert _wait(lambda: session.latest()[1].t_s >= 1.0, timeout=30.0)
+    page.get_by_role("button", name="Pause").click()
+    assert _wait(lambda: not session.playing)
+    frame = session.latest()[1]
+    assert [f.t_s for f in frame.lanes] == [frame.t_s] * 2  # the same sim time
+
+    target = _point_on_both_paths(frame)
+    box = _slider_box(page, "Brush radius")
+    box.fill("0.5")
+    box.press("Enter")
+    assert _wait(lambda: app.editing.brush_m.value == 0.5)
+    _control_for(page, "Click mode").click()
+    page.get_by_role("option", name="paint", exact=True).click()
+    assert _wait(lambda: app.editing.mode.value == "paint")
+    episodes = session.episode.episodes
+    before = [ep.grid.occupied.copy() for ep in episodes]
+    n_events = [len(ep.events) for ep in episodes]
+    page.mouse.click(*world_to_pixel(app, target))
+    # Applied while paused to every episode alike, before any sim time passes.
+    assert _wait(lambda: all((ep.grid.occupied & ~b).any() for ep, b in zip(episodes, before)))
+    painted = [ep.grid.occupied & ~b for ep, b in zip(episodes, before)]
+    assert np.array_equal(painted[0], painted[1])
+    t_paint = session.latest()[1].t_s
+    page.get_by_role("button", name="Step").click()
+    assert _wait(lambda: session.latest()[1].t_s > t_paint)
+
+    replans = [[e for e in ep.events[n:] if e[1] == "replan_start"] for ep, n in zip(episodes, n_events)]
+    assert all(replans), replans
+    assert replans[0][0][0] == replans[1][0][0] == pytest.approx(t_paint)  # both in the same tick
+
+    page.get_by_role("button", name="Play").click()
+    assert _wait(lambda: session.latest()[1].t_s > t_paint + 1.0, timeout=30.0)
+    page.get_by_text("Monitor holds").first.wait_for(timeout=10_000)  # the table, in the page
+    assert _wait(lambda: len(app.compare.last_rows) == 2 and app.compare.last_rows[0]["time_s"] > t_paint)
+    page.screenshot(path=str(ARTIFACTS / "browser-compare.png"))
+    page.get_by_role("button", name="Pause").click()
+
+    with page.expect_download(timeout=30_000) as info:
+        page.get_by_role("button", name="Download comparison").click()
+    with zipfile.ZipFile(info.value.path()) as zf:
+        zf.extractall(tmp_path)
+        names = set(zf.namelist())
+    assert {"comparison.csv", "comparison-trails.png", "comparison-config.toml", "comparison-scenario.toml"} <= names
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "comparison.csv").read_text())))
+    assert [r["method"] for r in rows] == list(METHODS)
+    assert all(float(r["time_s"]) > t_paint and int(r["replans"]) >= 2 for r in rows)
+    from PIL import Image
+
+    assert Image.open(tmp_path / "comparison-trails.png").size[0] > 300
+    cfg = parse_toml((tmp_path / "comparison-config.toml").read_text())
+    assert cfg.global_planner.time_budget_s == 600.0
+    from workbench.sim.scenario import load_scenario
+
+    scenario = load_scenario(tmp_path / "comparison-scenario.toml")
+    assert np.array_equal(scenario.grid.occupied, episodes[0].grid.occupied)  # the painted map
+    assert scenario.start_xy == session.episode.scenario.start_xy
+    assert app.pump.draw_errors == 0
