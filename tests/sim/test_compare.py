@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from compare_paths import point_on_both_paths
 
 from workbench.config import Config, with_value
 from workbench.errors import InputError
@@ -19,19 +20,6 @@ UNBOUNDED = with_value(with_value(Config(), "global_planner.time_budget_s", 600.
 @pytest.fixture(scope="module")
 def hall():
     return load_scenario("known-static")
-
-
-def _path_point_ahead(frame, ahead_m):
-    """A point ``ahead_m`` along lane 0's reference from its robot, where lane 1's
-    reference passes closest to it (an obstacle there blocks both paths)."""
-    ref = frame.lanes[0].reference
-    x, y = frame.lanes[0].pose_xyp[:2]
-    s = np.r_[0.0, np.cumsum(np.hypot(np.diff(ref[:, 1]), np.diff(ref[:, 2])))]
-    i = int(np.argmin(np.hypot(ref[:, 1] - x, ref[:, 2] - y)))
-    j = min(int(np.searchsorted(s, s[i] + ahead_m)), len(ref) - 1)
-    other = frame.lanes[1].reference[:, 1:3]
-    k = int(np.argmin(np.hypot(other[:, 0] - ref[j, 1], other[:, 1] - ref[j, 2])))
-    return 0.5 * (ref[j, 1:3] + other[k])
 
 
 def test_methods_are_checked():
@@ -87,7 +75,7 @@ def test_a_paint_reaches_every_episode_in_the_same_tick_and_both_replan(hall):
     run = LockstepEpisodes(hall, TWO, UNBOUNDED, seed=2, display=False)
     for _ in range(20):
         run.tick()
-    xy = _path_point_ahead(run.frame(), 2.0)
+    xy = point_on_both_paths(run.frame(), 2.0)
     rows, cols = brush_cells(run.grid, xy, 0.5)
     before = [len(ep.events) for ep in run.episodes]
     t_paint = run.frame().t_s

@@ -14,6 +14,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from compare_paths import point_on_both_paths
 from test_browser import ARTIFACTS, _control_for, _open_folder, _slider_box, _wait, page, world_to_pixel
 
 from workbench.config import Config, parse_toml, with_value
@@ -37,19 +38,6 @@ def app():
     app.stop()
 
 
-def _point_on_both_paths(frame, ahead_m=2.0):
-    """``ahead_m`` along the first method's reference from its robot, moved halfway to the
-    second method's reference: a disc there blocks both."""
-    ref = frame.lanes[0].reference
-    x, y = frame.lanes[0].pose_xyp[:2]
-    s = np.r_[0.0, np.cumsum(np.hypot(np.diff(ref[:, 1]), np.diff(ref[:, 2])))]
-    i = int(np.argmin(np.hypot(ref[:, 1] - x, ref[:, 2] - y)))
-    j = min(int(np.searchsorted(s, s[i] + ahead_m)), len(ref) - 1)
-    other = frame.lanes[1].reference[:, 1:3]
-    k = int(np.argmin(np.hypot(other[:, 0] - ref[j, 1], other[:, 1] - ref[j, 2])))
-    return 0.5 * (ref[j, 1:3] + other[k])
-
-
 def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_path):
     session = app.session
     _open_folder(page, "Compare")
@@ -66,7 +54,7 @@ def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_pa
     frame = session.latest()[1]
     assert [f.t_s for f in frame.lanes] == [frame.t_s] * 2  # the same sim time
 
-    target = _point_on_both_paths(frame)
+    target = point_on_both_paths(frame)
     box = _slider_box(page, "Brush radius")
     box.fill("0.5")
     box.press("Enter")

@@ -2,6 +2,7 @@
 
     python -m workbench.ui.measure startup              # `workbench serve` -> usable page
     python -m workbench.ui.measure throughput --seconds 20   # random-nav 60 x 60 m, all layers on
+    python -m workbench.ui.measure throughput --methods ipc,ipc-no-adapt,rrtstar-pid,dwa-fixed   # compare mode
     python -m workbench.ui.measure replan --density 0.25     # slider change -> new plan drawn
 
 Each prints one JSON object. Needs /usr/bin/chromium and Playwright's Python package.
@@ -76,11 +77,19 @@ def no_browser():
     yield None
 
 
-def measure_throughput(seconds: float, speed: float, browser: bool = True) -> dict:
+def measure_throughput(seconds: float, speed: float, browser: bool = True, methods: tuple[str, ...] = ()) -> dict:
     from workbench.ui.session import default_episode_factory
 
     app = _app(default_episode_factory, "random-nav")
     try:
+        if methods:  # compare mode, as "Compare checked methods" starts it
+            from workbench.sim.commands import SetMethods
+
+            app.session.wait_ready()
+            app.session.submit(SetMethods(tuple(methods)))
+            deadline = time.monotonic() + 120.0
+            while app.session.episode.methods != tuple(methods) and time.monotonic() < deadline:
+                time.sleep(0.1)
         for box in app.panels.layer_boxes.values():  # every layer on, as a user would tick them
             box.value = True
         app.panels.field_choice.value = "Phi"
@@ -102,6 +111,7 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
             app.pump.reset_stats()
             ws0 = received[0]
             sim0, ticks0 = app.session.sim_cpu_s, app.session.tick_count
+            lanes0 = dict(app.session.episode.lane_cpu_s)
             proc0, t0 = time.process_time(), time.monotonic()
             seq0, frame0 = app.session.latest()
             main0 = time.thread_time()  # this thread runs Playwright's client: not UI work
@@ -117,6 +127,8 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
             proc_cpu = time.process_time() - proc0
             seq1, frame1 = app.session.latest()
             ticks1 = app.session.tick_count
+            lanes1 = dict(app.session.episode.lane_cpu_s)
+            pace_note = app.compare.pace.content
     finally:
         app.stop()
     return {
@@ -136,6 +148,10 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True) -> di
         "sim_cpu_fraction": round(sim_cpu / wall, 3),
         "images_sent": app.layers.images_sent,
         "status": frame1.status,
+        "methods": list(lanes1),
+        # Each method's share of a core (its ticks in the sim thread), and what the page said.
+        "method_cpu_fraction": {m: round((lanes1[m] - lanes0.get(m, 0.0)) / wall, 3) for m in lanes1},
+        "page_pace_note": pace_note,
     }
 
 
@@ -182,6 +198,7 @@ def main(argv=None) -> int:
     t.add_argument("--seconds", type=float, default=20.0)
     t.add_argument("--speed", type=float, default=1.0)
     t.add_argument("--no-browser", action="store_true", help="no tab connected (the server's own cost only)")
+    t.add_argument("--methods", default="", help="comma-separated: compare these methods side by side (up to 4)")
     r = sub.add_parser("replan")
     r.add_argument("--density", type=float, default=0.25)
     r.add_argument("--repeats", type=int, default=3)
@@ -192,7 +209,8 @@ def main(argv=None) -> int:
     if args.what == "startup":
         out = measure_startup(args.serve_args)
     elif args.what == "throughput":
-        out = measure_throughput(args.seconds, args.speed, browser=not args.no_browser)
+        methods = tuple(m for m in args.methods.split(",") if m)
+        out = measure_throughput(args.seconds, args.speed, browser=not args.no_browser, methods=methods)
     else:
         out = measure_replan(args.density, args.repeats)
     print(json.dumps(out))
