@@ -94,7 +94,7 @@ class LockstepEpisodes:
         self._build(check_methods(methods), scenario)
 
     def _build(self, methods: tuple[str, ...], scenario: Scenario) -> None:
-        # One scenario object for all: the map is generated (random-nav) and read once.
+        # One scenario object for all: a generated map (random-nav) is made once.
         # The config is the one the episodes hold now (slider edits, uploads included).
         config = self.episodes[0].config if self.episodes else self._config
         self.episodes = tuple(Episode(scenario, m, config, self.seed, self.display) for m in methods)
@@ -147,10 +147,6 @@ class LockstepEpisodes:
     @property
     def fields(self):
         return self.episodes[0].fields
-
-    @property
-    def status(self) -> str:
-        return self._frame.status
 
     def submit(self, command) -> None:
         """Queue a command (any thread); it reaches every episode before the next tick."""
@@ -206,10 +202,7 @@ class LockstepEpisodes:
                 _collect(errors, lambda c=c: self._build(check_methods(c.names, MAX_COMPARED), self.scenario))
             elif isinstance(c, cmd.SetMethod):
                 _collect(errors, lambda c=c: self._build(check_methods((c.name,)), self.scenario))
-            elif isinstance(c, cmd.LoadScenario):
-                # Read (or generate) once, for every method.
-                _collect(errors, lambda c=c: self._build(self.methods, load_scenario(c.source, seed=self.seed)))
-            else:
+            else:  # a new scenario too: each episode loads it (the same seed, the same map)
                 for ep in self.episodes:
                     ep.submit(c)
 

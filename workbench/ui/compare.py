@@ -378,7 +378,7 @@ class ComparePanel:
         self._shown = dict.fromkeys(self.methods, True)
         for name in _PER_METHOD_LAYERS:
             self._layers_before.setdefault(name, self.layers.visible[name])
-            self.layers.set_visible(name, False)
+            self._show_layer(name, False)
         for name, box in self.picks.items():
             box.value = name in self.methods
         self.legend.content = legend_markdown(self.methods)
@@ -428,11 +428,17 @@ class ComparePanel:
             self._plot.remove()
             self._plot = None
         for name, was in self._layers_before.items():
-            self.layers.set_visible(name, was)
+            self._show_layer(name, was)
         self._layers_before = {}
         for box in (self.legend, self.table):
             box.content = ""
         self.download.disabled = True
+
+    def _show_layer(self, name: str, on: bool) -> None:
+        self.layers.set_visible(name, on)
+        box = self.panels.layer_boxes.get(name)
+        if box is not None:
+            box.value = on  # the Layers checkbox says what is drawn
 
     def _clear_nodes(self) -> None:
         for handle in self._handles.values():

@@ -3,6 +3,8 @@
     python -m workbench.ui.measure startup              # `workbench serve` -> usable page
     python -m workbench.ui.measure throughput --seconds 20   # random-nav 60 x 60 m, all layers on
     python -m workbench.ui.measure throughput --methods ipc,ipc-no-adapt,rrtstar-pid,dwa-fixed   # compare mode
+    python -m workbench.ui.measure throughput --methods ... --precomputed 10   # the UI alone: frames of a
+                                                          # 10 s run computed first, then published at x1
     python -m workbench.ui.measure replan --density 0.25     # slider change -> new plan drawn
 
 Each prints one JSON object. Needs /usr/bin/chromium and Playwright's Python package.
@@ -77,12 +79,61 @@ def no_browser():
     yield None
 
 
-def measure_throughput(seconds: float, speed: float, browser: bool = True, methods: tuple[str, ...] = ()) -> dict:
+class PrecomputedRun:
+    """The frames of a real lockstep run on random-nav, computed first and then published
+    again tick by tick (looping): the session paces them as the live run's, so the page's
+    update rate and the UI's CPU share are measured without the sims' work."""
+
+    def __init__(self, methods: tuple[str, ...], sim_s: float, seed: int = 0):
+        from workbench.sim.compare import LockstepEpisodes
+
+        run = LockstepEpisodes("random-nav", methods, seed=seed)
+        buffer: list = []
+        run.frame_listener = buffer.append
+        self._ticks = []
+        for _ in range(int(sim_s * run.config.sim.planning_hz)):
+            run.tick()
+            self._ticks.append((tuple(buffer), run.frame()))
+            buffer.clear()
+        self.methods, self.config, self.scenario = run.methods, run.config, run.scenario
+        self.grid, self.fields = run.grid, run.fields
+        self.lane_cpu_s = dict.fromkeys(self.methods, 0.0)  # no sim work while publishing
+        self.frame_listener = None
+        self._frame = self._ticks[0][1]
+        self._next = 0
+
+    def submit(self, command) -> None:
+        pass  # nothing to edit: the frames are fixed
+
+    def apply_commands(self) -> None:
+        pass
+
+    def tick(self) -> None:
+        controls, end = self._ticks[self._next % len(self._ticks)]
+        self._next += 1
+        for frame in controls:
+            if self.frame_listener is not None:
+                self.frame_listener(frame)
+        self._frame = end
+
+    def frame(self):
+        return self._frame
+
+
+def measure_throughput(seconds: float, speed: float, browser: bool = True, methods: tuple[str, ...] = (),
+                       precomputed_s: float = 0.0) -> dict:
     from workbench.ui.session import default_episode_factory
 
-    app = _app(default_episode_factory, "random-nav")
+    factory = default_episode_factory
+    if precomputed_s > 0:
+        canned = PrecomputedRun(methods or ("ipc",), precomputed_s)
+
+        def factory(source, method, cfg, seed):
+            return canned
+
+    app = _app(factory, "random-nav")
     try:
-        if methods:  # compare mode, as "Compare checked methods" starts it
+        if methods and not precomputed_s:  # compare mode, as "Compare checked methods" starts it
             from workbench.sim.commands import SetMethods
 
             app.session.wait_ready()
@@ -152,6 +203,7 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True, metho
         # Each method's share of a core (its ticks in the sim thread), and what the page said.
         "method_cpu_fraction": {m: round((lanes1[m] - lanes0.get(m, 0.0)) / wall, 3) for m in lanes1},
         "page_pace_note": pace_note,
+        "precomputed_frames": precomputed_s > 0,
     }
 
 
@@ -199,6 +251,8 @@ def main(argv=None) -> int:
     t.add_argument("--speed", type=float, default=1.0)
     t.add_argument("--no-browser", action="store_true", help="no tab connected (the server's own cost only)")
     t.add_argument("--methods", default="", help="comma-separated: compare these methods side by side (up to 4)")
+    t.add_argument("--precomputed", type=float, default=0.0, metavar="SIM_S",
+                   help="publish the frames of a SIM_S s run computed first (the UI's cost without the sims')")
     r = sub.add_parser("replan")
     r.add_argument("--density", type=float, default=0.25)
     r.add_argument("--repeats", type=int, default=3)
@@ -210,7 +264,8 @@ def main(argv=None) -> int:
         out = measure_startup(args.serve_args)
     elif args.what == "throughput":
         methods = tuple(m for m in args.methods.split(",") if m)
-        out = measure_throughput(args.seconds, args.speed, browser=not args.no_browser, methods=methods)
+        out = measure_throughput(args.seconds, args.speed, browser=not args.no_browser, methods=methods,
+                                 precomputed_s=args.precomputed)
     else:
         out = measure_replan(args.density, args.repeats)
     print(json.dumps(out))
