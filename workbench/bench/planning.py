@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from datetime import datetime
 from pathlib import Path
 
@@ -64,7 +65,9 @@ def plan_trial(spec: dict) -> list[dict]:
     config = config_from_dict(spec["config"])
     density, map_seed = spec["density"], spec["map_seed"]
     grid = random_density_map(density / 100.0, seed=map_seed)
+    t0 = time.perf_counter()
     fields = static_fields(grid, config)
+    fields_time_s = time.perf_counter() - t0
     start, goal = tuple(spec["start"]), tuple(spec["goal"])
     solvable = bool(reachable(fields, start, goal))
     problem = PlanProblem(fields=fields, start_xy=start, goal_xy=goal)
@@ -81,13 +84,16 @@ def plan_trial(spec: dict) -> list[dict]:
                 "map_seed": map_seed,
                 "solvable": solvable,
                 "success": bool(result.success),
+                "fields_time_s": fields_time_s,
                 "planning_time_s": result.planning_time_s,
+                "planner_time_s": result.stats.get("planner_time_s", float("nan")),
                 "path_length_m": length,
                 "reference_length_m": ref_length,
                 "length_ratio": length / ref_length if np.isfinite(ref_length) else float("nan"),
                 "min_clearance_m": result.stats.get("min_clearance_m", float("nan")) if result.success else float("nan"),
                 "curvature_change_rate": result.stats.get("curvature_change_rate", float("nan")) if result.success else float("nan"),
                 "reason": result.reason,
+                **{f"stage_time_{stage}_s": t for stage, t in result.stats.get("stage_times_s", {}).items()},
             }
         )
     return rows
@@ -205,7 +211,7 @@ def main(args) -> int:
         setup = (f"workbench bench planning: {args.trials} random maps per density, start {specs[0]['start']}, "
                  f"goal {specs[0]['goal']}, planners {', '.join(planners)}; every planner on the same maps.\n"
                  f"config:\n{to_toml(config)}")
-        written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.time_budget_s,
+        written = write_ompl_logs(args.ompl_log, rows, seed=args.seed, time_limit_s=config.global_planner.safety_time_limit_s,
                                   setup=setup, started=started)
         print(f"wrote OMPL log(s) {', '.join(map(str, written))}", file=sys.stderr)
     return 0

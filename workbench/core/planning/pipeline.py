@@ -9,8 +9,10 @@ the same functions (:mod:`workbench.core.planning.metrics`), so a benchmark comp
 planners, not post-processing. ``planning_time_s`` is the wall clock from the request to
 the validated trajectory. Success means: the planner found waypoints, the smoothed
 trajectory starts at the start, ends at the goal, stays off the inflated grid, the
-robot's oriented footprint (python-fcl) touches no real obstacle along it, all within
-``global_planner.time_budget_s``.
+robot's oriented footprint (python-fcl) touches no real obstacle along it. Counts bound
+every stage's work (nodes, iterations, repair rounds), so success never depends on how
+busy the machine is; ``global_planner.safety_time_limit_s`` is a wall-clock net far above
+them that the planners check.
 
 Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
 gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
@@ -38,6 +40,7 @@ from workbench.core.planning.metrics import curvature_change_rate, min_clearance
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.smoothing import smooth_path
+from workbench.core.planning.stages import StageClock
 from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
@@ -118,22 +121,29 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         raw = planner(problem, config, rng)
     stats = dict(raw.stats)
     stats["planner_time_s"] = raw.planning_time_s
+    # The planner's own stages if it reports them, else the planner as one stage.
+    clock = StageClock()
+    clock.times.update(stats.pop("stage_times_s", None) or {"planner": raw.planning_time_s})
+    stats["stage_times_s"] = clock.times
     if not raw.success or len(raw.path_xy) == 0:
         return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0,
                                    reason=raw.reason or "planner returned no path", stats=stats)
     traj = smooth_path(raw.path_xy, problem.fields, config, footprint=reference_checker(problem.fields, config))
+    clock.lap("smoothing")
     reason = validate(traj, problem, config)
+    clock.lap("validation")
     if reason:
         # Where the grown footprint's repairs cannot fit (a turn into a passage barely
         # wider than the robot), the exact footprint's may still.
         exact = validity_checker(problem.fields, config.robot).exact
         traj = smooth_path(raw.path_xy, problem.fields, config, footprint=exact)
+        clock.lap("smoothing")
         reason = validate(traj, problem, config)
+        clock.lap("validation")
     traj = brake_safe(traj, problem.fields, config)
+    clock.lap("braking")
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
-    if not reason and elapsed > config.global_planner.time_budget_s:
-        reason = f"over the time budget: {elapsed:.2f} s > {config.global_planner.time_budget_s:g} s"
     return PlanResult(
         success=not reason,
         path_xy=np.asarray(raw.path_xy, dtype=float),
