@@ -6,16 +6,7 @@ import pytest
 
 from workbench.cli import main as _run
 
-# Budgets no plan reaches, so that every run's figures depend on the seed only.
-BUDGETS = "[global_planner]\ntime_budget_s = 600.0\n[supervisor]\nlocal_time_budget_s = 60.0\n"
 WALL_CLOCK = ("wall_time_s", "real_time_factor")
-
-
-@pytest.fixture(scope="module")
-def budgets(tmp_path_factory):
-    p = tmp_path_factory.mktemp("cfg") / "budgets.toml"
-    p.write_text(BUDGETS)
-    return str(p)
 
 
 def _comparable(row: dict) -> dict:
@@ -25,9 +16,9 @@ def _comparable(row: dict) -> dict:
     return out
 
 
-def test_several_methods_print_one_object_each_with_the_figures_of_separate_runs(capsys, budgets):
+def test_several_methods_print_one_object_each_with_the_figures_of_separate_runs(capsys):
     methods = ["ipc", "ipc-no-adapt", "rrtstar-pid"]
-    base = ["run", "--scenario", "dynamic-crossing", "--seed", "2", "--config", budgets, "--json"]
+    base = ["run", "--scenario", "dynamic-crossing", "--seed", "2", "--json"]
     rc = _run(base + ["--method", ",".join(methods)])
     together = json.loads(capsys.readouterr().out)
     assert isinstance(together, list) and [r["method"] for r in together] == methods
@@ -38,9 +29,9 @@ def test_several_methods_print_one_object_each_with_the_figures_of_separate_runs
         assert _comparable(row) == _comparable(alone)
 
 
-def test_several_methods_record_one_file_each(tmp_path, capsys, budgets):
+def test_several_methods_record_one_file_each(tmp_path, capsys):
     out = tmp_path / "run.mcap"
-    _run(["run", "--scenario", "known-static", "--seed", "2", "--config", budgets, "--method", "ipc,dwa-fixed",
+    _run(["run", "--scenario", "known-static", "--seed", "2", "--method", "ipc,dwa-fixed",
           "--record", str(out)])
     assert (tmp_path / "run-ipc.mcap").stat().st_size > 0 and (tmp_path / "run-dwa-fixed.mcap").stat().st_size > 0
     assert "== ipc" in capsys.readouterr().out

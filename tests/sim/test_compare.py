@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from compare_paths import point_on_both_paths
 
-from workbench.config import Config, with_value
+from workbench.config import Config
 from workbench.errors import InputError
 from workbench.sim.commands import PaintCells, Reset, SetMethods, SetParam, SetStart, Undo
 from workbench.sim.compare import MAX_COMPARED, LockstepEpisodes, LockstepFrame, check_methods
@@ -13,8 +13,6 @@ from workbench.sim.scenario import load_scenario
 from workbench.ui.editing import brush_cells
 
 TWO = ("ipc", "rrtstar-pid")
-# Budgets no plan reaches, so the runs depend on the seeds, not on the machine's load.
-UNBOUNDED = with_value(with_value(Config(), "global_planner.time_budget_s", 600.0), "supervisor.local_time_budget_s", 60.0)
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +33,7 @@ def test_methods_are_checked():
 
 
 def test_all_methods_stand_at_the_same_sim_time_on_one_world(hall):
-    run = LockstepEpisodes(hall, TWO + ("dwa-fixed",), UNBOUNDED, seed=1, display=False)
+    run = LockstepEpisodes(hall, TWO + ("dwa-fixed",), Config(), seed=1, display=False)
     assert run.methods == TWO + ("dwa-fixed",)
     for _ in range(12):
         run.tick()
@@ -52,7 +50,7 @@ def test_all_methods_stand_at_the_same_sim_time_on_one_world(hall):
 
 
 def test_control_frames_come_once_per_control_step_with_every_lane(hall):
-    run = LockstepEpisodes(hall, TWO, UNBOUNDED, seed=0)
+    run = LockstepEpisodes(hall, TWO, Config(), seed=0)
     seen = []
     run.frame_listener = seen.append
     for _ in range(5):
@@ -63,7 +61,7 @@ def test_control_frames_come_once_per_control_step_with_every_lane(hall):
 
 
 def test_one_method_publishes_its_episodes_own_frames(hall):
-    run = LockstepEpisodes(hall, ("ipc",), UNBOUNDED, seed=0)
+    run = LockstepEpisodes(hall, ("ipc",), Config(), seed=0)
     seen = []
     run.frame_listener = seen.append
     run.tick()
@@ -72,7 +70,7 @@ def test_one_method_publishes_its_episodes_own_frames(hall):
 
 
 def test_a_paint_reaches_every_episode_in_the_same_tick_and_both_replan(hall):
-    run = LockstepEpisodes(hall, TWO, UNBOUNDED, seed=2, display=False)
+    run = LockstepEpisodes(hall, TWO, Config(), seed=2, display=False)
     for _ in range(20):
         run.tick()
     xy = point_on_both_paths(run.frame(), 2.0)
@@ -93,7 +91,7 @@ def test_a_paint_reaches_every_episode_in_the_same_tick_and_both_replan(hall):
 
 
 def test_a_parameter_goes_to_all_and_only_the_methods_that_read_it_change(hall):
-    run = LockstepEpisodes(hall, ("ipc", "ipc-no-adapt"), UNBOUNDED, seed=0, display=False)
+    run = LockstepEpisodes(hall, ("ipc", "ipc-no-adapt"), Config(), seed=0, display=False)
     run.submit(SetParam("fuzzy.lambda_y", 0.5))
     run.tick()
     assert all(ep.config.fuzzy.lambda_y == 0.5 for ep in run.episodes)
@@ -103,7 +101,7 @@ def test_a_parameter_goes_to_all_and_only_the_methods_that_read_it_change(hall):
 
 
 def test_a_refused_edit_is_reported_once_and_changes_nothing(hall):
-    run = LockstepEpisodes(hall, TWO, UNBOUNDED, seed=0, display=False)
+    run = LockstepEpisodes(hall, TWO, Config(), seed=0, display=False)
     wall = hall.grid.cell_to_world(np.argwhere(hall.grid.occupied)[0][::-1])
     run.submit(SetStart(tuple(wall)))
     with pytest.raises(InputError) as info:
@@ -113,7 +111,7 @@ def test_a_refused_edit_is_reported_once_and_changes_nothing(hall):
 
 
 def test_set_methods_restarts_every_method_on_the_edited_world(hall):
-    run = LockstepEpisodes(hall, ("ipc",), UNBOUNDED, seed=0, display=False)
+    run = LockstepEpisodes(hall, ("ipc",), Config(), seed=0, display=False)
     rows, cols = brush_cells(run.grid, (7.0, 8.5), 0.3)
     run.submit(PaintCells(rows, cols, True))
     run.submit(SetParam("risk.lambda1", 2.0))
@@ -136,9 +134,9 @@ def test_set_methods_restarts_every_method_on_the_edited_world(hall):
 
 def test_lockstep_results_are_the_separate_runs(tmp_path):
     sc = load_scenario("dynamic-crossing")
-    together = LockstepEpisodes(sc, ("ipc", "dwa-fixed"), UNBOUNDED, seed=3, display=False).run_to_end()
+    together = LockstepEpisodes(sc, ("ipc", "dwa-fixed"), Config(), seed=3, display=False).run_to_end()
     for result in together:
-        alone = Episode(load_scenario("dynamic-crossing"), result.method, UNBOUNDED, seed=3, display=False).run_to_end()
+        alone = Episode(load_scenario("dynamic-crossing"), result.method, Config(), seed=3, display=False).run_to_end()
         assert result.success == alone.success and result.reason == alone.reason
         assert result.metrics == alone.metrics
         assert np.array_equal(result.log["x"], alone.log["x"]) and np.array_equal(result.log["cmd_w"], alone.log["cmd_w"])

@@ -2,8 +2,7 @@
 their path, both replan in the same tick, the table fills, the download parses.
 
 The page fixture and the helpers are test_browser.py's; this module brings its own
-server (two methods whose first plans succeed on this hall and seed, budgets no plan
-reaches, so the run does not depend on the machine's load).
+server (two methods whose first plans succeed on this hall and seed).
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ def app():
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.session import Session, default_episode_factory
 
-    cfg = with_value(with_value(Config(), "global_planner.time_budget_s", 600.0), "supervisor.local_time_budget_s", 60.0)
+    cfg = with_value(Config(), "pso.particles", 12)  # a value of its own, for the downloaded config
     session = Session(default_episode_factory, source="known-static", config=cfg, seed=2)
     app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
     assert session.wait_ready(60.0), session.build_error
@@ -98,7 +97,7 @@ def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_pa
 
     assert Image.open(tmp_path / "comparison-trails.png").size[0] > 300
     cfg = parse_toml((tmp_path / "comparison-config.toml").read_text())
-    assert cfg.global_planner.time_budget_s == 600.0
+    assert cfg.pso.particles == 12
     from workbench.sim.scenario import load_scenario
 
     scenario = load_scenario(tmp_path / "comparison-scenario.toml")
