@@ -179,6 +179,7 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True, metho
             seq1, frame1 = app.session.latest()
             ticks1 = app.session.tick_count
             lanes1 = dict(app.session.episode.lane_cpu_s)
+            sim_s = frame1.t_s - frame0.t_s
             pace_note = app.compare.pace.content
     finally:
         app.stop()
@@ -202,6 +203,9 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True, metho
         "methods": list(lanes1),
         # Each method's share of a core (its ticks in the sim thread), and what the page said.
         "method_cpu_fraction": {m: round((lanes1[m] - lanes0.get(m, 0.0)) / wall, 3) for m in lanes1},
+        # ... and the CPU seconds it needs per sim second: above 1 in all, x1 needs more than a core.
+        "method_cpu_s_per_sim_s": {m: round((lanes1[m] - lanes0.get(m, 0.0)) / sim_s, 3) if sim_s > 0 else None
+                                   for m in lanes1},
         "page_pace_note": pace_note,
         "precomputed_frames": precomputed_s > 0,
     }
