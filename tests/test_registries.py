@@ -11,16 +11,21 @@ from workbench.core.planning.planners import planner_names
 sys.path.insert(0, str(Path(__file__).parent / "ui"))
 
 
-def _choices(command: str, option: str) -> tuple:
+def _action(command: str, option: str):
     argv = [command]
     parser = build_parser(argv)
     sub = next(a for a in parser._actions if a.dest == "command").choices[command]
-    action = next(a for a in sub._actions if option in a.option_strings)
-    return tuple(action.choices)
+    return next(a for a in sub._actions if option in a.option_strings)
+
+
+def _choices(command: str, option: str) -> tuple:
+    return tuple(_action(command, option).choices)
 
 
 def test_cli_choices_are_the_registries():
-    assert _choices("run", "--method") == method_names()
+    # run takes a comma-separated list, checked against the registry (check_methods); its help lists them.
+    run_help = _action("run", "--method").help
+    assert run_help.startswith(", ".join(method_names()))
     assert _choices("serve", "--method") == method_names()
     assert _choices("plan", "--planner") == planner_names()
     assert _choices("track", "--controller") == controller_names()

@@ -13,7 +13,8 @@ forwards a command to the episode's thread-safe queue) or the transport controls
     session.close()
 
 ``make_episode(source, method, config, seed)`` builds the episode; tests pass a fake
-one, :func:`default_episode_factory` builds the real ``workbench.sim.episode.Episode``.
+one, :func:`default_episode_factory` builds the real closed loop (a
+``workbench.sim.compare.LockstepEpisodes``: one method's episode, or several side by side).
 
 Frames come at the episode's control rate, not only once per planning tick: an episode
 with a ``frame_listener`` attribute hands the session a frame after every control step
