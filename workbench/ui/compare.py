@@ -242,8 +242,10 @@ def comparison_zip(rows, png: bytes, config, scenario, methods, seed: int) -> by
 
 # --- the panel and the per-method layers ------------------------------------------------
 
+# What the shared drawer gets instead of the first method's own arrays: nothing to draw,
+# and a parked robot (its layer is off meanwhile), so none of them is sent per frame.
 _EMPTY = {"tree_edges": np.zeros((0, 2, 2)), "raw_path_xy": np.zeros((0, 2)), "reference": np.zeros((0, 6)),
-          "rollouts_xy": np.zeros((0, 0, 2)), "rollout_scores": np.zeros(0)}
+          "rollouts_xy": np.zeros((0, 0, 2)), "rollout_scores": np.zeros(0), "footprint_xy": np.zeros((4, 2))}
 for _a in _EMPTY.values():
     _a.setflags(write=False)
 
@@ -310,7 +312,7 @@ class ComparePanel:
             return frame
         if frame.methods != self.methods:
             self._enter(frame.methods)
-        return dataclasses.replace(frame, chosen_rollout=-1, **_EMPTY)
+        return dataclasses.replace(frame, chosen_rollout=-1, pose_xyp=(0.0, 0.0, 0.0), **_EMPTY)
 
     def draw(self, frame, now_s: float) -> None:
         self._note_pace(frame, now_s)
