@@ -1,6 +1,6 @@
 """The browser workbench: a viser server, one session, and the frame pump between them.
 
-    app = WorkbenchApp(session, host="127.0.0.1", port=8080).start()
+    app = WorkbenchApp(session, host="127.0.0.1", port=8080, play_on_connect=True).start()
     print(app.url)          # the port actually bound (viser moves on if it is busy)
     ...
     app.stop()
@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.ui.compare import ComparePanel
 from workbench.ui.editing import attach_editing
 from workbench.ui.layers import SceneLayers
 from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
@@ -208,8 +209,12 @@ class RasterPump:
 
 
 class WorkbenchApp:
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None):
+    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None,
+                 play_on_connect: bool = False):
         self.session = session
+        # Play once the first tab connects: a run that starts with the server would be
+        # over (or far along) before anyone looks at it.
+        self.play_on_connect = play_on_connect
         self.host = host
         self.requested_port = port
         self.maps_dir = maps_dir if maps_dir is not None else _default_maps_dir()
@@ -242,6 +247,7 @@ class WorkbenchApp:
         self.panels = Panels(
             self.server, self.session, self.layers, self.maps_dir, self.current_grid, tuner=self.tuner
         )
+        self.compare = ComparePanel(self.server, self.session, self.layers, self.panels, self.guard)
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
         self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
         self.server.on_client_connect(self._on_connect)
@@ -268,7 +274,9 @@ class WorkbenchApp:
         if self.replay.active:
             return  # the replay owns the scene while it is open
         with self.server.atomic():
-            self.layers.draw_vectors(frame)
+            # Compare mode: the shared layers once, then each method's in its colour.
+            self.layers.draw_vectors(self.compare.shared(frame))
+            self.compare.draw(frame, now_s)
 
     def draw_rasters(self, frame, now_s: float) -> None:
         """Grid image, 3D mesh and risk heatmap (the raster pump; only when changed)."""
@@ -298,6 +306,9 @@ class WorkbenchApp:
             self._aim(client)
 
     def _on_connect(self, client) -> None:
+        if self.play_on_connect:
+            self.play_on_connect = False  # the first tab only: later tabs join the run as it is
+            self.session.play()
         self._aim(client)
         fitted = []
 

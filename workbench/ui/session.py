@@ -13,7 +13,8 @@ forwards a command to the episode's thread-safe queue) or the transport controls
     session.close()
 
 ``make_episode(source, method, config, seed)`` builds the episode; tests pass a fake
-one, :func:`default_episode_factory` builds the real ``workbench.sim.episode.Episode``.
+one, :func:`default_episode_factory` builds the real closed loop (a
+``workbench.sim.compare.LockstepEpisodes``: one method's episode, or several side by side).
 
 Frames come at the episode's control rate, not only once per planning tick: an episode
 with a ``frame_listener`` attribute hands the session a frame after every control step
@@ -60,11 +61,12 @@ UI_ONLY_SECTIONS = ("pso",)
 
 
 def default_episode_factory(source: str, method: str, config: Config, seed: int):
-    """The real closed-loop episode for a scenario name or file (imported late on purpose:
-    the UI tests run with a fake episode and must not need the sim stack)."""
-    from workbench.sim.episode import Episode
+    """The real closed loop for a scenario name or file: one method's episode, which a
+    SetMethods command turns into several side by side (workbench.sim.compare; imported
+    late on purpose: the UI tests run with a fake episode and must not need the sim stack)."""
+    from workbench.sim.compare import LockstepEpisodes
 
-    return Episode(source, method, config, seed)
+    return LockstepEpisodes(source, (method,), config, seed)
 
 
 @dataclass(frozen=True)
