@@ -17,13 +17,12 @@ import dataclasses
 import difflib
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
 
 from workbench.errors import InputError
-from workbench.fileio import read_toml
+from workbench.fileio import parse_toml_text, read_toml
 
 
 def bounded(default, lo=None, hi=None, doc: str = ""):
@@ -461,11 +460,7 @@ def load_config(path: str | Path | None) -> Config:
 
 
 def parse_toml(text: str, source: str = "config") -> Config:
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{source}: not valid TOML: {exc}") from None
-    return config_from_dict(data)
+    return config_from_dict(parse_toml_text(text, source))
 
 
 def _toml_value(value) -> str:

@@ -40,6 +40,7 @@ File layout (every section but ``movers`` / ``events`` is required)::
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -47,8 +48,10 @@ from pathlib import Path
 import numpy as np
 
 from workbench.core.maps.grid import OccupancyGrid
+from workbench.config import RobotConfig
 from workbench.errors import InputError
 from workbench.fileio import read_toml
+from workbench.limits import MAX_EPISODE_S, check_raster
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "maps" / "scenarios"
 
@@ -136,6 +139,42 @@ def load_scenario(source: str | Path, density: float | None = None, seed: int = 
 
 # --- parsing --------------------------------------------------------------------------
 
+# The keys each table may hold: anything else is a typo (``time_limt_s``) and refused,
+# as configs refuse theirs, instead of silently running with the default.
+_KEYS = {
+    "": ("name", "description", "time_limit_s", "map", "start", "goal", "movers", "random_movers", "events"),
+    "map": ("size_m", "resolution_m", "border_m", "rectangles", "file", "generator", "density"),
+    "start": ("xy", "heading_rad"),
+    "goal": ("xy",),
+    "mover": ("xy", "velocity_xy", "radius_m", "waypoints", "speed_mps"),
+    "random_movers": ("count", "speed_range_mps", "radius_m"),
+    "event": ("kind", "t_s", "robot_within_m", "rect", "mover"),
+}
+# Far beyond any robot scene, well inside what the physics and the rasters handle.
+_MAX_SPEED_MPS = 100.0
+_MAX_MOVERS = 1000
+
+
+def _table(value, label: str, where: str, kind: str) -> dict:
+    """``value`` as a table holding only the keys of ``kind``; InputError otherwise."""
+    if not isinstance(value, dict):
+        raise InputError(f"scenario {label}: {where or 'the file'} must be a table, got {value!r:.60}")
+    known = _KEYS[kind]
+    for key in value:
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise InputError(f"scenario {label}: unknown key '{where + '.' if where else ''}{key}'{hint}")
+    return value
+
+
+def _list(value, label: str, where: str, limit: int = _MAX_MOVERS) -> list:
+    if not isinstance(value, list):
+        raise InputError(f"scenario {label}: {where} must be a list, got {value!r:.60}")
+    if len(value) > limit:
+        raise InputError(f"scenario {label}: {where} has {len(value)} entries, at most {limit} allowed")
+    return value
+
 
 def _need(data: dict, key: str, label: str, where: str = ""):
     if not isinstance(data, dict) or key not in data:
@@ -143,27 +182,30 @@ def _need(data: dict, key: str, label: str, where: str = ""):
     return data[key]
 
 
+def _floats(value, n: int, label: str, where: str, form: str) -> tuple[float, ...]:
+    """``n`` finite numbers (not strings, not booleans) or InputError showing ``form``."""
+    if not isinstance(value, (list, tuple)) or len(value) != n or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise InputError(f"scenario {label}: {where} must be {form}, got {value!r:.60}")
+    out = tuple(float(v) for v in value)
+    if not all(math.isfinite(v) for v in out):
+        raise InputError(f"scenario {label}: {where} must be finite, got {value!r:.60}")
+    return out
+
+
 def _point(value, label: str, where: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise InputError(f"scenario {label}: {where} must be [x, y] in metres, got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise InputError(f"scenario {label}: {where} must be finite, got {value!r}")
-    return (x, y)
+    return _floats(value, 2, label, where, "[x, y] in metres")
 
 
-def _number(value, label: str, where: str, lo: float = -math.inf) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < lo:
-        raise InputError(f"scenario {label}: {where} must be a number >= {lo:g}, got {value!r}")
+def _number(value, label: str, where: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not lo <= value <= hi:
+        bounds = f">= {lo:g}" if hi == math.inf else f"in [{lo:g}, {hi:g}]"
+        raise InputError(f"scenario {label}: {where} must be a number {bounds}, got {value!r:.60}")
     return float(value)
 
 
 def _rect(value, label: str, where: str) -> tuple[float, float, float, float]:
-    try:
-        x0, y0, x1, y1 = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise InputError(f"scenario {label}: {where} must be [x0, y0, x1, y1], got {value!r}") from None
+    x0, y0, x1, y1 = _floats(value, 4, label, where, "[x0, y0, x1, y1]")
     if not (x1 > x0 and y1 > y0):
         raise InputError(f"scenario {label}: {where} must have x1 > x0 and y1 > y0, got {value!r}")
     return (x0, y0, x1, y1)
@@ -188,6 +230,7 @@ def _hall_grid(m: dict, label: str) -> OccupancyGrid:
     w, h = _point(_need(m, "size_m", label, "map."), label, "map.size_m")
     res = _number(m.get("resolution_m", 0.1), label, "map.resolution_m", 1e-3)
     border = _number(m.get("border_m", 0.2), label, "map.border_m", 0.0)
+    check_raster(w / res, h / res, res, f"scenario {label}: map")  # before allocating
     shape = (int(round(h / res)), int(round(w / res)))
     if min(shape) < 2:
         raise InputError(f"scenario {label}: map.size_m {w} x {h} m has too few cells at {res} m")
@@ -197,19 +240,20 @@ def _hall_grid(m: dict, label: str) -> OccupancyGrid:
         occ[:b, :] = occ[-b:, :] = True
         occ[:, :b] = occ[:, -b:] = True
     grid = OccupancyGrid(occ, res)
-    for i, r in enumerate(m.get("rectangles", [])):
+    for i, r in enumerate(_list(m.get("rectangles", []), label, "map.rectangles", limit=100_000)):
         rows, cols = rect_cells(grid, _rect(r, label, f"map.rectangles[{i}]"))
         occ[rows, cols] = True
     return OccupancyGrid(occ, res)
 
 
 def _map_grid(m: dict, base_dir: Path, label: str, density: float | None, seed: int) -> tuple[OccupancyGrid, dict]:
-    if not isinstance(m, dict):
-        raise InputError(f"scenario {label}: [map] must be a table")
+    m = _table(m, label, "map", "map")
     if "file" in m:
         from workbench.core.maps.mapio import load_map
 
-        return load_map(base_dir / str(m["file"])), {}
+        if not isinstance(m["file"], str) or not m["file"].strip():
+            raise InputError(f"scenario {label}: map.file must be a file name, got {m['file']!r:.60}")
+        return load_map(base_dir / m["file"]), {}
     if "generator" in m:
         gen = m["generator"]
         if gen != "random_density":
@@ -218,7 +262,9 @@ def _map_grid(m: dict, base_dir: Path, label: str, density: float | None, seed: 
 
         d = density if density is not None else _number(_need(m, "density", label, "map."), label, "map.density", 0.0)
         size = _point(m.get("size_m", mapgen.PAPER_SIZE_M), label, "map.size_m")
-        grid = mapgen.random_density_map(d, seed=seed, size_m=size, resolution_m=float(m.get("resolution_m", 0.1)),
+        res = _number(m.get("resolution_m", mapgen.PAPER_RESOLUTION_M), label, "map.resolution_m", 1e-3)
+        check_raster(size[0] / res, size[1] / res, res, f"scenario {label}: map")
+        grid = mapgen.random_density_map(d, seed=seed, size_m=size, resolution_m=res,
                                          start_xy=None, goal_xy=None)
         return grid, {"density": d, "map_seed": seed}
     if "size_m" in m:
@@ -227,19 +273,24 @@ def _map_grid(m: dict, base_dir: Path, label: str, density: float | None, seed: 
 
 
 def _mover(d: dict, label: str, where: str) -> MoverSpec:
+    d = _table(d, label, where, "mover")
     pos = _point(_need(d, "xy", label, f"{where}."), label, f"{where}.xy")
     radius = _number(d.get("radius_m", 0.3), label, f"{where}.radius_m", 0.01)
     if "waypoints" in d:
-        wps = tuple(_point(p, label, f"{where}.waypoints[{i}]") for i, p in enumerate(d["waypoints"]))
+        points = _list(d["waypoints"], label, f"{where}.waypoints", limit=10_000)
+        wps = tuple(_point(p, label, f"{where}.waypoints[{i}]") for i, p in enumerate(points))
         if len(wps) < 1:
             raise InputError(f"scenario {label}: {where}.waypoints needs at least one point")
-        speed = _number(_need(d, "speed_mps", label, f"{where}."), label, f"{where}.speed_mps", 0.0)
+        speed = _number(_need(d, "speed_mps", label, f"{where}."), label, f"{where}.speed_mps", 0.0, _MAX_SPEED_MPS)
         return MoverSpec(pos, (0.0, 0.0), radius, wps, speed)
     vel = _point(_need(d, "velocity_xy", label, f"{where}."), label, f"{where}.velocity_xy")
+    if math.hypot(*vel) > _MAX_SPEED_MPS:
+        raise InputError(f"scenario {label}: {where}.velocity_xy must be at most {_MAX_SPEED_MPS:g} m/s, got {vel}")
     return MoverSpec(pos, vel, radius)
 
 
 def _event(d: dict, label: str, where: str) -> ScriptedEvent:
+    d = _table(d, label, where, "event")
     kind = _need(d, "kind", label, f"{where}.")
     t_s = _number(d["t_s"], label, f"{where}.t_s", 0.0) if "t_s" in d else None
     within = _number(d["robot_within_m"], label, f"{where}.robot_within_m", 0.0) if "robot_within_m" in d else None
@@ -249,13 +300,17 @@ def _event(d: dict, label: str, where: str) -> ScriptedEvent:
         return ScriptedEvent(kind, t_s, within, rect_xyxy=_rect(_need(d, "rect", label, f"{where}."), label, f"{where}.rect"))
     if kind == "spawn_mover":
         return ScriptedEvent(kind, t_s, within, mover=_mover(_need(d, "mover", label, f"{where}."), label, f"{where}.mover"))
-    raise InputError(f"scenario {label}: {where}.kind '{kind}' is unknown (valid: add_rectangle, spawn_mover)")
+    raise InputError(f"scenario {label}: {where}.kind {kind!r:.60} is unknown (valid: add_rectangle, spawn_mover)")
 
 
 def _random_movers(spec: dict, grid: OccupancyGrid, start, goal, rng: np.random.Generator, label: str) -> list[MoverSpec]:
     """Movers at seeded random free places, random headings, speeds uniform in the range."""
-    count = int(_number(spec.get("count", 3), label, "random_movers.count", 0))
+    spec = _table(spec, label, "random_movers", "random_movers")
+    count = int(_number(spec.get("count", 3), label, "random_movers.count", 0, _MAX_MOVERS))
     lo, hi = _point(spec.get("speed_range_mps", (0.2, 0.8)), label, "random_movers.speed_range_mps")
+    if not 0.0 <= lo <= hi <= _MAX_SPEED_MPS:
+        raise InputError(f"scenario {label}: random_movers.speed_range_mps must be [lo, hi] with "
+                         f"0 <= lo <= hi <= {_MAX_SPEED_MPS:g}, got {[lo, hi]}")
     radius = _number(spec.get("radius_m", 0.3), label, "random_movers.radius_m", 0.01)
     # A mover needs its disc plus a cell of free space around its centre.
     from scipy import ndimage
@@ -280,16 +335,21 @@ def _random_movers(spec: dict, grid: OccupancyGrid, start, goal, rng: np.random.
 def parse_scenario(data: dict, base_dir: Path = SCENARIO_DIR, label: str = "scenario",
                    density: float | None = None, seed: int = 0) -> Scenario:
     """A validated Scenario from the parsed TOML tables (see the module docstring)."""
-    name = str(data.get("name", Path(label).stem))
+    data = _table(data, label, "", "")
+    for key in ("name", "description"):
+        if not isinstance(data.get(key, ""), str):
+            raise InputError(f"scenario {label}: {key} must be a string, got {data[key]!r:.60}")
+    name = data.get("name", Path(label).stem)
     grid, params = _map_grid(_need(data, "map", label), base_dir, label, density, seed)
-    start = _need(data, "start", label)
+    start = _table(_need(data, "start", label), label, "start", "start")
     start_xy = _point(_need(start, "xy", label, "start."), label, "start.xy")
     heading = start.get("heading_rad")
-    heading = None if heading is None else _number(heading, label, "start.heading_rad")
-    goal_xy = _point(_need(_need(data, "goal", label), "xy", label, "goal."), label, "goal.xy")
-    time_limit = _number(data.get("time_limit_s", 120.0), label, "time_limit_s", 0.1)
-    movers = [_mover(m, label, f"movers[{i}]") for i, m in enumerate(data.get("movers", []))]
-    events = [_event(e, label, f"events[{i}]") for i, e in enumerate(data.get("events", []))]
+    heading = None if heading is None else _number(heading, label, "start.heading_rad", -1e3, 1e3)
+    goal = _table(_need(data, "goal", label), label, "goal", "goal")
+    goal_xy = _point(_need(goal, "xy", label, "goal."), label, "goal.xy")
+    time_limit = _number(data.get("time_limit_s", 120.0), label, "time_limit_s", 0.1, MAX_EPISODE_S)
+    movers = [_mover(m, label, f"movers[{i}]") for i, m in enumerate(_list(data.get("movers", []), label, "movers"))]
+    events = [_event(e, label, f"events[{i}]") for i, e in enumerate(_list(data.get("events", []), label, "events"))]
 
     if "generator" in data["map"]:
         # Generated maps keep the start and the goal clear as the paper's generator does.
@@ -302,12 +362,13 @@ def parse_scenario(data: dict, base_dir: Path = SCENARIO_DIR, label: str = "scen
     _check_free(grid, goal_xy, "goal", label)
     for i, m in enumerate(movers):
         _check_mover(grid, m, f"movers[{i}]", label)
+        _check_clear_of_robot(m, start_xy, f"movers[{i}]", label)
     for i, e in enumerate(events):
         if e.mover is not None:
             _check_mover(grid, e.mover, f"events[{i}].mover", label)
     return Scenario(name=name, grid=grid, start_xy=start_xy, start_heading_rad=heading, goal_xy=goal_xy,
                     movers=tuple(movers), events=tuple(events), time_limit_s=time_limit, source=label,
-                    description=str(data.get("description", "")), params={**params, "seed": seed})
+                    description=data.get("description", ""), params={**params, "seed": seed})
 
 
 def _clear_disks(grid: OccupancyGrid, points) -> OccupancyGrid:
@@ -345,6 +406,15 @@ def _check_free(grid: OccupancyGrid, xy, what: str, label: str) -> None:
 def _check_mover(grid: OccupancyGrid, m: MoverSpec, what: str, label: str) -> None:
     if not bool(grid.in_bounds(np.asarray(m.position_xy))) or _disc_hits(grid, m.position_xy, m.radius_m):
         raise InputError(f"scenario {label}: {what} at {m.position_xy} is inside a wall or an obstacle")
+
+
+def _check_clear_of_robot(m: MoverSpec, start_xy, what: str, label: str) -> None:
+    """A mover whose disc overlaps the robot's at the start would collide at once."""
+    robot = RobotConfig()
+    reach = m.radius_m + 0.5 * math.hypot(robot.length_m, robot.width_m)
+    if math.dist(m.position_xy, start_xy) < reach:
+        raise InputError(f"scenario {label}: {what} at {m.position_xy} overlaps the robot at the start "
+                         f"{tuple(start_xy)} (keep the centres {reach:.2f} m apart)")
 
 
 def _disc_hits(grid: OccupancyGrid, xy, radius_m: float) -> bool:

@@ -13,6 +13,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.errors import InputError
+from workbench.limits import check_raster
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,6 +30,8 @@ class OccupancyGrid:
             raise InputError(f"map resolution must be positive, got {self.resolution_m}")
         if not all(np.isfinite(self.origin_xy)):
             raise InputError(f"map origin must be finite, got {self.origin_xy}")
+        # The last guard: readers and generators check the same limits before they allocate.
+        check_raster(occ.shape[1], occ.shape[0], self.resolution_m, "map")
         occ = occ.astype(bool, copy=True)
         occ.setflags(write=False)
         object.__setattr__(self, "occupied", occ)
@@ -72,7 +75,8 @@ class OccupancyGrid:
         return np.asarray(self.origin_xy) + (ixy + 0.5) * self.resolution_m
 
     def in_bounds(self, xy) -> np.ndarray:
-        ij = self.world_to_cell(xy)
+        # Compared as floats: a point 1e300 m away must not overflow the integer cast.
+        ij = np.floor((np.asarray(xy, dtype=float) - np.asarray(self.origin_xy)) / self.resolution_m)
         return (ij[..., 0] >= 0) & (ij[..., 0] < self.width) & (ij[..., 1] >= 0) & (ij[..., 1] < self.height)
 
     def lookup(self, raster: np.ndarray, xy, outside=np.nan) -> np.ndarray:

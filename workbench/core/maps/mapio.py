@@ -47,6 +47,7 @@ import yaml
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.errors import InputError
 from workbench.fileio import atomic_path, read_input_bytes
+from workbench.limits import check_cells, check_raster
 
 ROS_EXTENSIONS = (".yaml", ".yml")
 MOVINGAI_EXTENSIONS = (".map",)
@@ -212,9 +213,9 @@ def _pgm_tokens(data: bytes, path: Path, count: int) -> tuple[list[bytes], int]:
     return tokens, i
 
 
-def read_pgm(path: Path) -> np.ndarray:
+def read_pgm(path: Path, data: bytes | None = None) -> np.ndarray:
     """A PGM image (binary P5 or plain P2, 8 or 16 bit) as float values in 0..255, top row first."""
-    data = read_input_bytes(path, "map image")
+    data = read_input_bytes(path, "map image") if data is None else data
     if data[:2] not in (b"P5", b"P2"):
         raise InputError(f"{path}: not a PGM image (expected magic P5 or P2, got {data[:2]!r})")
     tokens, end = _pgm_tokens(data, path, 4)
@@ -226,6 +227,7 @@ def read_pgm(path: Path) -> np.ndarray:
         raise InputError(f"{path}: PGM size must be positive, got {width} x {height}")
     if not 0 < maxval < 65536:
         raise InputError(f"{path}: PGM maxval must be in 1..65535, got {maxval}")
+    check_cells(width, height, f"{path}: PGM image")
     count = width * height
     if tokens[0] == b"P5":
         body = data[end + 1 :]  # exactly one whitespace byte ends the header
@@ -248,14 +250,16 @@ def read_pgm(path: Path) -> np.ndarray:
 
 def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """(value 0..255 with channels averaged, alpha 0..255 or None), top row first."""
-    if path.suffix.lower() == ".pgm":
-        return read_pgm(path), None
-    if not path.exists():
-        raise InputError(f"map image not found: {path}")
+    data = read_input_bytes(path, "map image")
+    if path.suffix.lower() == ".pgm" or data[:2] in (b"P5", b"P2"):
+        return read_pgm(path, data), None
     try:
         from PIL import Image
 
-        with Image.open(path) as img:
+        with Image.open(io.BytesIO(data)) as img:
+            # The header gives the size: refuse a huge image before decoding it (a small
+            # compressed file can hold gigabytes of pixels).
+            check_cells(img.width, img.height, f"{path}: map image")
             img.load()
             has_alpha = img.mode in ("RGBA", "LA", "PA") or (img.mode == "P" and "transparency" in img.info)
             if img.mode in ("I;16", "I;16B", "I;16L", "I"):
@@ -295,6 +299,7 @@ def load_ros_map_layers(path: str | Path) -> tuple[OccupancyGrid, np.ndarray]:
     path = Path(path)
     meta = _ros_metadata(path, _read_yaml(path))
     value, alpha = read_image(meta["image"])
+    check_raster(value.shape[1], value.shape[0], meta["resolution"], str(path))
     occupied, unknown = classify_pixels(value, alpha, meta)
     # Images store the top row first; the grid's row 0 is the smallest y.
     occupied, unknown = np.flipud(occupied), np.flipud(unknown)
@@ -418,6 +423,7 @@ def parse_movingai(text: str, source: str = "map", resolution_m: float = MOVINGA
         if size[key] <= 0:
             raise InputError(f"{source}: header field '{key}' must be positive, got {size[key]}")
     h, w = size["height"], size["width"]
+    check_raster(w, h, resolution_m, source)
     rows = [ln.rstrip() for ln in lines[i + 1 :]]
     while rows and not rows[-1]:
         rows.pop()
