@@ -84,6 +84,11 @@ def _wait(pred, timeout=15.0):
     return False
 
 
+def _mode(app):
+    """The click mode of the module's page: the first tab that connected."""
+    return app.editing.mode_of(min(app.editing.tabs))
+
+
 def _open_folder(page, label):
     page.get_by_text(label, exact=True).first.click()
 
@@ -155,7 +160,7 @@ def test_slider_text_box_changes_config_and_replans(app, page):
 def test_click_on_the_map_paints_there(app, page):
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name="paint", exact=True).click()
-    assert _wait(lambda: app.editing.mode.value == "paint")
+    assert _wait(lambda: _mode(app) == "paint")
     before = app.current_grid().occupied.copy()
     _, target = _deep_cells(app.current_grid())  # open floor: paint shows as new cells
     page.mouse.click(*world_to_pixel(app, target))
@@ -169,7 +174,7 @@ def test_click_on_the_map_paints_there(app, page):
 def _pick_mode(app, page, mode):
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name=mode, exact=True).click()
-    assert _wait(lambda: app.editing.mode.value == mode)
+    assert _wait(lambda: _mode(app) == mode)
     # The mode switches the page's drag between rect-select and the camera by a message
     # back to the page; the server cannot see when the page has applied it.
     page.wait_for_timeout(1000)

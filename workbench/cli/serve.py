@@ -26,11 +26,14 @@ def register(sub, help_text: str) -> None:
     src.add_argument("--scenario", metavar="NAME|FILE", help="a built-in scenario name or a scenario file")
     add_config_arg(p)
     add_seed_arg(p)
-    p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 for all)")
+    p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1; 0.0.0.0 for all: "
+                   "anyone who can reach the port can drive the robot)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; taken -> the next free one; 0 = any)")
     p.add_argument("--method", default="ipc", choices=method_names(), help="navigation method (default ipc)")
     p.add_argument("--speed", type=float, default=1.0, help="sim speed x0.25..x10 (default 1)")
     p.add_argument("--paused", action="store_true", help="open paused instead of playing")
+    p.add_argument("--recordings", metavar="DIR", help="the page's Replay lists and opens the .mcap files in DIR "
+                   "(no other server file can be opened from the page)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="\"Run PSO\" evaluates on this Dask cluster "
                    "(tcp://HOST:8786, or local:N worker processes started per run)")
     p.set_defaults(func=main)
@@ -46,6 +49,11 @@ def main(args) -> int:
         raise InputError(f"--port must be in 0..65535, got {args.port}")
     if args.map is not None and not Path(args.map).is_file():
         raise InputError(f"map file not found: {args.map}")
+    recordings = None
+    if args.recordings is not None:
+        recordings = Path(args.recordings)
+        if not recordings.is_dir():
+            raise InputError(f"--recordings must be a directory, got {args.recordings}")
     if args.scheduler is not None:
         check_scheduler(args.scheduler)
     t0 = time.monotonic()
@@ -55,10 +63,14 @@ def main(args) -> int:
     session = Session(default_episode_factory, source=source, method=args.method, config=config, seed=args.seed,
                       speed=args.speed)
     # The server and the page come up first; the episode builds meanwhile in the sim thread.
-    app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler)).start()
+    app = WorkbenchApp(session, host=args.host, port=args.port, tuner=PsoTuner(scheduler=args.scheduler),
+                       recordings_dir=recordings).start()
     moved = args.port not in (0, app.port)
     note = f" (port {args.port} was busy)" if moved else ""
     print(f"workbench: {source} with {args.method} at {app.url}{note}", flush=True)
+    warning = exposure_warning(args.host, app.port)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
     if not session.wait_ready():
         app.stop()
         raise InputError(session.build_error or f"cannot load {source}")
@@ -86,3 +98,40 @@ def _check_source(source: str) -> None:
         load_scenario(path)  # parse errors name the file and field
     elif source not in scenario_names():
         raise InputError(f"unknown scenario '{source}' (valid: {', '.join(scenario_names())}, or a file)")
+
+
+def exposure_warning(host: str, port: int) -> str:
+    """A plain warning when the server listens beyond loopback (empty on loopback): the
+    page has no login, and viser offers no way to refuse a client at connect (see the
+    README's *Security* section), so anyone who reaches the port is a user."""
+    if is_loopback(host):
+        return ""
+    wildcard = host in ("", "0.0.0.0", "::")
+    where = f"all interfaces ({host or '0.0.0.0'})" if wildcard else host
+    address = _primary_address() if wildcard else host
+    seen = f"; from other machines: http://{address}:{port}" if address else ""
+    return (f"warning: listening on {where} port {port}{seen}. Anyone who can reach this port can drive "
+            "the robot and edit the map and the config (there is no login)")
+
+
+def _primary_address() -> str | None:
+    """This machine's address on its default route (no packet is sent), or None offline."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.connect(("192.0.2.1", 9))  # TEST-NET-1: routing only decides the source address
+            return s.getsockname()[0]
+        except OSError:
+            return None
+
+
+def is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False  # a host name: it may resolve to any interface

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.fileio import write_bytes_atomic
+from workbench.fileio import open_input, write_bytes_atomic
 
 
 def _num(props: list[str]) -> dict:
@@ -174,22 +174,20 @@ def read_recording(path) -> Recording:
     from mcap.reader import make_reader
 
     path = Path(path)
-    try:
-        f = path.open("rb")
-    except FileNotFoundError:
-        raise InputError(f"recording not found: {path}") from None
     messages: dict[str, list] = {}
     metadata: dict = {}
-    try:
-        with f:
+    with open_input(path, "recording") as f:
+        try:
             reader = make_reader(f)
             for _, channel, message in reader.iter_messages(log_time_order=True):
                 messages.setdefault(channel.topic, []).append(json.loads(message.data))
             for md in reader.iter_metadata():
                 if md.name == "run":
                     metadata = dict(md.metadata)
-    except Exception as exc:  # noqa: BLE001  # a corrupt or foreign file
-        raise InputError(f"{path}: not a workbench MCAP recording ({exc})") from None
-    if "metrics" in metadata:
-        metadata["metrics"] = json.loads(metadata["metrics"])
+            if "metrics" in metadata:
+                metadata["metrics"] = json.loads(metadata["metrics"])
+        except Exception as exc:  # noqa: BLE001  # a corrupt or foreign file
+            # Only the kind of failure: the reader's message may quote the file's bytes, and
+            # the page shows this text.
+            raise InputError(f"{path.name}: not a workbench MCAP recording ({type(exc).__name__})") from None
     return Recording(metadata=metadata, messages=messages)

@@ -47,8 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.core.maps.grid import OccupancyGrid
 from workbench.config import RobotConfig
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.errors import InputError
 from workbench.fileio import read_toml
 from workbench.limits import MAX_EPISODE_S, check_raster

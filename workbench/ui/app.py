@@ -208,8 +208,10 @@ class RasterPump:
 
 
 class WorkbenchApp:
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None):
+    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None,
+                 recordings_dir: Path | None = None):
         self.session = session
+        self.recordings_dir = recordings_dir
         self.host = host
         self.requested_port = port
         self.maps_dir = maps_dir if maps_dir is not None else _default_maps_dir()
@@ -243,7 +245,7 @@ class WorkbenchApp:
             self.server, self.session, self.layers, self.maps_dir, self.current_grid, tuner=self.tuner
         )
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
-        self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
+        self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels, self.recordings_dir)
         self.server.on_client_connect(self._on_connect)
         self.session.start()
         self.pump.start()

@@ -13,7 +13,7 @@ headless-testable::
 
 viser reports a drag (its "rect-select") by the rectangle's corners on the screen only,
 so the cells are found by projecting their centres with the tab's camera.
-:func:`attach_editing` wires the viser click and drag handlers and the Edit folder.
+:func:`attach_editing` gives every tab its own Edit folder and its click and drag handlers.
 """
 
 from __future__ import annotations
@@ -209,30 +209,50 @@ class EditControls:
         return command
 
 
-def attach_editing(server, session, current_grid, guard) -> EditControls:
-    controls = EditControls(server.gui, session, current_grid, guard)
+class TabEditing:
+    """One Edit folder per browser tab: its click mode, brush and mover settings are its
+    own, so switching to paint in one tab leaves another tab's drags orbiting the camera.
+    The edits themselves all go through the one session queue, so the tabs stay consistent."""
 
-    @server.scene.on_click()
-    def _(event) -> None:
-        guard(lambda ev: controls.handle_click(ev.ray_origin, ev.ray_direction))(event)
+    def __init__(self, server, session, current_grid, guard):
+        self.session = session
+        self.current_grid = current_grid
+        self.guard = guard
+        self.tabs: dict[int, EditControls] = {}  # client id -> its controls
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(lambda client: self.tabs.pop(client.client_id, None))
 
-    def on_drag(event) -> None:
-        guard(lambda ev: controls.handle_drag(CameraView.of(ev.client.camera), ev.screen_min, ev.screen_max))(event)
+    def mode_of(self, client_id: int) -> str:
+        return self.tabs[client_id].mode.value
 
-    registered = []
+    def _connect(self, client) -> None:
+        controls = EditControls(client.gui, self.session, self.current_grid, self.guard)
+        self.tabs[client.client_id] = controls
+        guard = self.guard
 
-    def sync_drag(_event=None) -> None:
-        # A registered rect-select turns every left drag into a rectangle and holds the
-        # camera still meanwhile, so it is on only in the modes where a drag paints; in
-        # the others a left drag orbits the camera as usual.
-        want = controls.mode.value in DRAG_MODES
-        if want and not registered:
-            server.scene.on_rect_select()(on_drag)
-            registered.append(on_drag)
-        elif registered and not want:
-            server.scene.remove_rect_select_callback(on_drag)
-            registered.clear()
+        @client.scene.on_click()
+        def _(event) -> None:
+            guard(lambda ev: controls.handle_click(ev.ray_origin, ev.ray_direction))(event)
 
-    controls.mode.on_update(guard(sync_drag))
-    sync_drag()
-    return controls
+        def on_drag(event) -> None:
+            guard(lambda ev: controls.handle_drag(CameraView.of(ev.client.camera), ev.screen_min, ev.screen_max))(event)
+
+        registered = []
+
+        def sync_drag(_event=None) -> None:
+            # A registered rect-select turns every left drag of this tab into a rectangle
+            # and holds its camera still meanwhile, so it is on only in the modes where a
+            # drag paints; in the others a left drag orbits the camera as usual.
+            want = controls.mode.value in DRAG_MODES
+            if want and not registered:
+                client.scene.on_rect_select()(on_drag)
+                registered.append(on_drag)
+            elif registered and not want:
+                client.scene.remove_rect_select_callback(on_drag)
+                registered.clear()
+
+        controls.mode.on_update(guard(sync_drag))
+
+
+def attach_editing(server, session, current_grid, guard) -> TabEditing:
+    return TabEditing(server, session, current_grid, guard)

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.config import Config, field_bounds, get_value, parse_toml, to_toml
+from workbench.config import Config, config_from_dict, field_bounds, get_value, to_toml
 from workbench.core.navigation.registry import method_names
-from workbench.errors import WorkbenchError
+from workbench.errors import InputError, WorkbenchError
+from workbench.fileio import parse_toml_text
 from workbench.sim.scenario import scenario_names
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
@@ -316,7 +317,11 @@ class Panels:
     def _on_scenario(self, event) -> None:
         if event is not None and event.client is None:
             return
-        self.session.load_scenario(self.scenario.value)
+        # The value comes from the page: only what the dropdown offers may be opened.
+        value = self.scenario.value
+        if value not in self.scenario.options:
+            raise WorkbenchError(f"not a listed scenario or map: {str(value)[:80]!r}")
+        self.session.load_scenario(value)
 
     def _on_method(self, event) -> None:
         if event is not None and event.client is None:
@@ -342,11 +347,16 @@ class Panels:
 
     def _on_upload_config(self, event) -> None:
         upload = self.upload_config.value
+        label = (upload.name or "uploaded config")[:80]
         try:
             text = upload.content.decode("utf-8")
         except UnicodeDecodeError:
-            raise WorkbenchError(f"{upload.name}: not a text (TOML) file") from None
-        cfg = parse_toml(text, source=upload.name or "uploaded config")  # raises: nothing changes
+            raise WorkbenchError(f"{label}: not a text (TOML) file") from None
+        data = parse_toml_text(text, label)  # raises: nothing changes
+        if not data:
+            # An empty file would reset every parameter to its default without a word.
+            raise InputError(f"{label}: empty config (no section or key); nothing changed")
+        cfg = config_from_dict(data)
         self.session.set_config(cfg)
         self.sync_sliders(cfg)
         _client(self.server, event).add_notification(

@@ -121,27 +121,59 @@ class ReplayData:
 def load_replay(path) -> ReplayData:
     from workbench.sim.record import read_recording
 
-    return ReplayData.from_recording(read_recording(path))
+    rec = read_recording(path)
+    try:
+        return ReplayData.from_recording(rec)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+        # A valid MCAP file whose messages are not a workbench run's.
+        raise InputError(f"{Path(path).name}: not a workbench run (unexpected message contents)") from None
+
+
+def recording_names(folder: Path | None) -> tuple[str, ...]:
+    """The ``.mcap`` files directly in ``folder`` (regular files only), sorted."""
+    if folder is None or not folder.is_dir():
+        return ()
+    return tuple(sorted(p.name for p in folder.iterdir() if p.suffix.lower() == ".mcap" and p.is_file()))
+
+
+def recording_path(folder: Path | None, name: str) -> Path:
+    """The file of recording ``name`` in ``folder``; InputError for anything else.
+
+    ``name`` comes from the page and is not trusted: it must be one of the names the
+    folder lists now (no separators, no ``..``, no link leading out of the folder), so the
+    page can open recordings and nothing else on the server."""
+    if folder is None:
+        raise InputError("no recordings folder: start the server with `workbench serve --recordings DIR`")
+    if not isinstance(name, str) or name not in recording_names(folder):
+        raise InputError(f"no recording {str(name)[:80]!r} in the recordings folder")
+    path = (folder / name).resolve()
+    if path.parent != folder.resolve():
+        raise InputError(f"recording {name!r} leads out of the recordings folder")
+    return path
 
 
 class ReplayControls:
-    """The Replay folder: open a recording (a server-side path or an upload), scrub, close."""
+    """The Replay folder: open a recording (from the recordings folder or an upload), scrub, close."""
 
-    def __init__(self, server, layers, guard, panels=None):
+    def __init__(self, server, layers, guard, panels=None, recordings_dir: Path | None = None):
         self.server = server
         self.layers = layers
         self.panels = panels
+        self.recordings_dir = recordings_dir
         self.data: ReplayData | None = None
         self.generation = 0  # +1 on every open and close, so the live pump knows to redraw
         gui = server.gui
+        names = recording_names(recordings_dir)
         with gui.add_folder("Replay", expand_by_default=False):
-            self.path = gui.add_text("Recording (.mcap)", initial_value="run.mcap")
-            self.open = gui.add_button("Open path")
+            if recordings_dir is None:
+                gui.add_markdown("Upload a recording, or start the server with `--recordings DIR` to list its files.")
+            self.choice = gui.add_dropdown("Recording", names or ("(none)",), disabled=not names)
+            self.open = gui.add_button("Open recording", disabled=recordings_dir is None)
             self.upload = gui.add_upload_button("Upload recording", mime_type="*/*")
             self.time = gui.add_slider("Replay time (s)", 0.0, 1.0, 0.05, 0.0, disabled=True)
             self.info = gui.add_markdown("No recording open.")
             self.close = gui.add_button("Close replay", disabled=True)
-        self.open.on_click(guard(lambda e: self.load(Path(self.path.value))))
+        self.open.on_click(guard(lambda e: self.open_named(self.choice.value)))
         self.upload.on_upload(guard(self._on_upload))
         self.time.on_update(guard(lambda e: self.show(self.time.value)))
         self.close.on_click(guard(lambda e: self.stop()))
@@ -149,6 +181,14 @@ class ReplayControls:
     @property
     def active(self) -> bool:
         return self.data is not None
+
+    def open_named(self, name: str) -> None:
+        """Open recording ``name`` of the recordings folder (the list is read again first, so
+        files recorded since the page opened show up)."""
+        names = recording_names(self.recordings_dir)
+        self.choice.options = names or ("(none)",)
+        self.choice.disabled = not names
+        self.load(recording_path(self.recordings_dir, name))
 
     def _on_upload(self, event) -> None:
         upload = self.upload.value
@@ -202,5 +242,5 @@ def _replay_metrics(frame) -> str:
     return metrics_markdown(frame)
 
 
-def attach_replay(server, session, layers, guard, panels=None) -> ReplayControls:
-    return ReplayControls(server, layers, guard, panels)
+def attach_replay(server, session, layers, guard, panels=None, recordings_dir: Path | None = None) -> ReplayControls:
+    return ReplayControls(server, layers, guard, panels, recordings_dir)

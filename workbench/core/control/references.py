@@ -21,6 +21,8 @@ import numpy as np
 
 from workbench.core.trajectory import Trajectory
 from workbench.errors import InputError
+from workbench.fileio import open_input
+from workbench.limits import MAX_EPISODE_S, limit
 
 BUILTIN_REFERENCES = ("straight", "curve", "s-curve", "jump")
 CSV_COLUMNS = ("t", "x", "y", "psi", "v", "kappa")
@@ -107,18 +109,30 @@ def builtin_reference(name: str, config=None) -> Trajectory:
     return _trajectory(x, y, psi, kappa, v)
 
 
+# Plausible bounds for a ground robot's reference; beyond them the tracker's arithmetic
+# overflows (a 1e300 coordinate) long before the numbers mean anything.
+_CSV_BOUNDS = {"x": 1e6, "y": 1e6, "psi": 1e3, "v": 100.0, "kappa": 1e3}
+
+
 def load_reference_csv(path: str | Path) -> Trajectory:
-    """A Trajectory from a CSV with header t,x,y,psi,v,kappa (any column order, extra columns ignored)."""
+    """A Trajectory from a CSV with header t,x,y,psi,v,kappa (any column order, extra columns ignored).
+    Streamed row by row, at most ``WORKBENCH_MAX_REFERENCE_POINTS`` rows, at most
+    ``MAX_EPISODE_S`` long."""
     path = Path(path)
+    cap = limit("WORKBENCH_MAX_REFERENCE_POINTS")
+    rows = []
     try:
-        with path.open(newline="") as fh:
+        with open_input(path, "reference file", text=True) as fh:
             reader = csv.reader(fh)
             header = next(reader, None)
-            rows = [row for row in reader if row and any(c.strip() for c in row)]
-    except FileNotFoundError:
-        raise InputError(f"reference file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read reference file {path}: {exc}") from None
+            for row in reader:
+                if row and any(c.strip() for c in row):
+                    if len(rows) == cap:
+                        raise InputError(f"{path}: more than {cap:,} reference points "
+                                         f"(raise the limit with WORKBENCH_MAX_REFERENCE_POINTS=N)")
+                    rows.append(row)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"cannot read reference file {path}: {str(exc).splitlines()[0]}") from None
     if header is None:
         raise InputError(f"{path}: empty reference file")
     names = [h.strip().lower() for h in header]
@@ -135,10 +149,18 @@ def load_reference_csv(path: str | Path) -> Trajectory:
     if not np.all(np.isfinite(data)):
         bad = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
         raise InputError(f"{path}: NaN or infinite value in data row {bad + 1}")
+    for name, bound in _CSV_BOUNDS.items():
+        column = data[:, CSV_COLUMNS.index(name)]
+        if np.any(np.abs(column) > bound):
+            bad = int(np.argmax(np.abs(column) > bound))
+            raise InputError(f"{path}: {name} = {column[bad]:g} in data row {bad + 1} is beyond +-{bound:g}")
     dt = np.diff(data[:, 0])
     if np.any(dt <= 0):
         bad = int(np.argmax(dt <= 0))
         raise InputError(f"{path}: time must increase strictly (row {bad + 2} has t={data[bad + 1, 0]} after {data[bad, 0]})")
+    if data[-1, 0] - data[0, 0] > MAX_EPISODE_S or abs(data[0, 0]) > MAX_EPISODE_S:
+        raise InputError(f"{path}: the reference must start within and last at most {MAX_EPISODE_S:g} s, "
+                         f"got t = {data[0, 0]:g} .. {data[-1, 0]:g}")
     if np.any(data[:, 4] < 0):
         raise InputError(f"{path}: negative reference speed in column v")
     return Trajectory.from_array(data)
