@@ -57,9 +57,12 @@ def check_cells(width: float, height: float, what: str) -> None:
     cap = limit("WORKBENCH_MAX_CELLS")
     cells = width * height
     if not math.isfinite(cells) or cells > cap:
-        count = f"{cells:,.0f}" if cells < 1e15 else f"{cells:.3g}"
-        raise InputError(f"{what}: {width:.4g} x {height:.4g} = {count} cells, over the limit of "
+        raise InputError(f"{what}: {_count(width)} x {_count(height)} = {_count(cells)} cells, over the limit of "
                          f"{cap:,} (raise it with WORKBENCH_MAX_CELLS=N)")
+
+
+def _count(n: float) -> str:
+    return f"{n:,.0f}" if n < 1e15 else f"{n:.3g}"
 
 
 def check_extent(width_m: float, height_m: float, what: str) -> None:

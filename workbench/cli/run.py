@@ -4,8 +4,10 @@
     workbench run --scenario random-nav --density 0.25 --seed 7 --record run.mcap
     workbench run --scenario my_scenarios/corridor.toml --method rrtstar-pid
 
-Always ends: at the goal, at a collision, or at the scenario's time limit (then
-``success`` is false and ``reason`` says why).
+Always ends: at the goal, at a collision, or at the scenario's time limit (at most
+an hour of sim time; then ``success`` is false and ``reason`` says why). Exit code 0 when
+the robot reached its goal, 1 when it did not (the output is printed either way), 2 on
+bad input, found before the run starts (the ``--record`` path included).
 """
 
 from __future__ import annotations
@@ -40,6 +42,10 @@ def main(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
+    if args.record:
+        from workbench.fileio import check_writable
+
+        check_writable(args.record, "recording")  # before the run, not after it
     cfg = load_config(args.config)
     scenario = load_scenario(args.scenario, density=args.density, seed=args.seed)
     episode = Episode(scenario, args.method, cfg, seed=args.seed, display=False)

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.fileio import open_input, write_bytes_atomic
+from workbench.fileio import read_input_bytes, write_bytes_atomic
 
 
 def _num(props: list[str]) -> dict:
@@ -176,7 +176,11 @@ def read_recording(path) -> Recording:
     path = Path(path)
     messages: dict[str, list] = {}
     metadata: dict = {}
-    with open_input(path, "recording") as f:
+    # From memory, not from the file: the reader sizes its reads by the records' length
+    # fields, and a file object allocates the whole asked length first (a flipped byte
+    # asked for 400 MB); BytesIO hands back only what is there. The size limit bounds it.
+    data = read_input_bytes(path, "recording")
+    with io.BytesIO(data) as f:
         try:
             reader = make_reader(f)
             for _, channel, message in reader.iter_messages(log_time_order=True):

@@ -23,6 +23,7 @@ import numpy as np
 
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.errors import InputError
+from workbench.limits import check_raster
 
 # Table 5 footprint and Table 3 inflation; the clear disk around start and goal must hold
 # the footprint in any orientation (half its diagonal) plus the inflation, plus a cell.
@@ -152,6 +153,7 @@ def random_density_map(
     size_m = (float(size_m[0]), float(size_m[1]))
     if not all(math.isfinite(s) and s > 0 for s in size_m):
         raise InputError(f"map size must be positive, got {size_m}")
+    check_raster(size_m[0] / resolution_m, size_m[1] / resolution_m, resolution_m, "random map")  # before allocating
     lo, hi = side_range_m
     if not (0 < lo <= hi):
         raise InputError(f"rectangle side range must satisfy 0 < low <= high, got {side_range_m}")

@@ -38,6 +38,7 @@ import json
 import math
 import re
 import sys
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -256,7 +257,11 @@ def read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     try:
         from PIL import Image
 
-        with Image.open(io.BytesIO(data)) as img:
+        with warnings.catch_warnings():
+            # The size is checked against our own limit below; Pillow's bomb warning is noise.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            img = Image.open(io.BytesIO(data))
+        with img:
             # The header gives the size: refuse a huge image before decoding it (a small
             # compressed file can hold gigabytes of pixels).
             check_cells(img.width, img.height, f"{path}: map image")
