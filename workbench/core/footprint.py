@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import weakref
 
 import fcl
 import numpy as np
@@ -24,6 +23,7 @@ from scipy import ndimage
 
 from workbench.config import Config, RobotConfig
 from workbench.core.maps.grid import OccupancyGrid, merged_boxes
+from workbench.core.owned_cache import owned_cache
 
 
 def disc_cover(length_m: float, width_m: float, discs: int = 3) -> tuple[np.ndarray, float]:
@@ -158,7 +158,6 @@ class FootprintChecker:
         return float(best)
 
 
-_CACHE: weakref.WeakKeyDictionary[OccupancyGrid, dict] = weakref.WeakKeyDictionary()
 
 
 def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None,
@@ -168,7 +167,7 @@ def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray
     ``margin_m`` > 0 checks a footprint grown by that much on every side: a pose it
     calls collision-free keeps at least that gap to every obstacle.
     """
-    per_grid = _CACHE.setdefault(grid, {})
+    per_grid = owned_cache(grid).setdefault("footprint", {})
     key = (robot.length_m, robot.width_m, margin_m)
     if key not in per_grid:
         grown = dataclasses.replace(robot, length_m=robot.length_m + 2 * margin_m, width_m=robot.width_m + 2 * margin_m)

@@ -32,7 +32,6 @@ The rules:
 from __future__ import annotations
 
 import functools
-import weakref
 
 import numpy as np
 
@@ -40,6 +39,7 @@ from workbench.config import RobotConfig
 from workbench.core.footprint import FootprintChecker, checker_for, disc_cover
 from workbench.core.geometry import segment_samples
 from workbench.core.maps.fields import StaticFields
+from workbench.core.owned_cache import owned_cache
 from workbench.core.raster import Raster
 
 
@@ -169,7 +169,6 @@ class ValidityChecker:
         return bool(self.segments_free(p[:-1], p[1:]).all())
 
 
-_CACHE: weakref.WeakKeyDictionary[StaticFields, dict] = weakref.WeakKeyDictionary()
 
 
 def validity_checker(fields: StaticFields, robot: RobotConfig | None = None) -> ValidityChecker:
@@ -177,7 +176,7 @@ def validity_checker(fields: StaticFields, robot: RobotConfig | None = None) -> 
 
         validity_checker(problem.fields).segments_free(a, b)
     """
-    per_fields = _CACHE.setdefault(fields, {})
+    per_fields = owned_cache(fields).setdefault("validity", {})
     key = None if robot is None else (robot.length_m, robot.width_m)
     checker = per_fields.get(key)
     if checker is None:

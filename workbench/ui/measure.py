@@ -3,6 +3,7 @@
     python -m workbench.ui.measure startup              # `workbench serve` -> usable page
     python -m workbench.ui.measure throughput --seconds 20   # random-nav 60 x 60 m, all layers on
     python -m workbench.ui.measure replan --density 0.25     # slider change -> new plan drawn
+    python -m workbench.ui.measure soak --minutes 30         # memory, frame rate, errors over time
 
 Each prints one JSON object. Needs /usr/bin/chromium and Playwright's Python package.
 """
@@ -185,7 +186,22 @@ def main(argv=None) -> int:
     r = sub.add_parser("replan")
     r.add_argument("--density", type=float, default=0.25)
     r.add_argument("--repeats", type=int, default=3)
+    k = sub.add_parser("soak", help="actions every few seconds; RSS, frame rate, exceptions, queues over time")
+    k.add_argument("--minutes", type=float, default=30.0)
+    k.add_argument("--every", type=float, default=5.0, help="seconds between actions (default 5)")
+    k.add_argument("--sample", type=float, default=30.0, help="seconds between rows (default 30)")
+    k.add_argument("--speed", type=float, default=10.0)
+    k.add_argument("--seed", type=int, default=0)
+    k.add_argument("--no-browser", action="store_true", help="no tab connected")
     args = p.parse_args(argv)
+    if args.what == "soak":
+        from workbench.ui.soak import run_soak, summary
+
+        if args.no_browser or os.path.exists(CHROMIUM):
+            rows = run_soak(args.minutes, args.every, args.sample, args.speed, browser=not args.no_browser,
+                            seed=args.seed)
+            print(json.dumps(summary(rows)))
+            return 0
     if not os.path.exists(CHROMIUM):
         print(f"error: {CHROMIUM} is missing", file=sys.stderr)
         return 2
