@@ -40,12 +40,12 @@ xy = [5.0, 2.0]
 @pytest.fixture(scope="module")
 def recordings(tmp_path_factory):
     """A folder with one real recording, a file that only looks like one, and a secret beside it."""
+    import tomllib
+
     from workbench.config import Config
     from workbench.sim.episode import Episode
     from workbench.sim.record import write_recording
     from workbench.sim.scenario import parse_scenario
-
-    import tomllib
 
     base = tmp_path_factory.mktemp("served")
     folder = base / "recordings"

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import queue
 import time
+from collections import deque
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
@@ -51,6 +52,7 @@ from workbench.sim.scenario import MoverSpec, Scenario, load_scenario, rect_cell
 
 # The robot's map fields are computed from these: a change there recomputes them.
 _FIELD_SECTIONS = ("map", "risk")
+UNDO_DEPTH = 100  # edits Undo can take back
 # A robot held by the collision monitor counts as stalled until it has got this far
 # from where the hold began.
 _STALL_PROGRESS_M = 0.3
@@ -93,7 +95,9 @@ class Episode:
         self.display = display  # False (headless): skip display-only work such as live rollouts
         self.scenario = load_scenario(scenario, seed=self.seed) if isinstance(scenario, str) else scenario
         self.method = method_spec(method).name
-        self._undo: list = []  # one callable per edit, undoing it
+        # One callable per edit, undoing it; the oldest are forgotten past UNDO_DEPTH, so
+        # hours of painting do not keep every painted region's cells.
+        self._undo: deque = deque(maxlen=UNDO_DEPTH)
         self._grid_version = 0
         self._field_version = 0
         # Called with a fresh frame after every control step inside a tick (50 Hz sim time),

@@ -24,6 +24,7 @@ from workbench.config import Config, config_from_dict, field_bounds, get_value, 
 from workbench.core.navigation.registry import method_names
 from workbench.errors import InputError, WorkbenchError
 from workbench.fileio import parse_toml_text
+from workbench.limits import check_file_size
 from workbench.sim.scenario import scenario_names
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
@@ -348,6 +349,7 @@ class Panels:
     def _on_upload_config(self, event) -> None:
         upload = self.upload_config.value
         label = (upload.name or "uploaded config")[:80]
+        check_file_size(len(upload.content), label)
         try:
             text = upload.content.decode("utf-8")
         except UnicodeDecodeError:

@@ -21,6 +21,7 @@ import numpy as np
 from workbench.config import Config, parse_toml
 from workbench.core.maps.fields import static_fields
 from workbench.errors import InputError
+from workbench.limits import check_file_size
 from workbench.sim.commands import Frame, make_frame
 
 _POSE_KEYS = ("t_s", "x_m", "y_m", "psi_rad", "v_mps")
@@ -192,6 +193,7 @@ class ReplayControls:
 
     def _on_upload(self, event) -> None:
         upload = self.upload.value
+        check_file_size(len(upload.content), (upload.name or "uploaded recording")[:80])
         with tempfile.NamedTemporaryFile(suffix=".mcap") as f:
             f.write(upload.content)
             f.flush()
