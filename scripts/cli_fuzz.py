@@ -19,18 +19,19 @@ import collections
 import json
 import os
 import re
-import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "helpers"))
+from fuzz_inputs import png_claiming, toml_text  # noqa: E402  # the same broken inputs as the reader tests
+
 TRICKY = [0, -1, 2**63, 1e300, -1e300, "inf", "nan", 1e-300, "fine", "", True, [], [0], [1e300, 1e300],
           ["inf", 0, 1, 1], {}, {"a": 1}, "x" * 200, 0.5, 3]
 
@@ -47,29 +48,6 @@ CONFIG_LEAVES = [("risk", "lambda1"), ("global_planner", "max_nodes"), ("global_
                  ("nosuch", "x"), ("tracker", "k_y")]
 MAP_YAML = {"image": "m.pgm", "resolution": 0.1, "origin": [0.0, 0.0, 0.0], "negate": 0,
             "occupied_thresh": 0.65, "free_thresh": 0.196}
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if v in ("inf", "nan"):
-        return v
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
-
-
-def toml_text(tables: dict) -> str:
-    top = [f"{json.dumps(k)} = {toml_value(v)}" for k, v in tables.items() if not isinstance(v, dict)]
-    parts = ["\n".join(top)]
-    for k, v in tables.items():
-        if isinstance(v, dict):
-            parts.append(f"[{json.dumps(k)}]\n" + "\n".join(f"{json.dumps(a)} = {toml_value(b)}" for a, b in v.items()))
-    return "\n".join(parts) + "\n"
 
 
 def with_leaves(tables: dict, rng: np.random.Generator, leaves, n: int) -> dict:
@@ -99,21 +77,6 @@ def mutate(data: bytes, rng: np.random.Generator, edits: int) -> bytes:
         else:
             out[i:i] = bytes([int(rng.integers(256))]) * int(rng.integers(1, 8))
     return bytes(out)
-
-
-def png_claiming(width: int, height: int) -> bytes:
-    """A 4 x 4 PNG whose header claims width x height (a tiny file that decodes to gigabytes)."""
-    import io
-
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.full((4, 4), 254, np.uint8)).save(buf, format="PNG")
-    data = bytearray(buf.getvalue())
-    i = data.index(b"IHDR")
-    data[i + 4:i + 12] = struct.pack(">II", width, height)
-    data[i + 17:i + 21] = struct.pack(">I", zlib.crc32(bytes(data[i:i + 17])))
-    return bytes(data)
 
 
 def make_case(k: int, rng: np.random.Generator, d: Path) -> list[str]:

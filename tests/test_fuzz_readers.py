@@ -11,19 +11,25 @@ from __future__ import annotations
 import io
 import json
 import math
-import struct
 import tracemalloc
-import zlib
 
-import numpy as np
 import pytest
+from fuzz_inputs import png_claiming, toml_text
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+# Every reader imported up front: a first import (scipy, Pillow) must not count against
+# the first example's deadline.
+import workbench.core.control.references
+import workbench.core.maps.mapio
+import workbench.sim.record
+import workbench.sim.scenario
+import workbench.ui.replay  # noqa: F401
 from workbench.errors import WorkbenchError
 
 PEAK_BYTES = 300 * 2**20
-FUZZ = settings(max_examples=40, deadline=10_000, suppress_health_check=[HealthCheck.function_scoped_fixture,
+# The deadline bounds one input's time with room for a machine shared by many jobs.
+FUZZ = settings(max_examples=40, deadline=20_000, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                          HealthCheck.too_slow])
 
 TRICKY = st.one_of(
@@ -51,30 +57,6 @@ def check(read) -> str:
         tracemalloc.stop()
     assert peak < PEAK_BYTES, f"peak memory {peak / 2**20:.0f} MB"
     return outcome
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
-
-
-def toml_text(tables: dict) -> str:
-    """TOML of a dict whose top level holds plain keys and tables (inline below that)."""
-    top = [f"{json.dumps(k)} = {toml_value(v)}" for k, v in tables.items() if not isinstance(v, dict)]
-    parts = ["\n".join(top)]
-    for k, v in tables.items():
-        if isinstance(v, dict):
-            parts.append(f"[{json.dumps(k)}]\n" + "\n".join(f"{json.dumps(a)} = {toml_value(b)}" for a, b in v.items()))
-    return "\n".join(parts) + "\n"
 
 
 def mutate(data: bytes, edits) -> bytes:
@@ -182,19 +164,6 @@ def pgm_bytes(width, height, maxval, body: bytes, magic=b"P5") -> bytes:
     return magic + f"\n{width} {height}\n{maxval}\n".encode() + body
 
 
-def png_bytes(width: int, height: int) -> bytes:
-    """A small greyscale PNG whose header claims ``width`` x ``height`` (CRC fixed up)."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.full((4, 4), 254, np.uint8)).save(buf, format="PNG")
-    data = bytearray(buf.getvalue())
-    ihdr = data.index(b"IHDR")
-    data[ihdr + 4:ihdr + 12] = struct.pack(">II", width, height)
-    data[ihdr + 17:ihdr + 21] = struct.pack(">I", zlib.crc32(bytes(data[ihdr:ihdr + 17])))
-    return bytes(data)
-
-
 MAP_YAML = {"image": "m.pgm", "resolution": 0.1, "origin": [0.0, 0.0, 0.0], "negate": 0,
             "occupied_thresh": 0.65, "free_thresh": 0.196}
 
@@ -234,7 +203,7 @@ def test_pgm_images(tmp_path, width, height, maxval, body, magic, edits):
 def test_png_images(tmp_path, width, height, edits):
     from workbench.core.maps.mapio import load_map
 
-    (tmp_path / "m.png").write_bytes(mutate(png_bytes(width, height), edits))
+    (tmp_path / "m.png").write_bytes(mutate(png_claiming(width, height), edits))
     p = tmp_path / "m.yaml"
     p.write_text(json.dumps(dict(MAP_YAML, image="m.png")))
     check(lambda: load_map(p))

@@ -85,8 +85,11 @@ class Actions:
 
 
 def run_soak(minutes: float, every_s: float = 5.0, sample_s: float = 30.0, speed: float = 10.0,
-             browser: bool = True, seed: int = 0, scenario: str = "random-nav", out=sys.stderr) -> list[SoakRow]:
-    """Run the soak; the rows, one per ``sample_s`` (and one at the start and the end)."""
+             browser: bool = True, seed: int = 0, scenario: str = "random-nav", warmup_s: float = 0.0,
+             out=sys.stderr) -> list[SoakRow]:
+    """Run the soak; the rows, one per ``sample_s`` (and one at the start and the end).
+    With ``warmup_s`` the actions start that long before the first row (caches filled,
+    every method built once), and the rows' times count from the end of the warm-up."""
     from workbench.ui.measure import _app, browser_page, no_browser
     from workbench.ui.session import default_episode_factory
 
@@ -102,6 +105,10 @@ def run_soak(minutes: float, every_s: float = 5.0, sample_s: float = 30.0, speed
                 raise RuntimeError(app.session.build_error or "the scenario did not load")
             app.session.play()
             actions = Actions(app, np.random.default_rng(seed))
+            warm_end = time.monotonic() + warmup_s
+            while time.monotonic() < warm_end:
+                actions.next()
+                _wait(page, min(every_s, max(warm_end - time.monotonic(), 0.0)))
             t0 = time.monotonic()
             end = t0 + minutes * 60.0
             next_action, next_sample = t0 + every_s, t0
@@ -128,14 +135,17 @@ def run_soak(minutes: float, every_s: float = 5.0, sample_s: float = 30.0, speed
                 if now >= next_action:
                     actions.next()
                     next_action += every_s
-                wait_s = max(min(next_action, next_sample, end) - time.monotonic(), 0.0)
-                if page is not None:
-                    page.wait_for_timeout(wait_s * 1000)  # keeps the page's event loop serviced
-                else:
-                    time.sleep(wait_s)
+                _wait(page, max(min(next_action, next_sample, end) - time.monotonic(), 0.0))
     finally:
         app.stop()
     return rows
+
+
+def _wait(page, seconds: float) -> None:
+    if page is not None:
+        page.wait_for_timeout(seconds * 1000)  # keeps the page's event loop serviced
+    else:
+        time.sleep(seconds)
 
 
 def _queue_depth(episode) -> int:
