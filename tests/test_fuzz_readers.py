@@ -328,3 +328,14 @@ def test_an_image_that_names_a_device_is_refused(tmp_path):
     p.write_text(json.dumps(dict(MAP_YAML, image="/dev/zero")))
     with pytest.raises(WorkbenchError, match="/dev/zero: not a regular file"):
         load_map(p)
+
+
+def test_a_recorded_map_of_absurdly_fine_cells_is_refused(tmp_path):
+    # Found by test_mcap_recordings: 4 x 4 cells of 5e-14 m made the fields' kernels
+    # (sized in metres) span billions of cells.
+    from workbench.ui.replay import load_replay
+
+    p = tmp_path / "r.mcap"
+    p.write_bytes(mcap_bytes({"/map": [dict(GOOD_MAP, resolution_m=5.25e-14)], "/pose": [GOOD_POSE]}, {}))
+    with pytest.raises(WorkbenchError, match="resolution 5.25e-14 m is finer than 0.001 m"):
+        load_replay(p)

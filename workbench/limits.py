@@ -13,7 +13,8 @@ raised through an environment variable, and every refusal names that variable::
 cost time in proportion to its length).
 ``WORKBENCH_MAX_FILE_MB`` (256 MB): bytes of one input file.
 ``WORKBENCH_MAX_REFERENCE_POINTS`` (200000): rows of a reference CSV.
-An episode's sim time is at most ``MAX_EPISODE_S`` (one hour), in any scenario file.
+An episode's sim time is at most ``MAX_EPISODE_S`` (one hour), in any scenario file, and a
+map's cells are at least ``MIN_RESOLUTION_M`` (1 mm).
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ import os
 from workbench.errors import InputError
 
 MAX_EPISODE_S = 3600.0
+# Cells finer than a millimetre mean nothing for a robot, and the fields' kernels, sized
+# in metres, would span billions of such cells even on a 4 x 4 map.
+MIN_RESOLUTION_M = 1e-3
 
 _DEFAULTS = {
     "WORKBENCH_MAX_CELLS": 16_000_000,
@@ -75,7 +79,9 @@ def check_extent(width_m: float, height_m: float, what: str) -> None:
 
 
 def check_raster(width: int, height: int, resolution_m: float, what: str) -> None:
-    """Both map limits for a raster of ``width`` x ``height`` cells of ``resolution_m``."""
+    """The map limits for a raster of ``width`` x ``height`` cells of ``resolution_m``."""
+    if not resolution_m >= MIN_RESOLUTION_M:
+        raise InputError(f"{what}: resolution {resolution_m:g} m is finer than {MIN_RESOLUTION_M:g} m")
     check_cells(width, height, what)
     check_extent(width * resolution_m, height * resolution_m, what)
 
