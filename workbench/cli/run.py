@@ -9,8 +9,10 @@ Several comma-separated methods run side by side on the same scenario, map, move
 seed, in lockstep (``workbench.sim.compare``); each prints exactly what its own run
 prints (with ``--json`` a list of one object per method, in the order given).
 
-Always ends: at the goal, at a collision, or at the scenario's time limit (then
-``success`` is false and ``reason`` says why).
+Always ends: at the goal, at a collision, or at the scenario's time limit (at most
+an hour of sim time; then ``success`` is false and ``reason`` says why). Exit code 0 when
+the robot reached its goal, 1 when it did not (the output is printed either way), 2 on
+bad input, found before the run starts (the ``--record`` path included).
 """
 
 from __future__ import annotations
@@ -50,6 +52,11 @@ def main(args) -> int:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
     methods = check_methods(args.method.split(","))
     records = _record_paths(args.record, methods)
+    if records:
+        from workbench.fileio import check_writable
+
+        for path in records:
+            check_writable(path, "recording")  # before the run, not after it
     cfg = load_config(args.config)
     scenario = load_scenario(args.scenario, density=args.density, seed=args.seed, config=cfg)
     scenario = scenario.with_endpoints(args.start, args.goal)

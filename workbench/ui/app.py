@@ -210,11 +210,12 @@ class RasterPump:
 
 class WorkbenchApp:
     def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, maps_dir: Path | None = None, tuner=None,
-                 play_on_connect: bool = False):
+                 play_on_connect: bool = False, recordings_dir: Path | None = None):
         self.session = session
         # Play once the first tab connects: a run that starts with the server would be
         # over (or far along) before anyone looks at it.
         self.play_on_connect = play_on_connect
+        self.recordings_dir = recordings_dir
         self.host = host
         self.requested_port = port
         self.maps_dir = maps_dir if maps_dir is not None else _default_maps_dir()
@@ -249,7 +250,7 @@ class WorkbenchApp:
         )
         self.compare = ComparePanel(self.server, self.session, self.layers, self.panels, self.guard)
         self.editing = attach_editing(self.server, self.session, self.current_grid, self.guard)
-        self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels)
+        self.replay = attach_replay(self.server, self.session, self.layers, self.guard, self.panels, self.recordings_dir)
         self.server.on_client_connect(self._on_connect)
         self.session.start()
         self.pump.start()
