@@ -59,6 +59,6 @@ def main(args) -> int:
                 value = f"{value:.4f}"
             print(f"{key:24s} {value}")
         print("events")
-        for t, kind, detail in out["events"]:
-            print(f"  {t:8.3f} {kind:13s} {detail}")
+        for e in out["events"]:
+            print(f"  {e['t_s']:8.3f} {e['kind']:13s} {e['text']}")
     return 0 if result.success else 1

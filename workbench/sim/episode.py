@@ -37,6 +37,7 @@ from typing import ClassVar
 import numpy as np
 
 from workbench.config import Config, with_value
+from workbench.core.events import Event, event
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.navigator import FOUNDATION_SECTIONS, NavigatorReport, Rebuilt
@@ -70,7 +71,7 @@ class EpisodeResult:
     collided: bool
     reason: str
     metrics: dict
-    events: tuple
+    events: tuple[Event, ...]  # the run's event stream (workbench.core.events), in order
     log: dict  # column arrays per control period (t, x, y, psi, v, w, cmd_v, cmd_w, error_m, lateral_m, ...)
     references: tuple = ()  # (t_s, (M, 6) array) for every reference the tracker was given
     wall_time_s: float = float("nan")
@@ -79,7 +80,7 @@ class EpisodeResult:
         """The flat row the CLI prints and the benchmarks store."""
         return {"scenario": self.scenario, "method": self.method, "seed": self.seed, "success": self.success,
                 "collided": self.collided, **self.metrics, "reason": self.reason,
-                "events": [list(e) for e in self.events], "wall_time_s": self.wall_time_s}
+                "events": [e.as_dict() for e in self.events], "wall_time_s": self.wall_time_s}
 
 
 class Episode:
@@ -121,9 +122,10 @@ class Episode:
         self.stopped = False
         self.status = "running"
         self.reason = ""
-        self.events: list[tuple] = []
+        self.events: list[Event] = []
         self.recorder = EpisodeRecorder(cfg)
-        self._held_since = None  # when the collision monitor first held the robot in this spot
+        self._held_since = None  # when the collision monitor first held the robot in this spot (or last stall replan)
+        self._hold_began_s = 0.0  # when the current hold began (for its release event)
         self._held_xy = (0.0, 0.0)
         self._wall_s = 0.0
         self._frame: cmd.Frame | None = None
@@ -166,6 +168,7 @@ class Episode:
         before = g.occupied[rows, cols].copy()
         self._paint(rows, cols, c.occupied)
         self._undo.append(lambda: self._paint(rows, cols, before))
+        self.events.append(event(self.plant.time_s, "world", f"{rows.size} cells {'painted' if c.occupied else 'erased'}"))
 
     def _on_set_param(self, c: cmd.SetParam) -> None:
         self.config = with_value(self.config, c.path, c.value)
@@ -194,6 +197,8 @@ class Episode:
         self.plant.world.add_mover(sim_mover(spec))
         self.scenario = replace(self.scenario, movers=self.scenario.movers + (spec,))
         self._undo.append(self._drop_last_mover)
+        self.events.append(event(self.plant.time_s, "world", f"mover added at ({spec.position_xy[0]:.2f}, "
+                                                             f"{spec.position_xy[1]:.2f})"))
 
     def _drop_last_mover(self) -> None:
         self.scenario = replace(self.scenario, movers=self.scenario.movers[:-1])
@@ -328,7 +333,7 @@ class Episode:
         self.status = status
         self.reason = reason
         kind = {"goal": "goal", "collided": "collision", "timeout": "timeout"}[status]
-        self.events.append((round(t_s, 4), kind, reason))
+        self.events.append(event(t_s, kind, reason))
         self.events.extend(self.recorder.close(t_s))
 
     def _take(self, report: NavigatorReport) -> None:
@@ -352,12 +357,17 @@ class Episode:
     def _note_hold(self, true: RobotState) -> None:
         """When the current hold began (``_held_since``): a robot that is let go and held
         again before it got ``_STALL_PROGRESS_M`` away (stop and go against a wall) is
-        still in the same hold."""
+        still in the same hold. Its start and end are events."""
         if self.stopped and self._held_since is None:
             self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
+            self._hold_began_s = true.t_s
+            self.events.append(event(true.t_s, "hold", f"the collision monitor stops the robot at "
+                                                        f"({true.x_m:.2f}, {true.y_m:.2f})"))
         elif (not self.stopped and self._held_since is not None
               and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
             self._held_since = None
+            self.events.append(event(true.t_s, "release", f"driving again, {true.t_s - self._hold_began_s:.1f} s "
+                                                           "after the hold began"))
 
     # --- world changes and sensing ------------------------------------------------------------
     def _fire_events(self, t_s: float) -> None:
@@ -375,10 +385,10 @@ class Episode:
                 self.truth_fields = self.truth_fields.updated(self.plant.world.grid, rows, cols, self.config)
                 self._unsensed.append((rows, cols, ev.place_xy))
                 self._grid_version += 1
-                self.events.append((round(t_s, 4), "world", f"obstacle appears at {ev.rect_xyxy}"))
+                self.events.append(event(t_s, "world", f"obstacle appears at {ev.rect_xyxy}"))
             elif ev.kind == "spawn_mover":
                 self.plant.world.add_mover(sim_mover(ev.mover))
-                self.events.append((round(t_s, 4), "world", f"mover appears at {ev.mover.position_xy}"))
+                self.events.append(event(t_s, "world", f"mover appears at {ev.mover.position_xy}"))
         self._pending_events = keep
 
     def _sense_obstacles(self) -> None:

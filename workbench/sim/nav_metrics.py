@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from workbench.core.events import event
+
 
 class RecoveryTracker:
     """Online recovery timing: ``on_trigger`` opens an incident, ``on_sample`` closes it."""
@@ -58,7 +60,7 @@ class RecoveryTracker:
             if t_s - self.window_start >= self.hold_s - 1e-9:
                 rt = self.window_start - self.t_trigger
                 self.times_s.append(rt)
-                self._events.append((round(t_s, 4), "recovery", f"{rt:.2f} s after the trigger at {self.t_trigger:.2f} s"))
+                self._events.append(event(t_s, "recovery", f"{rt:.2f} s after the trigger at {self.t_trigger:.2f} s"))
                 self.t_trigger = None
                 self.window_start = None
         else:
@@ -70,7 +72,7 @@ class RecoveryTracker:
             return
         end = self.window_start if self.window_start is not None else t_end_s
         self.times_s.append(end - self.t_trigger)
-        self._events.append((round(t_end_s, 4), "recovery", f"open at the end: {end - self.t_trigger:.2f} s"))
+        self._events.append(event(t_end_s, "recovery", f"open at the end: {end - self.t_trigger:.2f} s"))
         self.t_trigger = None
 
     def pop_events(self) -> list[tuple]:

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.core.events import Event
 from workbench.errors import InputError
 from workbench.fileio import write_bytes_atomic
 
@@ -157,8 +158,8 @@ class Recording:
     def references(self) -> list[tuple[float, np.ndarray]]:
         return [(m["t_s"], np.asarray(m["samples"], float)) for m in self.messages.get("/reference", [])]
 
-    def events(self) -> list[tuple[float, str, str]]:
-        return [(m["t_s"], m["kind"], m["detail"]) for m in self.messages.get("/events", [])]
+    def events(self) -> list[Event]:
+        return [Event(m["t_s"], m["kind"], m["detail"]) for m in self.messages.get("/events", [])]
 
     def grid(self):
         """The /map message as an OccupancyGrid."""

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.config import Config
+from workbench.core.events import event
 from workbench.core.footprint import robot_radius_m
 from workbench.core.geometry import closest_sample, wrap_angle
 from workbench.core.maps.fields import StaticFields
@@ -213,7 +214,7 @@ class Supervisor:
 
     # --- internals -----------------------------------------------------------------
     def _event(self, t_s: float, kind: str, detail: str = "") -> None:
-        self.m.events.append((round(float(t_s), 4), kind, detail))
+        self.m.events.append(event(t_s, kind, detail))
 
     def _output(self, changed: bool = False, trigger: Trigger | None = None) -> SupervisorOutput:
         events = tuple(self.m.events)
