@@ -7,24 +7,17 @@ the server; never on frame rate. Screenshots go to artifacts/.
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import ARTIFACTS, VIEWPORT, require_chromium
 
 from workbench.config import config_to_dict, parse_toml
 
-CHROMIUM = "/usr/bin/chromium"
-ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
-VIEWPORT = {"width": 1280, "height": 800}
-
 pytestmark = pytest.mark.browser
-
-if not os.path.exists(CHROMIUM):
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
-playwright_sync = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
+require_chromium()
 
 
 @pytest.fixture(scope="module")
@@ -39,27 +32,6 @@ def app():
     assert session.wait_ready(60.0), session.build_error
     yield app
     app.stop()
-
-
-@pytest.fixture(scope="module")
-def page(app, tmp_path_factory):
-    ARTIFACTS.mkdir(exist_ok=True)
-    with playwright_sync.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--no-first-run"],
-            viewport=VIEWPORT,
-            accept_downloads=True,
-        )
-        pg = ctx.new_page()
-        pg.goto(app.url)
-        # The GUI appears only once the websocket is up: a visible button means connected.
-        pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
-        yield pg
-        ctx.close()
 
 
 def world_to_pixel(app, xy):

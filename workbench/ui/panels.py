@@ -24,6 +24,7 @@ from workbench.config import Config, field_bounds, get_value, parse_toml, to_tom
 from workbench.core.navigation.registry import method_names
 from workbench.errors import WorkbenchError
 from workbench.sim.scenario import scenario_names
+from workbench.ui.events_panel import EventsPanel
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
@@ -258,6 +259,7 @@ class Panels:
 
         with gui.add_folder("Metrics"):
             self.metrics = gui.add_markdown("")
+        self.events = EventsPanel(gui)
 
         self.sliders = {}
         with gui.add_folder("Parameters", expand_by_default=False):
@@ -401,6 +403,7 @@ class Panels:
         ):
             if handle.content != text:  # unchanged text: no message
                 handle.content = text
+        self.events.update(frame.events)
 
 
 def _client(server, event):

@@ -186,6 +186,7 @@ class ReplayControls:
                 if len(series[0]) >= 2:
                     self.panels.plots[title].data = series
             self.panels.metrics.content = _replay_metrics(frame)
+            self.panels.events.update(frame.events)
 
     def stop(self) -> None:
         self.data = None

@@ -1,0 +1,52 @@
+"""The events panel in real headless Chromium: a method whose first plans fail says why.
+
+hybrid-astar-mpc on known-static waits at the start while its plans fail ("smoothed
+trajectory enters the inflated obstacles"); the Events folder lists every attempt with
+its outcome and reason, newest first.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from chromium import ARTIFACTS, require_chromium
+from test_browser import _wait
+
+pytestmark = pytest.mark.browser
+require_chromium()
+
+
+@pytest.fixture(scope="module")
+def app():
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    session = Session(default_episode_factory, source="known-static", method="hybrid-astar-mpc")
+    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    assert session.wait_ready(60.0), session.build_error
+    yield app
+    app.stop()
+
+
+def _event_rows(page) -> list[str]:
+    """The rows of the Events table as the page shows them, top (newest) first."""
+    table = page.locator("table", has=page.locator("th", has_text="detail")).first
+    return [r.inner_text() for r in table.locator("tbody tr").all()]
+
+
+def test_failed_plans_show_with_their_reasons_newest_first(app, page):
+    session = app.session
+    session.play()
+    # The first attempt fails at t = 0, the retries after 1 s and 3 s (a growing pause).
+    assert _wait(lambda: sum("global failed" in e.text for e in session.latest()[1].events) >= 2, timeout=60.0)
+    session.pause()
+    page.get_by_text("Events", exact=True).first.scroll_into_view_if_needed()
+    assert _wait(lambda: sum("global failed" in r for r in _event_rows(page)) >= 2, timeout=20.0), _event_rows(page)
+    rows = _event_rows(page)
+    failed = [r for r in rows if "global failed" in r]
+    assert all("smoothed trajectory enters the inflated obstacles" in r for r in failed)
+    assert any("plan attempt" in r and "global (initial)" in r for r in rows)
+    times = [float(re.match(r"\s*([\d.]+)", r).group(1)) for r in rows]
+    assert times == sorted(times, reverse=True)  # newest first
+    page.screenshot(path=str(ARTIFACTS / "browser-events.png"))
