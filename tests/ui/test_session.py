@@ -355,13 +355,13 @@ def test_pso_tuner_reports_progress_and_result():
 
     def tune(cfg, progress, method, cancel):
         for k in range(1, 4):
-            progress(k / 3, 10.0 - k)
+            progress(k, 3, 10.0 - k)
         return cfg, 7.0
 
     tuner = panels.PsoTuner(tune)
-    tuner.start(Config(), on_progress=lambda f, j: seen.append((f, j)), on_done=lambda c, j, e: done.append((c, j, e)))
+    tuner.start(Config(), on_progress=lambda d, n, j: seen.append((d, n, j)), on_done=lambda c, j, e: done.append((c, j, e)))
     tuner.join()
-    assert seen[-1] == (1.0, 7.0)
+    assert seen[-1] == (3, 3, 7.0)
     assert done[0][1] == 7.0 and done[0][2] is None
 
 
@@ -372,7 +372,7 @@ def test_pso_tuner_failure_is_reported_not_raised():
         raise RuntimeError("no references")
 
     tuner = panels.PsoTuner(tune)
-    tuner.start(Config(), on_progress=lambda f, j: None, on_done=lambda c, j, e: done.append(e))
+    tuner.start(Config(), on_progress=lambda d, n, j: None, on_done=lambda c, j, e: done.append(e))
     tuner.join()
     assert isinstance(done[0], RuntimeError)
 
@@ -384,10 +384,46 @@ def test_pso_worker_process_tunes_and_applies_bounds():
 
     cfg = with_value(with_value(Config(), "pso.particles", 2), "pso.iterations", 1)
     seen = []
-    tuned, best = tune_in_worker(cfg, controller_for_method("ipc"), lambda f, j: seen.append((f, j)))
-    assert seen and seen[-1][0] == 1.0 and np.isfinite(best)
+    tuned, best = tune_in_worker(cfg, controller_for_method("ipc"), lambda d, n, j: seen.append((d, n, j)))
+    assert seen and seen[-1][0] == seen[-1][1] == 16 and np.isfinite(best)  # (1 + 1) x 2 particles x 4 references
     lo, hi = tuned.tracker.k_y_range
     assert lo <= tuned.tracker.k_y <= hi
+
+
+def test_a_stopped_pso_is_cancelled_with_its_best_so_far():
+    import threading
+
+    from workbench.config import with_value
+    from workbench.core.control.registry import controller_entry
+    from workbench.ui.session import changed_leaves
+    from workbench.ui.tuning_worker import TuningCancelled, tune_in_worker
+
+    cfg = with_value(with_value(Config(), "pso.particles", 2), "pso.iterations", 50)
+    cancel = threading.Event()
+    seen = []
+
+    def progress(done, total, best_j):
+        seen.append(done)
+        if done >= 12:  # the initial swarm (8 runs) has a best; stop during the first iteration
+            cancel.set()
+
+    with pytest.raises(TuningCancelled) as stopped:
+        tune_in_worker(cfg, "pid", progress, cancel)
+    err = stopped.value
+    assert err.total == 51 * 2 * 4 and 12 <= err.done < err.total and err.done == seen[-1]
+    assert err.config is not None and np.isfinite(err.best_j)
+    tuned = {name for name, _ in controller_entry("pid").parameter_space}
+    assert set(changed_leaves(cfg, err.config)) <= tuned  # the best so far changes only the tuned gains
+
+
+def test_pso_progress_shows_evaluations_and_eta():
+    from workbench.ui.pso_panel import PSO_PRESETS, pso_evaluations, pso_progress_text
+
+    assert pso_evaluations(30, 120) == 14_520
+    assert pso_progress_text(120, 14_520, 95.0, 3.21) == (
+        "120 / 14,520 evaluations (0.8 %) · 1.6 min elapsed · ETA 3.2 h · best J so far **3.21**")
+    assert "ETA ?" in pso_progress_text(0, 100, 1.0, float("inf"))
+    assert [p[1:] for p in PSO_PRESETS] == [(6, 10), (30, 120)]
 
 
 def test_pso_refuses_an_untunable_controller():

@@ -135,6 +135,7 @@ def tune_controller(
     sim_seeds=(0,),
     progress: bool = True,
     on_progress: Callable[[int, int, float], None] | None = None,
+    on_best: Callable[[Config, float], None] | None = None,
     checkpoint: Path | None = None,
     resume: Path | None = None,
 ) -> TuneResult:
@@ -142,7 +143,8 @@ def tune_controller(
 
     Each iteration fans out one task per (particle, reference, sim seed) on ``backend``
     (else a pool of ``workers``) and gathers them; the swarm's update stays here.
-    ``on_progress(done, total, best_j)`` follows every finished evaluation. With
+    ``on_progress(done, total, best_j)`` follows every finished evaluation and
+    ``on_best(config, best_j)`` every iteration (the swarm's best so far, as a config). With
     ``checkpoint`` the swarm is saved there (atomically) after every iteration, and
     ``resume`` continues from such a file to the result of an uninterrupted run.
     """
@@ -202,6 +204,9 @@ def tune_controller(
     def on_state(state: SwarmState) -> None:
         if checkpoint is not None:
             write_checkpoint(checkpoint, job, first_costs[0], state)
+        if on_best is not None:
+            g = int(np.argmin(state.best_costs))
+            on_best(apply_position(cfg, controller, state.best_positions[g]), float(state.best_costs[g]))
 
     own = backend is None
     if own:

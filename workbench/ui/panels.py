@@ -25,6 +25,7 @@ from workbench.core.navigation.registry import method_names
 from workbench.errors import WorkbenchError
 from workbench.sim.scenario import scenario_names
 from workbench.ui.events_panel import EventsPanel
+from workbench.ui.pso_panel import PsoPanel
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
@@ -268,14 +269,7 @@ class Panels:
                     for path in paths:
                         self.sliders[path] = self._add_param_slider(gui, path, session.config)
 
-        with gui.add_folder("PSO tuning", expand_by_default=False):
-            self.pso_button = gui.add_button("Run PSO")
-            self.pso_stop = gui.add_button("Stop PSO", disabled=True)
-            self.pso_progress = gui.add_progress_bar(0.0)
-            self.pso_text = gui.add_markdown("Tunes the gains of the current method's controller "
-                                             "with the PSO settings above; the sim keeps running.")
-        self.pso_button.on_click(g(self._on_pso))
-        self.pso_stop.on_click(g(lambda e: self.tuner.cancel()))
+        self.pso = PsoPanel(gui, server, session, tuner, g, on_applied=self.sync_sliders)
 
         with gui.add_folder("Files", expand_by_default=False):
             self.export_config = gui.add_button("Download config (TOML)")
@@ -302,6 +296,8 @@ class Panels:
         if isinstance(get_value(Config(), path), int):
             value = int(round(value))
         self.session.set_param(path, value)
+        if path.startswith("pso."):
+            self.pso.show_size()
 
     def sync_sliders(self, cfg: Config) -> None:
         """Show ``cfg`` in the sliders without sending the values back as edits."""
@@ -355,33 +351,6 @@ class Panels:
             "Config loaded", f"{upload.name}: applied", color="green", auto_close_seconds=4.0
         )
 
-    # --- PSO --------------------------------------------------------------------------------
-    def _on_pso(self, event) -> None:
-        if self.tuner is None:
-            raise WorkbenchError("PSO tuning is not available in this build")
-        self.tuner.start(self.session.config, on_progress=self._pso_progress, on_done=self._pso_done,
-                         method=self.session.method)
-        self.pso_button.disabled = True
-        self.pso_stop.disabled = False
-        self.pso_progress.value = 0.0
-        self.pso_text.content = f"Tuning the {self.session.method} controller in the background..."
-
-    def _pso_progress(self, fraction: float, best_j: float) -> None:
-        self.pso_progress.value = float(np.clip(fraction * 100.0, 0.0, 100.0))
-        self.pso_text.content = f"Best J so far: **{best_j:.4g}**"
-
-    def _pso_done(self, cfg: Config | None, best_j: float, error: BaseException | None) -> None:
-        self.pso_button.disabled = False
-        self.pso_stop.disabled = True
-        if error is not None:
-            self.pso_text.content = f"Failed: {error}"
-            notify_error(self.server, None, error)
-            return
-        self.session.set_config(cfg, as_edits=True)  # only the tuned gains change: the run goes on
-        self.sync_sliders(cfg)
-        self.pso_progress.value = 100.0
-        self.pso_text.content = f"Done. Best J = **{best_j:.4g}**; applied."
-
     # --- per-frame ------------------------------------------------------------------------------
     def add_samples(self, samples) -> None:
         """(t_s, telemetry) pairs, oldest first (every published frame, drawn or not)."""
@@ -420,7 +389,8 @@ class PsoTuner:
     """Runs PSO tuning in the background (the sim keeps running) and reports back.
 
     ``tune(config, progress, method, cancel)`` returns ``(tuned_config, best_j)`` and
-    calls ``progress(fraction, best_j)`` as it goes; the default runs
+    calls ``progress(done, total, best_j)`` as it goes (a stop raises
+    ``tuning_worker.TuningCancelled`` with the best so far); the default runs
     :func:`workbench.ui.tuning_worker.tune_in_worker` in a worker process, with its
     evaluations on the Dask cluster at ``scheduler`` if one is given.
     """
