@@ -21,6 +21,59 @@ def recording(tmp_path_factory):
     return path, result, ep.scenario
 
 
+@pytest.fixture(scope="module")
+def intrusion(tmp_path_factory):
+    from workbench.sim.episode import Episode
+    from workbench.sim.record import write_recording
+
+    ep = Episode("unknown-intrusion", "ipc", Config(), 0, display=False)
+    result = ep.run_to_end()
+    path = tmp_path_factory.mktemp("rec") / "intrusion.mcap"
+    write_recording(path, result, ep.scenario, ep.config)
+    return path, result, ep.scenario
+
+
+def _intruder_cells(scenario, grid):
+    """The cells inside the scripted obstacle's rectangle (unknown-intrusion's intruder)."""
+    from workbench.sim.scenario import rect_cells
+
+    return rect_cells(grid, scenario.events[0].rect_xyxy)
+
+
+def test_the_replay_shows_the_intruding_obstacle_from_when_it_appeared(intrusion):
+    from workbench.ui.replay import load_replay
+
+    path, result, scenario = intrusion
+    data = load_replay(path)
+    t_world = next(e.t_s for e in result.events if e.kind == "world")
+    rows, cols = _intruder_cells(scenario, data.grid)
+    assert not data.grid_at(t_world - 0.5).occupied[rows, cols].any()
+    assert data.grid_at(t_world + 0.5).occupied[rows, cols].all()
+    assert data.fields_at(t_world + 0.5).inflated[rows, cols].all()  # the fields are the new map's
+    before, after = data.frame_at(t_world - 0.5), data.frame_at(t_world + 0.5)
+    assert after.grid_version > before.grid_version  # so the layers send the new map image
+    assert len(after.raw_path_xy) >= 2  # the plan is recorded too
+    trail = data.trail_at(t_world + 0.5)
+    assert np.allclose(trail[0], scenario.start_xy, atol=0.05) and np.allclose(trail[-1], after.pose_xyp[:2])
+
+
+def test_replayed_movers_are_drawn_where_they_were(tmp_path):
+    from workbench.sim.episode import Episode
+    from workbench.sim.record import write_recording
+    from workbench.ui.replay import load_replay
+
+    ep = Episode("dynamic-crossing", "ipc", Config(), 0, display=False)
+    result = ep.run_to_end()
+    write_recording(tmp_path / "crossing.mcap", result, ep.scenario, ep.config)
+    data = load_replay(tmp_path / "crossing.mcap")
+    t_spawn = next(e.t_s for e in result.events if e.kind == "world")
+    assert len(data.frame_at(t_spawn - 0.5).movers_xy) == 0
+    t, movers = result.movers[len(result.movers) // 2]
+    frame = data.frame_at(t)
+    assert np.allclose(frame.movers_xy, movers[:, :2]) and np.allclose(frame.movers_radius_m, movers[:, 4])
+    assert frame.mover_predictions_xy.shape[0] == len(movers)  # predicted from the recorded velocity
+
+
 def test_frames_follow_the_recorded_poses(recording):
     from workbench.ui.replay import load_replay
 
@@ -91,8 +144,10 @@ def test_replay_controls_take_over_the_scene_and_give_it_back(recording):
         x, y, _ = app.replay.data.frame_at(3.0).pose_xyp
         pts = app.layers._handles["/robot/outline"].points
         assert np.allclose(pts[:4, 0, :2].mean(axis=0), (x, y), atol=1e-3)  # the recorded robot
+        trail = app.replay.trail.points
+        assert len(trail) > 10 and np.allclose(trail[-1, 1, :2], (x, y))  # and its way there
         app.replay.stop()
-        assert not app.replay.active
+        assert not app.replay.active and app.replay.trail is None
         live = app.session.latest()[1]
         assert _wait_for(lambda: np.allclose(
             app.layers._handles["/robot/outline"].points[:4, 0, :2].mean(axis=0), live.pose_xyp[:2], atol=1e-3))
@@ -109,3 +164,30 @@ def _wait_for(pred, timeout=5.0):
             return True
         time.sleep(0.02)
     return False
+
+
+def test_the_replay_draws_the_intruder_on_the_map_image(intrusion):
+    pytest.importorskip("viser")
+    from fake_episode import FakeEpisode
+
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session
+
+    path, result, scenario = intrusion
+    t_world = next(e.t_s for e in result.events if e.kind == "world")
+    app = WorkbenchApp(Session(FakeEpisode, source="fake"), host="127.0.0.1", port=0).start()
+    try:
+        assert app.session.wait_ready(10.0)
+        app.replay.load(path)
+        rows, cols = _intruder_cells(scenario, app.replay.data.grid)
+        centre = rows[len(rows) // 2], cols[len(cols) // 2]
+
+        def drawn_at(t_s):
+            app.replay.show(t_s)
+            return np.asarray(app.layers._handles["/grid/image"].image)[centre][:3].astype(int)
+
+        floor, intruder = drawn_at(t_world - 0.5), drawn_at(t_world + 0.5)
+        assert floor.min() > 200 and intruder.max() < 110, (floor, intruder)  # free floor, then an obstacle
+        assert drawn_at(t_world - 0.5).min() > 200  # scrubbing back takes it away again
+    finally:
+        app.stop()

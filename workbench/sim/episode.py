@@ -74,6 +74,9 @@ class EpisodeResult:
     events: tuple[Event, ...]  # the run's event stream (workbench.core.events), in order
     log: dict  # column arrays per control period (t, x, y, psi, v, w, cmd_v, cmd_w, error_m, lateral_m, ...)
     references: tuple = ()  # (t_s, (M, 6) array) for every reference the tracker was given
+    world: tuple = ()  # (t_s, OccupancyGrid): the map at the start and after every change
+    movers: tuple = ()  # (t_s, (K, 5) x, y, vx, vy, radius) every control period once a mover exists
+    plans: tuple = ()  # (t_s, (N, 2)) the global plan's waypoints whenever a new plan came
     wall_time_s: float = float("nan")
 
     def summary(self) -> dict:
@@ -124,6 +127,7 @@ class Episode:
         self.reason = ""
         self.events: list[Event] = []
         self.recorder = EpisodeRecorder(cfg)
+        self.recorder.add_world(0.0, self.plant.world.grid)
         self._held_since = None  # when the collision monitor first held the robot in this spot (or last stall replan)
         self._hold_began_s = 0.0  # when the current hold began (for its release event)
         self._held_xy = (0.0, 0.0)
@@ -275,6 +279,7 @@ class Episode:
         self.scenario = replace(self.scenario, grid=grid)
         self._grid_version += 1
         self._field_version += 1
+        self.recorder.add_world(self.plant.time_s, grid)
 
     def _replan(self, reason: str) -> None:
         sensed = self.plant.sense()
@@ -308,6 +313,7 @@ class Episode:
             self._held_since = t  # the next stall replan is due one stall period later
         report = self.navigator.plan_step(t, sensed, self.fields, movers, stalled=stalled)
         self.recorder.on_planning_period(t, report)
+        self.recorder.add_plan(t, self.navigator.plan)
         self.events.extend(report.events)
         for _ in range(self.steps_per_tick):
             if plant.step_count % self.steps_per_control == 0:
@@ -340,6 +346,7 @@ class Episode:
         """Log a reset's or replan's report: its events and its new error references."""
         self.events.extend(report.events)
         self.recorder.add_references(self.plant.time_s, report)
+        self.recorder.add_plan(self.plant.time_s, self.navigator.plan)
 
     def _control_step(self) -> None:
         plant = self.plant
@@ -385,6 +392,7 @@ class Episode:
                 self.truth_fields = self.truth_fields.updated(self.plant.world.grid, rows, cols, self.config)
                 self._unsensed.append((rows, cols, ev.place_xy))
                 self._grid_version += 1
+                self.recorder.add_world(t_s, self.plant.world.grid)
                 self.events.append(event(t_s, "world", f"obstacle appears at {ev.rect_xyxy}"))
             elif ev.kind == "spawn_mover":
                 self.plant.world.add_mover(sim_mover(ev.mover))
@@ -470,7 +478,9 @@ class Episode:
         return EpisodeResult(scenario=self.scenario.name, method=self.method, seed=self.seed,
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
-                             references=tuple(self.recorder.references), wall_time_s=self._wall_s)
+                             references=tuple(self.recorder.references), world=tuple(self.recorder.world),
+                             movers=tuple(self.recorder.movers), plans=tuple(self.recorder.plans),
+                             wall_time_s=self._wall_s)
 
 
 def _plan_arrays(plan) -> tuple[np.ndarray, np.ndarray]:

@@ -50,6 +50,12 @@ class EpisodeRecorder:
         self.log: dict[str, list] = {k: [] for k in LOG_COLUMNS}
         self.telemetry_log: list[dict] = []
         self.references: list[tuple[float, np.ndarray]] = []
+        # What a recording needs besides the log: the map after every change, the movers
+        # every control period, the global plan's raw path whenever it changes.
+        self.world: list[tuple[float, object]] = []  # (t_s, OccupancyGrid)
+        self.movers: list[tuple[float, np.ndarray]] = []  # (t_s, (K, 5) x, y, vx, vy, radius)
+        self.plans: list[tuple[float, np.ndarray]] = []  # (t_s, (N, 2) waypoints)
+        self._plan = None
         self._error_reference = None  # what the tracking error was last measured against ...
         self._error_index = None  # ... and its sample closest to the robot then
         self._triggered = False  # the navigator reported a trigger in this planning period
@@ -69,9 +75,23 @@ class EpisodeRecorder:
         for ref in report.error_references:
             self.references.append((t, ref.as_array()))
 
+    def add_world(self, t_s: float, grid) -> None:
+        """The world's map from ``t_s`` on (the start's, then one after every change)."""
+        self.world.append((round(t_s, 4), grid))
+
+    def add_plan(self, t_s: float, plan) -> None:
+        """The navigator's current plan; kept when it is a new one with a path."""
+        if plan is not self._plan:
+            self._plan = plan
+            if plan is not None and len(plan.path_xy):
+                self.plans.append((round(t_s, 4), np.array(plan.path_xy, float).reshape(-1, 2)))
+
     def on_control_period(self, true: RobotState, sensed: RobotState, command: Command, tel, error_reference,
                           truth_fields, movers) -> list[tuple]:
         """Log one control period; returns the recovery events it completed."""
+        if movers or self.movers:  # from the first mover on, every period (also when none is left)
+            self.movers.append((round(true.t_s, 4), np.array(
+                [[*m.position_xy, *m.velocity_xy, m.spec.bounding_radius_m] for m in movers], float).reshape(-1, 5)))
         err, lat = self._tracking_error(true, error_reference)
         clear = self._clearance(true, truth_fields, movers)
         L = self.log

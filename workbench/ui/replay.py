@@ -4,7 +4,9 @@ A recording is turned into the same :class:`~workbench.sim.commands.Frame` the l
 episode publishes, so the scene layers draw a replay exactly like a live run::
 
     data = ReplayData.from_recording(read_recording("run.mcap"))
-    frame = data.frame_at(12.5)          # pose, footprint, reference and errors at t = 12.5 s
+    frame = data.frame_at(12.5)          # pose, footprint, plan, reference, movers and errors at t = 12.5 s
+    data.grid_at(12.5)                   # the map then: scripted obstacles and edits recorded on /map
+    data.trail_at(12.5)                  # the robot's way so far, drawn as its trail
 
 While a replay is open the live frames are not drawn (the sim keeps running behind it).
 """
@@ -13,25 +15,32 @@ from __future__ import annotations
 
 import math
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from workbench.config import Config, parse_toml
-from workbench.core.maps.fields import static_fields
+from workbench.core.maps.fields import Mover, static_fields
 from workbench.errors import InputError
 from workbench.sim.commands import Frame, make_frame
+from workbench.ui.layers import Z_ROBOT, polyline_segments
 
-_POSE_KEYS = ("t_s", "x_m", "y_m", "psi_rad", "v_mps")
+Z_TRAIL = Z_ROBOT - 0.005  # under the robot's outline, over the paths
+
 _ERROR_KEYS = ("t_s", "error_m", "lateral_m", "e_y", "e_psi", "e_v")
 _GAIN_KEYS = ("t_s", "k_y", "k_psi", "k_v", "V")
+# The trail keeps one recorded pose in this many (50 Hz control periods: 10 points a second).
+TRAIL_STRIDE = 5
+
+
+def _at(times: np.ndarray, t_s: float) -> int:
+    """Index of the last entry at or before ``t_s`` (-1 before the first)."""
+    return int(np.searchsorted(times, t_s, side="right")) - 1
 
 
 @dataclass(frozen=True, eq=False)
 class ReplayData:
-    grid: object
-    fields: object
     config: Config
     start_xy: tuple[float, float]
     goal_xy: tuple[float, float]
@@ -42,6 +51,13 @@ class ReplayData:
     references: tuple  # R arrays (M, 6)
     events: tuple
     metadata: dict
+    map_times: np.ndarray  # (G,) the map at the start and after every world change ...
+    grids: tuple  # ... G OccupancyGrids
+    plan_times: np.ndarray  # (P,)
+    plans: tuple  # P arrays (N, 2): the global plan's waypoints
+    mover_times: np.ndarray  # (K,)
+    movers: tuple  # K arrays (k, 5) x, y, vx, vy, radius
+    _fields: dict = field(default_factory=dict)  # map index -> StaticFields, computed when first shown
 
     @classmethod
     def from_recording(cls, rec) -> ReplayData:
@@ -51,43 +67,74 @@ class ReplayData:
             config = parse_toml(rec.metadata.get("config_toml", ""), source="recording config")
         except InputError:
             config = Config()  # an older or foreign config: draw with the defaults
-        grid = rec.grid()
-        m = rec.messages["/map"][0]
-        refs = rec.references()
-        pose = rec.array("/pose", _POSE_KEYS)
-        if len(pose) == 0:
+        poses = rec.poses()
+        if len(poses) == 0:
             raise InputError("recording has no poses")
+        velocity = rec.array("/velocity", ("t_s", "v_mps"))
+        v = velocity[:, 1] if len(velocity) == len(poses) else np.full(len(poses), np.nan)
+        refs, grids, plans, movers = rec.references(), rec.grids(), rec.plans(), rec.movers()
+        nan2 = (math.nan, math.nan)
         return cls(
-            grid=grid,
-            fields=static_fields(grid, config),
             config=config,
-            start_xy=tuple(m.get("start_xy", (math.nan, math.nan))),
-            goal_xy=tuple(m.get("goal_xy", (math.nan, math.nan))),
-            pose=pose,
+            start_xy=tuple(rec.metadata.get("start_xy", nan2)),
+            goal_xy=tuple(rec.metadata.get("goal_xy", nan2)),
+            pose=np.column_stack([poses, v]),
             errors=rec.array("/tracking_error", _ERROR_KEYS),
             gains=rec.array("/gains", _GAIN_KEYS),
             reference_times=np.array([t for t, _ in refs], float),
             references=tuple(np.asarray(a, float).reshape(-1, 6) for _, a in refs),
             events=tuple(rec.events()),
             metadata=dict(rec.metadata),
+            map_times=np.array([t for t, _ in grids], float),
+            grids=tuple(g for _, g in grids),
+            plan_times=np.array([t for t, _ in plans], float),
+            plans=tuple(a for _, a in plans),
+            mover_times=np.array([t for t, _ in movers], float),
+            movers=tuple(a for _, a in movers),
         )
 
     @property
     def duration_s(self) -> float:
         return float(self.pose[-1, 0])
 
+    @property
+    def grid(self):
+        """The map at the start."""
+        return self.grids[0]
+
+    @property
+    def fields(self):
+        return self.fields_at(0.0)
+
+    def grid_at(self, t_s: float):
+        """The recorded map in force at ``t_s`` (scripted obstacles and edits included)."""
+        return self.grids[max(_at(self.map_times, t_s), 0)]
+
+    def fields_at(self, t_s: float):
+        i = max(_at(self.map_times, t_s), 0)
+        if i not in self._fields:
+            self._fields[i] = static_fields(self.grids[i], self.config)
+        return self._fields[i]
+
+    def trail_at(self, t_s: float) -> np.ndarray:
+        """(N, 2) the robot's path from the start to ``t_s`` (every TRAIL_STRIDE-th pose, and the one at t_s)."""
+        i = max(_at(self.pose[:, 0], t_s), 0)
+        return np.vstack([self.pose[:i:TRAIL_STRIDE, 1:3], self.pose[i, 1:3]])
+
     def _row(self, table: np.ndarray, t_s: float) -> np.ndarray | None:
         if len(table) == 0:
             return None
-        i = int(np.searchsorted(table[:, 0], t_s, side="right")) - 1
-        return table[max(i, 0)]
+        return table[max(_at(table[:, 0], t_s), 0)]
 
     def frame_at(self, t_s: float) -> Frame:
         """The recorded state at sim time ``t_s`` (the last sample at or before it)."""
         t_s = float(np.clip(t_s, self.pose[0, 0], self.pose[-1, 0]))
         _, x, y, psi, v = self._row(self.pose, t_s)
-        k = int(np.searchsorted(self.reference_times, t_s, side="right")) - 1
+        k = _at(self.reference_times, t_s)
         reference = self.references[k] if k >= 0 else None
+        p = _at(self.plan_times, t_s)
+        m = _at(self.mover_times, t_s)
+        movers = [Mover((a[0], a[1]), (a[2], a[3]), a[4]) for a in self.movers[m]] if m >= 0 else []
         telemetry = {"v": v}
         for table, keys in ((self.errors, _ERROR_KEYS), (self.gains, _GAIN_KEYS)):
             row = self._row(table, t_s)
@@ -99,9 +146,12 @@ class ReplayData:
         status = "replay"
         if done and done[-1][1] in ("goal", "collision"):
             status = "goal" if done[-1][1] == "goal" else "collided"
+        version = max(_at(self.map_times, t_s), 0)  # a new map index: the layers send the new image
         return make_frame(t_s=t_s, status=status, pose_xyp=(x, y, psi), robot=self.config.robot,
-                          start_xy=self.start_xy, goal_xy=self.goal_xy, reference=reference, telemetry=telemetry,
-                          metrics=self.metadata.get("metrics"), events=done, plan_count=k + 1)
+                          start_xy=self.start_xy, goal_xy=self.goal_xy, grid_version=version, field_version=version,
+                          raw_path_xy=self.plans[p] if p >= 0 else None, reference=reference, movers=movers,
+                          risk=self.config.risk, telemetry=telemetry, metrics=self.metadata.get("metrics"),
+                          events=done, plan_count=k + 1)
 
     def plot_window(self, t_s: float, keys: tuple[str, ...], window_s: float = 30.0) -> tuple[np.ndarray, ...]:
         """(t, series...) of the recorded telemetry over [t - window, t] for the live plots."""
@@ -132,6 +182,7 @@ class ReplayControls:
         self.layers = layers
         self.panels = panels
         self.data: ReplayData | None = None
+        self.trail = None  # the robot's trail up to the replay time (only while a replay is open)
         self.generation = 0  # +1 on every open and close, so the live pump knows to redraw
         gui = server.gui
         with gui.add_folder("Replay", expand_by_default=False):
@@ -175,9 +226,13 @@ class ReplayControls:
     def show(self, t_s: float) -> None:
         if self.data is None:
             return
-        frame = self.data.frame_at(t_s)
+        data = self.data
+        frame = data.frame_at(t_s)
         with self.server.atomic():
-            self.layers.draw(frame, self.data.grid, self.data.fields, self.data.config.risk, now_s=t_s)
+            self.layers.draw(frame, data.grid_at(t_s), data.fields_at(t_s), data.config.risk, now_s=t_s)
+            self.trail = self.server.scene.add_line_segments(
+                "/replay/trail", polyline_segments(data.trail_at(t_s), Z_TRAIL), colors=(0.95, 0.45, 0.1),
+                thickness=0.04)
         if self.panels is not None:
             from workbench.ui.panels import PLOT_SERIES
 
@@ -190,6 +245,9 @@ class ReplayControls:
 
     def stop(self) -> None:
         self.data = None
+        if self.trail is not None:
+            self.trail.remove()
+            self.trail = None
         self.generation += 1
         self.time.disabled = True
         self.close.disabled = True
