@@ -321,7 +321,8 @@ def read_recording(path) -> Recording:
     try:
         with f:
             reader = make_reader(f)
-            for schema, channel, message in reader.iter_messages(log_time_order=True):
+            # File order (the reader's log-time merge costs more than reading); sorted per topic below.
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
                 if channel.message_encoding == "json":
                     msg = json.loads(message.data)
                 else:
@@ -333,6 +334,8 @@ def read_recording(path) -> Recording:
             for md in reader.iter_metadata():
                 if md.name == "run":
                     metadata = dict(md.metadata)
+        for rows in messages.values():
+            rows.sort(key=lambda row: row[0])  # stable: messages of one time keep their written order
         if "metrics" in metadata:
             metadata["metrics"] = json.loads(metadata["metrics"])
         for key in ("start_xy", "goal_xy"):
