@@ -1,0 +1,75 @@
+"""Replay in real headless Chromium: the recording of unknown-intrusion shows the
+intruding obstacle on the map from the moment it appeared, and the robot's trail."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from chromium import ARTIFACTS, require_chromium
+from test_browser import _slider_box, _wait, world_to_pixel
+
+from workbench.config import Config
+
+pytestmark = pytest.mark.browser
+require_chromium()
+
+
+@pytest.fixture(scope="module")
+def app():
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    session = Session(default_episode_factory, source="known-static")  # the same 14 x 10 m hall
+    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    assert session.wait_ready(60.0), session.build_error
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def intrusion(tmp_path_factory):
+    from workbench.sim.episode import Episode
+    from workbench.sim.record import write_recording
+
+    ep = Episode("unknown-intrusion", "ipc", Config(), 0, display=False)
+    result = ep.run_to_end()
+    path = tmp_path_factory.mktemp("rec") / "intrusion.mcap"
+    write_recording(path, result, ep.scenario, ep.config)
+    return path, result, ep.scenario
+
+
+def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
+    from PIL import Image
+
+    path, result, scenario = intrusion
+    t_world = next(e.t_s for e in result.events if e.kind == "world")
+    x0, y0, x1, y1 = scenario.events[0].rect_xyxy
+    # Inside the intruder near its upper edge, off the planned path (which runs through its middle).
+    u, v = world_to_pixel(app, ((x0 + x1) / 2, y1 - 0.2))
+    folder = page.get_by_text("Replay", exact=True).first
+    folder.scroll_into_view_if_needed()
+    folder.click()
+    row = page.locator("label", has_text="Recording (").first.locator("xpath=ancestor::div[.//input][1]")
+    row.locator("input").first.fill(str(path))
+    page.get_by_role("button", name="Open path").click()
+    assert _wait(lambda: app.replay.active, timeout=30.0)
+
+    def shown_at(t_s, name):
+        box = _slider_box(page, "Replay time (s)")
+        box.fill(f"{t_s:.2f}")
+        box.press("Enter")
+        assert _wait(lambda: abs(app.replay.time.value - t_s) < 0.06)
+        shot = ARTIFACTS / name
+
+        def pixel():
+            page.screenshot(path=str(shot))
+            img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+            return np.median(img[int(v) - 2: int(v) + 3, int(u) - 2: int(u) + 3].reshape(-1, 3), axis=0)
+        return pixel
+
+    before = shown_at(t_world - 1.0, "browser-replay-before.png")
+    assert _wait(lambda: before().min() > 180, timeout=20.0), before()  # free floor where it will appear
+    after = shown_at(t_world + 2.0, "browser-replay-after.png")
+    assert _wait(lambda: after().max() < 110, timeout=20.0), after()  # the intruder, drawn dark
+    trail = app.replay.trail.points
+    assert np.allclose(trail[0, 0, :2], scenario.start_xy, atol=0.05) and len(trail) > 20
