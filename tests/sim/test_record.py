@@ -6,22 +6,18 @@ import json
 
 import numpy as np
 import pytest
+from recorded_runs import record_run
 
 from workbench.config import Config
 from workbench.errors import InputError
 from workbench.sim.commands import AddMover, PaintCells
 from workbench.sim.episode import Episode
 from workbench.sim.record import FOXGLOVE_SCHEMAS, JSON_SCHEMAS, read_recording, write_recording
-from workbench.sim.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
 def intrusion(tmp_path_factory):
-    sc = load_scenario("unknown-intrusion")
-    result = Episode(sc, "ipc", Config(), seed=0, display=False).run_to_end()
-    path = tmp_path_factory.mktemp("rec") / "run.mcap"
-    write_recording(path, result, sc, Config())
-    return path, result, sc
+    return record_run(tmp_path_factory.mktemp("rec"), "unknown-intrusion")
 
 
 def test_mcap_round_trip(intrusion):

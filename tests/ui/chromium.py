@@ -1,8 +1,9 @@
 """Real headless Chromium for the browser tests (Debian's /usr/bin/chromium via Playwright).
 
 A browser test module calls ``require_chromium()`` at import (it skips the module with
-a reason when Chromium or Playwright is missing) and defines a module-scoped ``app``
-fixture; the ``page`` fixture of ``conftest.py`` opens that app in Chromium.
+a reason when Chromium or Playwright is missing) and names what to serve in ``SERVE =
+(source[, method])``; the ``app`` fixture of ``conftest.py`` serves it (``serving``) and
+its ``page`` fixture opens it in Chromium.
 """
 
 from __future__ import annotations
@@ -43,3 +44,18 @@ def chromium_page(url: str, profile_dir: Path):
             yield pg
         finally:
             ctx.close()
+
+
+@contextlib.contextmanager
+def serving(source: str, method: str = "ipc"):
+    """The real workbench (closed loop, paused) on ``source`` with ``method``, on a free port."""
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    session = Session(default_episode_factory, source=source, method=method)
+    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    try:
+        assert session.wait_ready(60.0), session.build_error
+        yield app
+    finally:
+        app.stop()

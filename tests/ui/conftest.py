@@ -8,6 +8,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 @pytest.fixture(scope="module")
+def app(request):
+    """The real workbench on the browser test module's ``SERVE = (source[, method])``."""
+    from chromium import serving
+
+    with serving(*request.module.SERVE) as app:
+        yield app
+
+
+@pytest.fixture(scope="module")
 def page(app, tmp_path_factory):
     """The module's ``app`` open in headless Chromium (tests/ui/chromium.py)."""
     from chromium import chromium_page

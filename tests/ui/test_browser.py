@@ -20,18 +20,9 @@ pytestmark = pytest.mark.browser
 require_chromium()
 
 
-@pytest.fixture(scope="module")
-def app():
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
-    # The real closed loop on the small built-in hall, paused: every edit goes through
-    # the episode's command queue exactly as in `workbench serve`.
-    session = Session(default_episode_factory, source="known-static")
-    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+# The real closed loop on the small built-in hall, paused: every edit goes through
+# the episode's command queue exactly as in `workbench serve`.
+SERVE = ("known-static",)  # the `app` fixture's (source, method): tests/ui/conftest.py
 
 
 def world_to_pixel(app, xy):

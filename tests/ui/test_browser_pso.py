@@ -11,17 +11,7 @@ from test_browser import _wait
 pytestmark = pytest.mark.browser
 require_chromium()
 
-
-@pytest.fixture(scope="module")
-def app():
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
-    session = Session(default_episode_factory, source="known-static", method="rrtstar-pid")
-    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+SERVE = ("known-static", "rrtstar-pid")  # the `app` fixture's (source, method): tests/ui/conftest.py
 
 
 def _done(page) -> int:

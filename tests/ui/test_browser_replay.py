@@ -6,36 +6,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from chromium import ARTIFACTS, require_chromium
+from recorded_runs import record_run
 from test_browser import _slider_box, _wait, world_to_pixel
-
-from workbench.config import Config
 
 pytestmark = pytest.mark.browser
 require_chromium()
 
 
-@pytest.fixture(scope="module")
-def app():
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
-    session = Session(default_episode_factory, source="known-static")  # the same 14 x 10 m hall
-    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+# the same 14 x 10 m hall as the recording
+SERVE = ("known-static",)  # the `app` fixture's (source, method): tests/ui/conftest.py
 
 
 @pytest.fixture(scope="module")
 def intrusion(tmp_path_factory):
-    from workbench.sim.episode import Episode
-    from workbench.sim.record import write_recording
-
-    ep = Episode("unknown-intrusion", "ipc", Config(), 0, display=False)
-    result = ep.run_to_end()
-    path = tmp_path_factory.mktemp("rec") / "intrusion.mcap"
-    write_recording(path, result, ep.scenario, ep.config)
-    return path, result, ep.scenario
+    return record_run(tmp_path_factory.mktemp("rec"), "unknown-intrusion")
 
 
 def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
@@ -43,7 +27,7 @@ def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
 
     path, result, scenario = intrusion
     t_world = next(e.t_s for e in result.events if e.kind == "world")
-    x0, y0, x1, y1 = scenario.events[0].rect_xyxy
+    x0, _, x1, y1 = scenario.events[0].rect_xyxy
     # Inside the intruder near its upper edge, off the planned path (which runs through its middle).
     u, v = world_to_pixel(app, ((x0 + x1) / 2, y1 - 0.2))
     folder = page.get_by_text("Replay", exact=True).first

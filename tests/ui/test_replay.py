@@ -4,33 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from recorded_runs import record_run
 
-from workbench.config import Config
 from workbench.errors import InputError
 
 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
-    from workbench.sim.episode import Episode
-    from workbench.sim.record import write_recording
-
-    ep = Episode("known-static", "ipc", Config(), 0, display=False)
-    result = ep.run_to_end()
-    path = tmp_path_factory.mktemp("rec") / "run.mcap"
-    write_recording(path, result, ep.scenario, ep.config)
-    return path, result, ep.scenario
+    return record_run(tmp_path_factory.mktemp("rec"), "known-static")
 
 
 @pytest.fixture(scope="module")
 def intrusion(tmp_path_factory):
-    from workbench.sim.episode import Episode
-    from workbench.sim.record import write_recording
-
-    ep = Episode("unknown-intrusion", "ipc", Config(), 0, display=False)
-    result = ep.run_to_end()
-    path = tmp_path_factory.mktemp("rec") / "intrusion.mcap"
-    write_recording(path, result, ep.scenario, ep.config)
-    return path, result, ep.scenario
+    return record_run(tmp_path_factory.mktemp("rec"), "unknown-intrusion")
 
 
 def _intruder_cells(scenario, grid):
@@ -58,14 +44,10 @@ def test_the_replay_shows_the_intruding_obstacle_from_when_it_appeared(intrusion
 
 
 def test_replayed_movers_are_drawn_where_they_were(tmp_path):
-    from workbench.sim.episode import Episode
-    from workbench.sim.record import write_recording
     from workbench.ui.replay import load_replay
 
-    ep = Episode("dynamic-crossing", "ipc", Config(), 0, display=False)
-    result = ep.run_to_end()
-    write_recording(tmp_path / "crossing.mcap", result, ep.scenario, ep.config)
-    data = load_replay(tmp_path / "crossing.mcap")
+    path, result, _ = record_run(tmp_path, "dynamic-crossing")
+    data = load_replay(path)
     t_spawn = next(e.t_s for e in result.events if e.kind == "world")
     assert len(data.frame_at(t_spawn - 0.5).movers_xy) == 0
     t, movers = result.movers[len(result.movers) // 2]
