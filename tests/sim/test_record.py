@@ -106,3 +106,21 @@ def test_reading_a_missing_or_foreign_file_is_an_input_error(tmp_path):
     bad.write_bytes(b"not an mcap file")
     with pytest.raises(InputError, match="not a workbench MCAP"):
         read_recording(bad)
+
+
+def test_the_episode_records_its_run_so_far_on_request(tmp_path):
+    from workbench.sim.commands import SaveRecording
+
+    ep = Episode("known-static", "ipc", Config(), seed=0, display=False)
+    for _ in range(20):
+        ep.tick()
+    got = []
+    ep.submit(PaintCells((10, 10), (20, 21)))
+    ep.submit(SaveRecording(got.append))
+    ep.tick()
+    (tmp_path / "now.mcap").write_bytes(got[0])
+    rec = read_recording(tmp_path / "now.mcap")
+    grids = rec.grids()
+    assert [t for t, _ in grids] == [0.0, pytest.approx(1.0)] and grids[1][1].occupied[10, 20:22].all()
+    assert rec.poses()[-1, 0] == pytest.approx(1.0 - 0.02)  # the control periods so far
+    assert rec.events()[-1] == ep.events[-1] and rec.events()[-1].text == "2 cells painted"

@@ -57,3 +57,18 @@ def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
     assert _wait(lambda: after().max() < 110, timeout=20.0), after()  # the intruder, drawn dark
     trail = app.replay.trail.points
     assert np.allclose(trail[0, 0, :2], scenario.start_xy, atol=0.05) and len(trail) > 20
+
+
+def test_the_live_run_downloads_as_a_recording_with_its_edits(app, page, tmp_path):
+    from workbench.sim.commands import PaintCells
+    from workbench.sim.record import read_recording
+
+    app.session.submit(PaintCells((10, 10, 10), (30, 31, 32)))
+    assert _wait(lambda: any(e.text == "3 cells painted" for e in app.session.latest()[1].events))
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Download this run (MCAP)").click()
+    saved = tmp_path / "run.mcap"
+    download.value.save_as(saved)
+    rec = read_recording(saved)
+    assert len(rec.grids()) == 2 and rec.grids()[1][1].occupied[10, 30:33].all()
+    assert any(e.text == "3 cells painted" for e in rec.events())

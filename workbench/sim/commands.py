@@ -15,6 +15,7 @@ Every Frame (live, replayed, or a test's stand-in) is built by :func:`make_frame
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,6 +87,15 @@ class Replan:
 @dataclass(frozen=True)
 class Undo:
     """Revert the last edit (paint, mover, start/goal)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SaveRecording:
+    """Hand the run so far, as an MCAP recording (``workbench.sim.record``), to ``deliver(bytes)``.
+
+    Made on the episode's thread between ticks, so it holds every edit in the order applied."""
+
+    deliver: Callable[[bytes], None]
 
 
 @dataclass(frozen=True, eq=False)

@@ -250,11 +250,16 @@ class Episode:
         if self._undo:
             self._undo.pop()()
 
+    def _on_save_recording(self, c: cmd.SaveRecording) -> None:
+        from workbench.sim.record import recording_bytes
+
+        c.deliver(recording_bytes(self.result(), self.scenario, self.config))
+
     _COMMAND_HANDLERS: ClassVar[dict] = {
         cmd.PaintCells: _on_paint, cmd.SetParam: _on_set_param, cmd.SetConfig: _on_set_config,
         cmd.AddMover: _on_add_mover, cmd.SetStart: _on_set_start, cmd.SetGoal: _on_set_goal,
         cmd.SetMethod: _on_set_method, cmd.LoadScenario: _on_load_scenario, cmd.Reset: _on_reset,
-        cmd.Replan: _on_replan, cmd.Undo: _on_undo,
+        cmd.Replan: _on_replan, cmd.Undo: _on_undo, cmd.SaveRecording: _on_save_recording,
     }
 
     def _check_point(self, xy, what: str) -> None:

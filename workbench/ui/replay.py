@@ -22,7 +22,7 @@ import numpy as np
 
 from workbench.config import Config, parse_toml
 from workbench.core.maps.fields import Mover, static_fields
-from workbench.errors import InputError
+from workbench.errors import InputError, WorkbenchError
 from workbench.sim.commands import Frame, make_frame
 from workbench.ui.layers import Z_ROBOT, polyline_segments
 
@@ -177,8 +177,9 @@ def load_replay(path) -> ReplayData:
 class ReplayControls:
     """The Replay folder: open a recording (a server-side path or an upload), scrub, close."""
 
-    def __init__(self, server, layers, guard, panels=None):
+    def __init__(self, server, session, layers, guard, panels=None):
         self.server = server
+        self.session = session
         self.layers = layers
         self.panels = panels
         self.data: ReplayData | None = None
@@ -192,14 +193,26 @@ class ReplayControls:
             self.time = gui.add_slider("Replay time (s)", 0.0, 1.0, 0.05, 0.0, disabled=True)
             self.info = gui.add_markdown("No recording open.")
             self.close = gui.add_button("Close replay", disabled=True)
+            self.save = gui.add_button("Download this run (MCAP)")
         self.open.on_click(guard(lambda e: self.load(Path(self.path.value))))
         self.upload.on_upload(guard(self._on_upload))
         self.time.on_update(guard(lambda e: self.show(self.time.value)))
         self.close.on_click(guard(lambda e: self.stop()))
+        self.save.on_click(guard(self._on_save))
 
     @property
     def active(self) -> bool:
         return self.data is not None
+
+    def _on_save(self, event) -> None:
+        """The live run so far (edits, world changes, movers, plans, events) as a recording to download."""
+        from workbench.sim.commands import SaveRecording
+
+        client = event.client if event is not None and event.client is not None else None
+        if client is None:
+            raise WorkbenchError("no browser to send the recording to")
+        self.session.submit(SaveRecording(
+            lambda data: client.send_file_download("workbench-run.mcap", data, save_immediately=True)))
 
     def _on_upload(self, event) -> None:
         upload = self.upload.value
@@ -262,4 +275,4 @@ def _replay_metrics(frame) -> str:
 
 
 def attach_replay(server, session, layers, guard, panels=None) -> ReplayControls:
-    return ReplayControls(server, layers, guard, panels)
+    return ReplayControls(server, session, layers, guard, panels)
