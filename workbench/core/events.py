@@ -29,6 +29,7 @@ KIND_LABELS = {
     "goal": "goal",
     "collision": "collision",
     "timeout": "timeout",
+    "no_path": "no path",
 }
 
 
@@ -50,7 +51,7 @@ def event(t_s: float, kind: str, text: str = "") -> Event:
 
 def event_level(ev: Event) -> str:
     """"error" (the run failed), "warning" (a plan failed, a trigger, the monitor holds) or "info"."""
-    if ev.kind in ("collision", "timeout"):
+    if ev.kind in ("collision", "timeout", "no_path"):
         return "error"
     if ev.kind in ("trigger", "hold") or (ev.kind == "replan_end" and "failed" in ev.text):
         return "warning"

@@ -42,6 +42,7 @@ from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.navigator import FOUNDATION_SECTIONS, NavigatorReport, Rebuilt
 from workbench.core.navigation.registry import make_navigator, method_spec
+from workbench.core.planning.reachability import proven_unreachable
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 from workbench.sim import commands as cmd
@@ -95,7 +96,7 @@ class Episode:
         self.config = config or Config()
         self.seed = int(seed)
         self.display = display  # False (headless): skip display-only work such as live rollouts
-        self.scenario = load_scenario(scenario, seed=self.seed) if isinstance(scenario, str) else scenario
+        self.scenario = load_scenario(scenario, seed=self.seed, config=self.config) if isinstance(scenario, str) else scenario
         self.method = method_spec(method).name
         self._undo: list = []  # one callable per edit, undoing it
         self._grid_version = 0
@@ -135,7 +136,9 @@ class Episode:
         self._frame: cmd.Frame | None = None
         self._display_cache: dict[str, tuple] = {}
         t0 = time.perf_counter()
-        self._take(self.navigator.reset(0.0, self.plant.sense(), self.fields, self._sensed_movers(), sc.goal_xy))
+        self._checked_fields = None  # the robot's map the goal was last proven reachable (or not) in
+        if not self._end_if_goal_cut_off():
+            self._take(self.navigator.reset(0.0, self.plant.sense(), self.fields, self._sensed_movers(), sc.goal_xy))
         self._wall_s += time.perf_counter() - t0
         self._build_frame()
 
@@ -173,6 +176,8 @@ class Episode:
         self._paint(rows, cols, c.occupied)
         self._undo.append(lambda: self._paint(rows, cols, before))
         self.events.append(event(self.plant.time_s, "world", f"{rows.size} cells {'painted' if c.occupied else 'erased'}"))
+        if self.status == "failed":  # the run ended with the goal cut off: erasing may have opened a way
+            self._reset()
 
     def _on_set_param(self, c: cmd.SetParam) -> None:
         self.config = with_value(self.config, c.path, c.value)
@@ -185,7 +190,9 @@ class Episode:
             self.fields = self.truth_fields
             self._field_version += 1
         rebuilt = self.navigator.reconfigure(self.config)
-        if Rebuilt.RESET in rebuilt:
+        if Rebuilt.RESET in rebuilt or (Rebuilt.PLANNER in rebuilt and self.status != "running"):
+            # A run that is over has no way left to plan: replanning at the goal would plan
+            # from the goal to itself (an empty picture); the new planner runs from the start.
             self._reset()
         elif Rebuilt.PLANNER in rebuilt:
             self._replan(f"{c.path} changed")
@@ -211,13 +218,13 @@ class Episode:
     def _on_set_start(self, c: cmd.SetStart) -> None:
         self._check_point(c.xy, "start")
         self._remember_scenario()
-        self.scenario = self.scenario.with_start(c.xy)
+        self.scenario = self.scenario.with_start(c.xy, c.origin)
         self._reset()
 
     def _on_set_goal(self, c: cmd.SetGoal) -> None:
         self._check_point(c.xy, "goal")
         self._remember_scenario()
-        self.scenario = self.scenario.with_goal(c.xy)
+        self.scenario = self.scenario.with_goal(c.xy, c.origin)
         self._reset()
 
     def _remember_scenario(self) -> None:
@@ -234,7 +241,7 @@ class Episode:
         self._reset()
 
     def _on_load_scenario(self, c: cmd.LoadScenario) -> None:
-        self.scenario = load_scenario(c.source, seed=self.seed)
+        self.scenario = load_scenario(c.source, seed=self.seed, config=self.config)
         self._undo.clear()
         self._grid_version += 1
         self._field_version += 1
@@ -265,9 +272,9 @@ class Episode:
     def _check_point(self, xy, what: str) -> None:
         p = np.asarray(xy, float)
         if p.shape != (2,) or not np.all(np.isfinite(p)) or not bool(self.truth_fields.grid.in_bounds(p)):
-            raise InputError(f"{what} {tuple(xy)} is off the map")
+            raise InputError(f"{what} {_xy_text(xy)} is off the map")
         if bool(self.truth_fields.grid.is_occupied(p)):
-            raise InputError(f"{what} {tuple(xy)} is inside an obstacle")
+            raise InputError(f"{what} {_xy_text(xy)} is inside an obstacle")
 
     def _paint(self, rows: np.ndarray, cols: np.ndarray, occupied) -> None:
         """Cells changed in the world, the robot's map and the fields (local update)."""
@@ -306,11 +313,28 @@ class Episode:
         if error is not None:
             raise error
 
+    def _end_if_goal_cut_off(self) -> bool:
+        """End the run at once when the robot's map proves the goal unreachable from where
+        the robot stands (checked whenever that map changes): the goal is static, so
+        waiting out the time limit could not change the outcome."""
+        if self.fields is self._checked_fields:
+            return False
+        self._checked_fields = self.fields
+        x, y, _ = self.plant.robot.pose()
+        gx, gy = self.scenario.goal_xy
+        if not proven_unreachable(self.fields, (x, y), (gx, gy)):
+            return False
+        self._end("failed", f"no path to the goal: ({gx:g}, {gy:g}) is cut off from the robot at ({x:.2f}, {y:.2f}) "
+                            "by obstacles (inflated)", self.plant.time_s)
+        return True
+
     def _step_period(self) -> None:
         plant = self.plant
         t = plant.time_s
         self._fire_events(t)
         self._sense_obstacles()
+        if self._end_if_goal_cut_off():
+            return
         sensed = plant.sense()
         movers = self._sensed_movers()
         stalled = self._held_since is not None and t - self._held_since >= self.config.supervisor.stall_replan_s
@@ -343,7 +367,7 @@ class Episode:
     def _end(self, status: str, reason: str, t_s: float) -> None:
         self.status = status
         self.reason = reason
-        kind = {"goal": "goal", "collided": "collision", "timeout": "timeout"}[status]
+        kind = {"goal": "goal", "collided": "collision", "timeout": "timeout", "failed": "no_path"}[status]
         self.events.append(event(t_s, kind, reason))
         self.events.extend(self.recorder.close(t_s))
 
@@ -459,7 +483,8 @@ class Episode:
 
     def _running_metrics(self) -> dict:
         return {**self.recorder.running_metrics(), "plan_count": self.navigator.plan_count, "method": self.method,
-                "scenario": self.scenario.name}
+                "scenario": self.scenario.name, "start_from": self.scenario.start_from,
+                "goal_from": self.scenario.goal_from}
 
     @property
     def grid(self) -> OccupancyGrid:
@@ -486,6 +511,14 @@ class Episode:
                              references=tuple(self.recorder.references), world=tuple(self.recorder.world),
                              movers=tuple(self.recorder.movers), plans=tuple(self.recorder.plans),
                              wall_time_s=self._wall_s)
+
+
+def _xy_text(xy) -> str:
+    """A point for a message: two decimals (centimetres), not 17 digits of a click."""
+    try:
+        return "(" + ", ".join(f"{float(v):.2f}" for v in xy) + ")"
+    except (TypeError, ValueError):
+        return repr(xy)
 
 
 def _plan_arrays(plan) -> tuple[np.ndarray, np.ndarray]:

@@ -28,13 +28,15 @@ both the collision check and the cost. All candidate edges of a step go into one
 
 Nearest neighbours: a cKDTree rebuilt in batches plus a brute-force buffer of the newest
 nodes (trees under ``BRUTE_FORCE_NODES`` use the buffer alone: faster from Python). The
-search stops at ``max_nodes``, at the time budget, or when the best cost has not improved
-by ``converge_tolerance`` for ``converge_iterations`` iterations. A final shortcut pass
+search stops at ``max_nodes``, after ``max_iterations`` samples, or when the best cost has
+not improved by ``converge_tolerance`` for ``converge_iterations`` iterations: counts, so
+the same seed gives the same plan on an idle or a busy machine (the wall-clock
+``safety_time_limit_s`` is only a net far above them). A final shortcut pass
 replaces sub-paths by straight edges where that does not raise the cost.
 
 ``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
 tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
-growing); the clock is read only every 32 iterations, as for the time budget.
+growing); the clock is read only every 32 iterations, as for the safety net.
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ from scipy.spatial import cKDTree
 
 from workbench.core.geometry import densify, segment_samples, wrap_angle
 from workbench.core.maps.fields import risk_field
-from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
+from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
 from workbench.core.validity import validity_checker
 
@@ -525,10 +528,34 @@ def _fail(reason: str, t0: float, stats: dict, tree: _Tree | None = None) -> Pla
     )
 
 
+def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, str]:
+    """The guide before the tree has a solution, and which search found it (None: the goal
+    is unreachable)."""
+    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
+    if guide is not None:
+        return guide, "coarse"
+    # Only passages narrower than a coarse cell connect start and goal, or none does.
+    # Labelling the free cells (4-connected: the fine guide's diagonals need both side
+    # cells free, so it connects exactly these components) decides which, in ~4 ms.
+    # If connected, the pooled coarse grid (a block is passable if any of its cells
+    # is) shows roughly where the passages are, and the full-resolution grid is
+    # searched in a band around it, or, when the band misses, over the whole map.
+    labels, _ = ndimage.label(np.isfinite(density))
+    (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
+    if labels[sy, sx] != labels[gy, gx]:
+        return None, "none"
+    pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+    guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
+    if guide is not None:
+        return guide, "corridor"
+    return coarse_guide(fields, density, start, goal, fields.grid.resolution_m), "fine"
+
+
 def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
     """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10);
     ``progress(edges)`` sees the growing tree (see the module notes)."""
     t0 = time.perf_counter()
+    clock = StageClock()
     gp = config.global_planner
     fields = problem.fields
     start = np.asarray(problem.start_xy, dtype=float)
@@ -537,7 +564,8 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     density = cost_density(fields, phi, gp)
     edge_cost = EdgeCost(fields.grid, density)
     validity = validity_checker(fields)
-    stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none"}
+    clock.lap("cost_field")
+    stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none", "stage_times_s": clock.times}
     start_free, goal_free = validity.points_free(np.array([start, goal]))
     if not start_free:
         return _fail("start is inside an inflated obstacle or off the map", t0, stats)
@@ -553,28 +581,11 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         stats.update(first_solution_s=time.perf_counter() - t0, best_cost=float(direct_cost[0]), guide="direct")
         return PlanResult(True, path, time.perf_counter() - t0, stats=stats)
 
-    sampler = GuidedSampler(fields, goal, gp, rng)
-    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
-    stats["guide"] = "coarse"
+    guide, stats["guide"] = _first_guide(fields, density, start, goal, gp)
+    clock.lap("guide")
     if guide is None:
-        # Only passages narrower than a coarse cell connect start and goal, or none does.
-        # Labelling the free cells (4-connected: the fine guide's diagonals need both side
-        # cells free, so it connects exactly these components) decides which, in ~4 ms.
-        # If connected, the pooled coarse grid (a block is passable if any of its cells
-        # is) shows roughly where the passages are, and the full-resolution grid is
-        # searched in a band around it, or, when the band misses, over the whole map.
-        labels, _ = ndimage.label(np.isfinite(density))
-        (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
-        if labels[sy, sx] != labels[gy, gx]:
-            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-        pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
-        guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
-        stats["guide"] = "corridor"
-        if guide is None:
-            guide = coarse_guide(fields, density, start, goal, fields.grid.resolution_m)
-            stats["guide"] = "fine"
-        if guide is None:
-            return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+        return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+    sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
 
     tree = _Tree(gp.max_nodes, start, heading0)
@@ -584,17 +595,20 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     goal_edge: list[float] = []
     best_cost, best_node = np.inf, -1
     last_progress_cost, last_progress_it = np.inf, 0
-    deadline = t0 + gp.time_budget_s
+    net = SafetyNet(config)
     next_report = time.perf_counter() + PROGRESS_PERIOD_S
     failed_goal_parent = -1
     it = 0
     while tree.n < gp.max_nodes:
+        if it >= gp.max_iterations:
+            stats["stopped"] = "iteration cap"
+            break
         it += 1
         if (it & 31) == 0:
             now = time.perf_counter()
-            if now > deadline:
-                stats["stopped"] = "time budget"
-                break
+            if net.tripped():
+                stats.update(nodes=tree.n, iterations=it, stopped="safety time limit")
+                return _fail(net.reason, t0, stats, tree)
             if progress is not None and now >= next_report:
                 progress(tree.edges())
                 next_report = time.perf_counter() + PROGRESS_PERIOD_S
@@ -661,6 +675,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     else:
         stats["stopped"] = "node cap"
     stats.update(nodes=tree.n, iterations=it)
+    clock.lap("tree")
     if goal_nodes:
         totals = tree.cost[goal_nodes] + np.asarray(goal_edge)
         best_node = goal_nodes[int(np.argmin(totals))]
@@ -669,6 +684,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     raw = np.vstack([tree.path_to(best_node), goal])
     stats["tree_cost"] = path_cost(raw, edge_cost, gamma, sh)
     path = refine_path(raw, edge_cost, gamma, gp.shortcut_window, sh)
+    clock.lap("refinement")
     stats["best_cost"] = path_cost(path, edge_cost, gamma, sh)
     stats["raw_waypoints"] = len(raw)
     return PlanResult(True, path, time.perf_counter() - t0, tree_edges=tree.edges(), stats=stats)
