@@ -1,7 +1,7 @@
 """First use in real headless Chromium: the run waits for the first tab, says how it
 ended, and a refused parameter leaves the box, the slider and the config as they were.
 
-Uses the helpers of test_browser.py; its own server, because the run must not have
+Uses the helpers of test_browser.py and chromium.py; its own server and page, because the run must not have
 started before this test's tab connects.
 """
 
@@ -10,11 +10,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from test_browser import ARTIFACTS, CHROMIUM, VIEWPORT, _open_folder, _slider_box, _wait, playwright_sync
+from chromium import ARGS, ARTIFACTS, CHROMIUM, VIEWPORT, require_chromium
+from test_browser import _open_folder, _slider_box, _wait
 
 from workbench.config import parse_toml
 
 pytestmark = pytest.mark.browser
+playwright_sync = require_chromium()
 
 
 @pytest.fixture(scope="module")
@@ -36,9 +38,7 @@ def browser(tmp_path_factory):
     with playwright_sync.sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(
             str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM, headless=True,
-            args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--no-first-run"],
-            viewport=VIEWPORT, accept_downloads=True)
+            args=ARGS, viewport=VIEWPORT, accept_downloads=True)
         yield ctx
         ctx.close()
 
