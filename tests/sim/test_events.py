@@ -5,28 +5,29 @@ import json
 import numpy as np
 
 import workbench.cli as cli
-from workbench.config import Config
+from workbench.config import Config, with_value
 from workbench.core.events import Event, event_level
 from workbench.sim.commands import AddMover, PaintCells
 from workbench.sim.episode import Episode
 
 
-def test_run_json_prints_the_episode_s_event_stream(capsys):
-    # hybrid-astar-mpc's first plans on known-static fail: each attempt and its reason is an event.
-    result = Episode("known-static", "hybrid-astar-mpc", Config(), seed=0, display=False).run_to_end()
+def test_run_json_prints_the_episode_s_event_stream(capsys, tmp_path):
+    # A search capped at 5 iterations fails every plan: each attempt and its reason is an event.
+    (tmp_path / "capped.toml").write_text("[global_planner]\nmax_iterations = 5\n")
+    cfg = with_value(Config(), "global_planner.max_iterations", 5)
+    result = Episode("known-static", "rrtstar-pid", cfg, seed=0, display=False).run_to_end()
     assert all(isinstance(e, Event) for e in result.events)
     failed = [e for e in result.events if e.kind == "replan_end" and "failed" in e.text]
-    assert len(failed) >= 2 and all("smoothed trajectory enters the inflated obstacles" in e.text for e in failed)
+    assert len(failed) >= 2 and all("no path found (iteration cap reached" in e.text for e in failed)
     assert all(event_level(e) == "warning" for e in failed)
-    assert result.events[-1].kind == "goal"
+    assert event_level(result.events[-1]) == "error"  # the run ends without reaching the goal
 
-    code = cli.main(["run", "--scenario", "known-static", "--method", "hybrid-astar-mpc", "--json"])
+    code = cli.main(["run", "--scenario", "known-static", "--method", "rrtstar-pid", "--config",
+                     str(tmp_path / "capped.toml"), "--json"])
     printed = json.loads(capsys.readouterr().out)["events"]
-    assert code == 0
+    assert code == 1
     assert all(set(e) == {"t_s", "kind", "text"} for e in printed)
-    # The same stream (texts of successful plans carry wall-clock times, so compare time and kind).
-    assert [(e["t_s"], e["kind"]) for e in printed] == [(e.t_s, e.kind) for e in result.events]
-    assert [e["text"] for e in printed if "failed" in e["text"]] == [e.text for e in failed]
+    assert printed == [e.as_dict() for e in result.events]  # the same stream
 
 
 def test_monitor_holds_and_releases_are_events():

@@ -2,7 +2,7 @@
 
 A browser test module calls ``require_chromium()`` at import (it skips the module with
 a reason when Chromium or Playwright is missing) and names what to serve in ``SERVE =
-(source[, method])``; the ``app`` fixture of ``conftest.py`` serves it (``serving``) and
+(source[, method[, config]])``; the ``app`` fixture of ``conftest.py`` serves it (``serving``) and
 its ``page`` fixture opens it in Chromium.
 """
 
@@ -47,12 +47,12 @@ def chromium_page(url: str, profile_dir: Path):
 
 
 @contextlib.contextmanager
-def serving(source: str, method: str = "ipc"):
-    """The real workbench (closed loop, paused) on ``source`` with ``method``, on a free port."""
+def serving(source: str, method: str = "ipc", config=None):
+    """The real workbench (closed loop, paused) on ``source`` with ``method`` (and ``config``), on a free port."""
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.session import Session, default_episode_factory
 
-    session = Session(default_episode_factory, source=source, method=method)
+    session = Session(default_episode_factory, source=source, method=method, config=config)
     app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
     try:
         assert session.wait_ready(60.0), session.build_error

@@ -9,7 +9,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 @pytest.fixture(scope="module")
 def app(request):
-    """The real workbench on the browser test module's ``SERVE = (source[, method])``."""
+    """The real workbench on the browser test module's ``SERVE = (source[, method[, config]])``."""
     from chromium import serving
 
     with serving(*request.module.SERVE) as app:

@@ -1,8 +1,8 @@
-"""The events panel in real headless Chromium: a method whose first plans fail says why.
+"""The events panel in real headless Chromium: a method whose plans fail says why.
 
-hybrid-astar-mpc on known-static waits at the start while its plans fail ("smoothed
-trajectory enters the inflated obstacles"); the Events folder lists every attempt with
-its outcome and reason, newest first.
+rrtstar-pid with its search capped at 5 iterations waits at the start of known-static
+while every plan fails ("no path found (iteration cap reached, ...)"); the Events
+folder lists every attempt with its outcome and reason, newest first.
 """
 
 from __future__ import annotations
@@ -13,10 +13,13 @@ import pytest
 from chromium import ARTIFACTS, require_chromium
 from test_browser import _wait
 
+from workbench.config import Config, with_value
+
 pytestmark = pytest.mark.browser
 require_chromium()
 
-SERVE = ("known-static", "hybrid-astar-mpc")  # the `app` fixture's (source, method): tests/ui/conftest.py
+# A search too short to find a path: every plan fails, with its reason.
+SERVE = ("known-static", "rrtstar-pid", with_value(Config(), "global_planner.max_iterations", 5))  # conftest: app
 
 
 def _event_rows(page) -> list[str]:
@@ -35,7 +38,7 @@ def test_failed_plans_show_with_their_reasons_newest_first(app, page):
     assert _wait(lambda: sum("global failed" in r for r in _event_rows(page)) >= 2, timeout=20.0), _event_rows(page)
     rows = _event_rows(page)
     failed = [r for r in rows if "global failed" in r]
-    assert all("smoothed trajectory enters the inflated obstacles" in r for r in failed)
+    assert all("no path found (iteration cap reached" in r for r in failed)
     assert any("plan attempt" in r and "global (initial)" in r for r in rows)
     times = [float(re.match(r"\s*([\d.]+)", r).group(1)) for r in rows]
     assert times == sorted(times, reverse=True)  # newest first
