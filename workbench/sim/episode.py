@@ -38,6 +38,7 @@ from typing import ClassVar
 import numpy as np
 
 from workbench.config import Config, with_value
+from workbench.core.events import Event, event
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.navigator import FOUNDATION_SECTIONS, NavigatorReport, Rebuilt
@@ -73,16 +74,19 @@ class EpisodeResult:
     collided: bool
     reason: str
     metrics: dict
-    events: tuple
+    events: tuple[Event, ...]  # the run's event stream (workbench.core.events), in order
     log: dict  # column arrays per control period (t, x, y, psi, v, w, cmd_v, cmd_w, error_m, lateral_m, ...)
     references: tuple = ()  # (t_s, (M, 6) array) for every reference the tracker was given
+    world: tuple = ()  # (t_s, OccupancyGrid): the map at the start and after every change
+    movers: tuple = ()  # (t_s, (K, 5) x, y, vx, vy, radius) every control period once a mover exists
+    plans: tuple = ()  # (t_s, (N, 2)) the global plan's waypoints whenever a new plan came
     wall_time_s: float = float("nan")
 
     def summary(self) -> dict:
         """The flat row the CLI prints and the benchmarks store."""
         return {"scenario": self.scenario, "method": self.method, "seed": self.seed, "success": self.success,
                 "collided": self.collided, **self.metrics, "reason": self.reason,
-                "events": [list(e) for e in self.events], "wall_time_s": self.wall_time_s}
+                "events": [e.as_dict() for e in self.events], "wall_time_s": self.wall_time_s}
 
 
 class Episode:
@@ -126,9 +130,11 @@ class Episode:
         self.stopped = False
         self.status = "running"
         self.reason = ""
-        self.events: list[tuple] = []
+        self.events: list[Event] = []
         self.recorder = EpisodeRecorder(cfg)
-        self._held_since = None  # when the collision monitor first held the robot in this spot
+        self.recorder.add_world(0.0, self.plant.world.grid)
+        self._held_since = None  # when the collision monitor first held the robot in this spot (or last stall replan)
+        self._hold_began_s = 0.0  # when the current hold began (for its release event)
         self._held_xy = (0.0, 0.0)
         self.hold_count = 0  # holds begun so far, counted as the stall replan counts them
         self._wall_s = 0.0
@@ -174,6 +180,7 @@ class Episode:
         before = g.occupied[rows, cols].copy()
         self._paint(rows, cols, c.occupied)
         self._undo.append(lambda: self._paint(rows, cols, before))
+        self.events.append(event(self.plant.time_s, "world", f"{rows.size} cells {'painted' if c.occupied else 'erased'}"))
         if self.status == "failed":  # the run ended with the goal cut off: erasing may have opened a way
             self._reset()
 
@@ -206,6 +213,8 @@ class Episode:
         self.plant.world.add_mover(sim_mover(spec))
         self.scenario = replace(self.scenario, movers=self.scenario.movers + (spec,))
         self._undo.append(self._drop_last_mover)
+        self.events.append(event(self.plant.time_s, "world", f"mover added at ({spec.position_xy[0]:.2f}, "
+                                                             f"{spec.position_xy[1]:.2f})"))
 
     def _drop_last_mover(self) -> None:
         self.scenario = replace(self.scenario, movers=self.scenario.movers[:-1])
@@ -253,11 +262,16 @@ class Episode:
         if self._undo:
             self._undo.pop()()
 
+    def _on_save_recording(self, c: cmd.SaveRecording) -> None:
+        from workbench.sim.record import recording_bytes
+
+        c.deliver(recording_bytes(self.result(), self.scenario, self.config))
+
     _COMMAND_HANDLERS: ClassVar[dict] = {
         cmd.PaintCells: _on_paint, cmd.SetParam: _on_set_param, cmd.SetConfig: _on_set_config,
         cmd.AddMover: _on_add_mover, cmd.SetStart: _on_set_start, cmd.SetGoal: _on_set_goal,
         cmd.SetMethod: _on_set_method, cmd.LoadScenario: _on_load_scenario, cmd.Reset: _on_reset,
-        cmd.Replan: _on_replan, cmd.Undo: _on_undo,
+        cmd.Replan: _on_replan, cmd.Undo: _on_undo, cmd.SaveRecording: _on_save_recording,
     }
 
     def _check_point(self, xy, what: str) -> None:
@@ -282,6 +296,7 @@ class Episode:
         self.scenario = replace(self.scenario, grid=grid)
         self._grid_version += 1
         self._field_version += 1
+        self.recorder.add_world(self.plant.time_s, grid)
 
     def _replan(self, reason: str) -> None:
         sensed = self.plant.sense()
@@ -332,6 +347,7 @@ class Episode:
             self._held_since = t  # the next stall replan is due one stall period later
         report = self.navigator.plan_step(t, sensed, self.fields, movers, stalled=stalled)
         self.recorder.on_planning_period(t, report)
+        self.recorder.add_plan(t, self.navigator.plan)
         self.events.extend(report.events)
         for _ in range(self.steps_per_tick):
             if plant.step_count % self.steps_per_control == 0:
@@ -357,13 +373,14 @@ class Episode:
         self.status = status
         self.reason = reason
         kind = {"goal": "goal", "collided": "collision", "timeout": "timeout", "failed": "no_path"}[status]
-        self.events.append((round(t_s, 4), kind, reason))
+        self.events.append(event(t_s, kind, reason))
         self.events.extend(self.recorder.close(t_s))
 
     def _take(self, report: NavigatorReport) -> None:
         """Log a reset's or replan's report: its events and its new error references."""
         self.events.extend(report.events)
         self.recorder.add_references(self.plant.time_s, report)
+        self.recorder.add_plan(self.plant.time_s, self.navigator.plan)
 
     def _control_step(self) -> None:
         plant = self.plant
@@ -381,13 +398,18 @@ class Episode:
     def _note_hold(self, true: RobotState) -> None:
         """When the current hold began (``_held_since``): a robot that is let go and held
         again before it got ``_STALL_PROGRESS_M`` away (stop and go against a wall) is
-        still in the same hold."""
+        still in the same hold. Its start and end are events."""
         if self.stopped and self._held_since is None:
             self._held_since, self._held_xy = true.t_s, (true.x_m, true.y_m)
             self.hold_count += 1
+            self._hold_began_s = true.t_s
+            self.events.append(event(true.t_s, "hold", f"the collision monitor stops the robot at "
+                                                        f"({true.x_m:.2f}, {true.y_m:.2f})"))
         elif (not self.stopped and self._held_since is not None
               and math.hypot(true.x_m - self._held_xy[0], true.y_m - self._held_xy[1]) > _STALL_PROGRESS_M):
             self._held_since = None
+            self.events.append(event(true.t_s, "release", f"driving again, {true.t_s - self._hold_began_s:.1f} s "
+                                                           "after the hold began"))
 
     # --- world changes and sensing ------------------------------------------------------------
     def _fire_events(self, t_s: float) -> None:
@@ -405,10 +427,11 @@ class Episode:
                 self.truth_fields = self.truth_fields.updated(self.plant.world.grid, rows, cols, self.config)
                 self._unsensed.append((rows, cols, ev.place_xy))
                 self._grid_version += 1
-                self.events.append((round(t_s, 4), "world", f"obstacle appears at {ev.rect_xyxy}"))
+                self.recorder.add_world(t_s, self.plant.world.grid)
+                self.events.append(event(t_s, "world", f"obstacle appears at {ev.rect_xyxy}"))
             elif ev.kind == "spawn_mover":
                 self.plant.world.add_mover(sim_mover(ev.mover))
-                self.events.append((round(t_s, 4), "world", f"mover appears at {ev.mover.position_xy}"))
+                self.events.append(event(t_s, "world", f"mover appears at {ev.mover.position_xy}"))
         self._pending_events = keep
 
     def _sense_obstacles(self) -> None:
@@ -491,7 +514,9 @@ class Episode:
         return EpisodeResult(scenario=self.scenario.name, method=self.method, seed=self.seed,
                              success=self.status == "goal", collided=self.status == "collided",
                              reason=self.reason, metrics=metrics, events=tuple(self.events), log=log,
-                             references=tuple(self.recorder.references), wall_time_s=self._wall_s)
+                             references=tuple(self.recorder.references), world=tuple(self.recorder.world),
+                             movers=tuple(self.recorder.movers), plans=tuple(self.recorder.plans),
+                             wall_time_s=self._wall_s)
 
 
 def _xy_text(xy) -> str:
