@@ -1,8 +1,9 @@
 """Compare mode end to end in real headless Chromium: two methods, an obstacle painted on
 their path, both replan in the same tick, the table fills, the download parses.
 
-The page fixture and the helpers are test_browser.py's; this module brings its own
-server (two methods whose first plans succeed on this hall and seed).
+The page fixture is conftest's (tests/ui/chromium.py), the helpers are test_browser.py's;
+this module brings its own server (two methods whose first plans succeed on this hall
+and seed).
 """
 
 from __future__ import annotations
@@ -13,12 +14,13 @@ import zipfile
 
 import numpy as np
 import pytest
+from chromium import ARTIFACTS, require_chromium
 from compare_paths import point_on_both_paths
-from test_browser import ARTIFACTS, _control_for, _open_folder, _slider_box, _wait, page, world_to_pixel
+from test_browser import _control_for, _open_folder, _slider_box, _wait, world_to_pixel
 
 from workbench.config import Config, parse_toml, with_value
 
-__all__ = ["page"]  # the fixture, imported so that it runs against this module's `app`
+require_chromium()
 
 pytestmark = pytest.mark.browser
 METHODS = ("ipc", "rrtstar-pid")
@@ -57,10 +59,11 @@ def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_pa
     box = _slider_box(page, "Brush radius")
     box.fill("0.5")
     box.press("Enter")
-    assert _wait(lambda: app.editing.brush_m.value == 0.5)
+    tab = app.editing.tabs[min(app.editing.tabs)]  # this page's own Edit controls
+    assert _wait(lambda: tab.brush_m.value == 0.5)
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name="paint", exact=True).click()
-    assert _wait(lambda: app.editing.mode.value == "paint")
+    assert _wait(lambda: tab.mode.value == "paint")
     episodes = session.episode.episodes
     before = [ep.grid.occupied.copy() for ep in episodes]
     n_events = [len(ep.events) for ep in episodes]
