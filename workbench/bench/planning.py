@@ -24,7 +24,7 @@ from workbench.bench.ompl_log import log_paths, write_ompl_logs
 from workbench.bench.report import line_plot, markdown_table, nanmean, nanmedian, percent, write_csv
 from workbench.bench.runner import partial_path, run_trials
 from workbench.config import Config, load_config, to_toml
-from workbench.core.maps.mapgen import PAPER_GOAL_XY, PAPER_SIZE_M, PAPER_START_XY
+from workbench.core.maps.mapgen import PAPER_GOAL_XY, PAPER_RESOLUTION_M, PAPER_SIZE_M, PAPER_START_XY
 from workbench.errors import InputError
 from workbench.fileio import check_writable
 
@@ -74,8 +74,9 @@ def plan_trial(spec: dict) -> list[dict]:
     if "grid" in spec:
         grid = unpack_grid(spec["grid"])
     else:
-        grid = random_density_map(density / 100.0, seed=map_seed, size_m=tuple(spec["size_m"]),
-                                  resolution_m=spec["resolution_m"], start_xy=tuple(spec["start"]),
+        # The paper's map unless the spec names another size or resolution.
+        grid = random_density_map(density / 100.0, seed=map_seed, size_m=tuple(spec.get("size_m", PAPER_SIZE_M)),
+                                  resolution_m=spec.get("resolution_m", PAPER_RESOLUTION_M), start_xy=tuple(spec["start"]),
                                   goal_xy=tuple(spec["goal"]))
     t0 = time.perf_counter()
     fields = static_fields(grid, config)
