@@ -12,7 +12,7 @@ WALL_CLOCK = ("wall_time_s", "real_time_factor")
 def _comparable(row: dict) -> dict:
     """Everything but wall-clock: the timing fields, and the plan times inside event details."""
     out = {k: v for k, v in row.items() if k not in WALL_CLOCK}
-    out["events"] = [e[:2] for e in row["events"]]
+    out["events"] = [(e["t_s"], e["kind"]) for e in row["events"]]
     return out
 
 
