@@ -332,10 +332,21 @@ def test_an_image_that_names_a_device_is_refused(tmp_path):
 
 def test_a_recorded_map_of_absurdly_fine_cells_is_refused(tmp_path):
     # Found by test_mcap_recordings: 4 x 4 cells of 5e-14 m made the fields' kernels
-    # (sized in metres) span billions of cells.
+    # (sized in metres) span billions of cells. A real recording whose /map (a
+    # foxglove.Grid) claims such cells.
+    import dataclasses
+    from types import SimpleNamespace
+
+    import numpy as np
+    from recorded_runs import record_run
+
+    from workbench.config import Config
+    from workbench.sim.record import write_recording
     from workbench.ui.replay import load_replay
 
+    _, result, scenario = record_run(tmp_path, "known-static", "dwa-fixed")
+    fine = SimpleNamespace(occupied=np.zeros((4, 4), bool), width=4, resolution_m=5.25e-14, origin_xy=(0.0, 0.0))
     p = tmp_path / "r.mcap"
-    p.write_bytes(mcap_bytes({"/map": [dict(GOOD_MAP, resolution_m=5.25e-14)], "/pose": [GOOD_POSE]}, {}))
-    with pytest.raises(WorkbenchError, match="resolution 5.25e-14 m is finer than 0.001 m"):
+    write_recording(p, dataclasses.replace(result, world=((0.0, fine),)), scenario, Config())
+    with pytest.raises(WorkbenchError, match="finer than 0.001 m"):
         load_replay(p)

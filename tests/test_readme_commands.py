@@ -4,8 +4,9 @@ The example lines are the indented ``workbench ...`` lines of README.md, maps/RE
 and tuned/README.md. Each runs as its own process of this checkout (``python -m
 workbench``) from the repository root, shrunk where it takes a size (one trial, one
 density, a two-particle swarm) and with its outputs moved into a temporary folder;
-``serve`` is started, its page fetched and stopped. Only lines that need a machine this
-test does not have (a Dask scheduler at ``HOST``) are skipped, with that reason.
+``serve`` is started, its page fetched and stopped. Only lines that need what this test
+does not have (a Dask scheduler at ``HOST``, the files of a downloaded comparison) are
+skipped, with that reason.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ READMES = ("README.md", "maps/README.md", "tuned/README.md")
 # Options whose value is a size: the smallest that still runs the whole command.
 SHRINK = {"--trials": "1", "--runs": "1", "--particles": "2", "--iterations": "1", "--sim-seeds": "1", "--workers": "1"}
 OUTPUTS = ("--out", "--record", "--ompl-log")  # written under the test's tmp folder instead
-SKIP = {"HOST": "needs a Dask scheduler at HOST:8786 (the cluster path is tested in tests/bench/test_distributed.py)"}
+SKIP = {"HOST": "needs a Dask scheduler at HOST:8786 (the cluster path is tested in tests/bench/test_distributed.py)",
+        "comparison-": "runs in the folder of a downloaded comparison (tests/ui/test_browser_compare.py parses its files)"}
 SERVE_READY_S = 90.0
 
 

@@ -7,19 +7,28 @@ import numpy as np
 import pytest
 from chromium import ARTIFACTS, require_chromium
 from recorded_runs import record_run
-from test_browser import _slider_box, _wait, world_to_pixel
+from test_browser import _control_for, _open_folder, _slider_box, _wait, world_to_pixel
 
 pytestmark = pytest.mark.browser
 require_chromium()
 
 
-# the same 14 x 10 m hall as the recording
-SERVE = ("known-static",)  # the `app` fixture's (source, method): tests/ui/conftest.py
-
-
 @pytest.fixture(scope="module")
 def intrusion(tmp_path_factory):
     return record_run(tmp_path_factory.mktemp("rec"), "unknown-intrusion")
+
+
+@pytest.fixture(scope="module")
+def app(intrusion):
+    """The workbench on the same 14 x 10 m hall as the recording, its folder as --recordings."""
+    from workbench.ui.app import WorkbenchApp
+    from workbench.ui.session import Session, default_episode_factory
+
+    session = Session(default_episode_factory, source="known-static")
+    app = WorkbenchApp(session, host="127.0.0.1", port=0, recordings_dir=intrusion[0].parent).start()
+    assert session.wait_ready(60.0), session.build_error
+    yield app
+    app.stop()
 
 
 def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
@@ -30,12 +39,10 @@ def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):
     x0, _, x1, y1 = scenario.events[0].rect_xyxy
     # Inside the intruder near its upper edge, off the planned path (which runs through its middle).
     u, v = world_to_pixel(app, ((x0 + x1) / 2, y1 - 0.2))
-    folder = page.get_by_text("Replay", exact=True).first
-    folder.scroll_into_view_if_needed()
-    folder.click()
-    row = page.locator("label", has_text="Recording (").first.locator("xpath=ancestor::div[.//input][1]")
-    row.locator("input").first.fill(str(path))
-    page.get_by_role("button", name="Open path").click()
+    _open_folder(page, "Replay")
+    _control_for(page, "Recording").click()
+    page.get_by_role("option", name=path.name, exact=True).click()
+    page.get_by_role("button", name="Open recording").click()
     assert _wait(lambda: app.replay.active, timeout=30.0)
 
     def shown_at(t_s, name):

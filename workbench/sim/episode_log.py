@@ -25,6 +25,7 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.footprint import checker_for, robot_radius_m
 from workbench.core.geometry import closest_sample
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.navigation.monitor import footprint_points
 from workbench.core.navigation.navigator import NavigatorReport
 from workbench.core.types import Command, RobotState
@@ -76,8 +77,12 @@ class EpisodeRecorder:
             self.references.append((t, ref.as_array()))
 
     def add_world(self, t_s: float, grid) -> None:
-        """The world's map from ``t_s`` on (the start's, then one after every change)."""
-        self.world.append((round(t_s, 4), grid))
+        """The world's map from ``t_s`` on (the start's, then one after every change).
+
+        Kept as a bare grid of its cells: the live grid carries the checkers and fields
+        cached on it (python-fcl boxes included), which a recording never needs and
+        which would otherwise stay alive for every edit of a long session."""
+        self.world.append((round(t_s, 4), OccupancyGrid(grid.occupied, grid.resolution_m, grid.origin_xy)))
 
     def add_plan(self, t_s: float, plan) -> None:
         """The navigator's current plan; kept when it is a new one with a path."""
