@@ -24,6 +24,7 @@ A :class:`~workbench.sim.commands.SetMethods` command changes the compared metho
 from __future__ import annotations
 
 import dataclasses
+import gc
 import queue
 import time
 from dataclasses import dataclass
@@ -98,6 +99,9 @@ class LockstepEpisodes:
         # The config is the one the episodes hold now (slider edits, uploads included).
         config = self.episodes[0].config if self.episodes else self._config
         self.episodes = tuple(Episode(scenario, m, config, self.seed, self.display) for m in methods)
+        # The old episodes' pymunk spaces and fields sit in reference cycles: collect them
+        # now, or a session that switches methods often grows by an episode per switch.
+        gc.collect()
         self.methods = tuple(ep.method for ep in self.episodes)
         self.lane_cpu_s = dict.fromkeys(self.methods, 0.0)
         self._pending = [[] for _ in self.episodes]
