@@ -34,6 +34,7 @@ from functools import cache
 
 import numpy as np
 
+from workbench.core.footprint import robot_radius_m
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
 from workbench.core.planning.fillets import drivable, fillet_curve, made_drivable
@@ -140,7 +141,7 @@ def rerouted(problem: PlanProblem, original: PlanProblem, where: np.ndarray, con
 
     The cells are blocked for planning only: the trajectory is still validated against
     the original map, so this can cost a detour, never validity."""
-    robot_r = 0.5 * float(np.hypot(config.robot.length_m, config.robot.width_m))
+    robot_r = robot_radius_m(config)
     keep_free = robot_r + problem.fields.inflation_radius_m + problem.fields.grid.resolution_m
     ends = np.array([original.start_xy, original.goal_xy], dtype=float)
     if np.min(np.hypot(*(ends - where).T)) < keep_free:
