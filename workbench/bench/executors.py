@@ -97,6 +97,9 @@ class DaskBackend(Backend):
     def __init__(self, client, cluster=None):
         self.client, self.cluster = client, cluster
         self.name = f"dask {client.scheduler.address}"
+        from workbench.bench.dask_workers import HeapSetup
+
+        client.register_plugin(HeapSetup(), name="workbench-heap")
 
     def outcomes(self, fn, args):
         from distributed import as_completed
