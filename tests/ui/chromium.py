@@ -29,31 +29,45 @@ def require_chromium():
 
 
 @contextlib.contextmanager
-def chromium_page(url: str, profile_dir: Path):
-    """A Chromium page on ``url`` once the workbench's GUI is connected."""
+def chromium_context(profile_dir: Path):
+    """One headless Chromium profile; its pages share it as a user's tabs do."""
     playwright_sync = require_chromium()
     ARTIFACTS.mkdir(exist_ok=True)
     with playwright_sync.sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(str(profile_dir), executable_path=CHROMIUM, headless=True,
                                                    args=ARGS, viewport=VIEWPORT, accept_downloads=True)
-        pg = ctx.new_page()
-        pg.goto(url)
-        # The GUI appears only once the websocket is up: a visible button means connected.
-        pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
         try:
-            yield pg
+            yield ctx
         finally:
             ctx.close()
 
 
+def open_workbench(ctx, url: str):
+    """A new tab of ``ctx`` on ``url``, once the workbench's GUI is connected."""
+    pg = ctx.new_page()
+    pg.goto(url)
+    # The GUI appears only once the websocket is up: a visible button means connected.
+    pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
+    return pg
+
+
 @contextlib.contextmanager
-def serving(source: str, method: str = "ipc", config=None):
-    """The real workbench (closed loop, paused) on ``source`` with ``method`` (and ``config``), on a free port."""
+def chromium_page(url: str, profile_dir: Path):
+    """A Chromium page on ``url`` once the workbench's GUI is connected."""
+    with chromium_context(profile_dir) as ctx:
+        yield open_workbench(ctx, url)
+
+
+@contextlib.contextmanager
+def serving(source: str, method: str = "ipc", config=None, *, seed: int = 0, speed: float = 1.0, **app_options):
+    """The real workbench (closed loop, paused) on ``source`` with ``method`` (and ``config``, ``seed``,
+    ``speed``), on a free port; ``app_options`` go to WorkbenchApp (``tuner``, ``recordings_dir``,
+    ``play_on_connect``, ...)."""
     from workbench.ui.app import WorkbenchApp
     from workbench.ui.session import Session, default_episode_factory
 
-    session = Session(default_episode_factory, source=source, method=method, config=config)
-    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
+    session = Session(default_episode_factory, source=source, method=method, config=config, seed=seed, speed=speed)
+    app = WorkbenchApp(session, host="127.0.0.1", port=0, **app_options).start()
     try:
         assert session.wait_ready(60.0), session.build_error
         yield app

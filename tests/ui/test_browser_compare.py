@@ -14,7 +14,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from chromium import ARTIFACTS, require_chromium
+from chromium import ARTIFACTS, require_chromium, serving
 from compare_paths import point_on_both_paths
 from test_browser import _control_for, _open_folder, _slider_box, _wait, world_to_pixel
 
@@ -28,15 +28,9 @@ METHODS = ("ipc", "rrtstar-pid")
 
 @pytest.fixture(scope="module")
 def app():
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
     cfg = with_value(Config(), "pso.particles", 12)  # a value of its own, for the downloaded config
-    session = Session(default_episode_factory, source="known-static", config=cfg, seed=2)
-    app = WorkbenchApp(session, host="127.0.0.1", port=0).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+    with serving("known-static", "ipc", cfg, seed=2) as app:
+        yield app
 
 
 def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_path):

@@ -10,37 +10,26 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from chromium import ARGS, ARTIFACTS, CHROMIUM, VIEWPORT, require_chromium
+from chromium import ARTIFACTS, chromium_context, open_workbench, require_chromium, serving
 from test_browser import _open_folder, _slider_box, _wait
 
 from workbench.config import parse_toml
 
 pytestmark = pytest.mark.browser
-playwright_sync = require_chromium()
+require_chromium()
 
 
 @pytest.fixture(scope="module")
 def app():
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
     # As `workbench serve --speed 10` starts it: built, paused, playing once a tab connects.
-    session = Session(default_episode_factory, source="known-static", speed=10.0)
-    app = WorkbenchApp(session, host="127.0.0.1", port=0, play_on_connect=True).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+    with serving("known-static", speed=10.0, play_on_connect=True) as app:
+        yield app
 
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    ARTIFACTS.mkdir(exist_ok=True)
-    with playwright_sync.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM, headless=True,
-            args=ARGS, viewport=VIEWPORT, accept_downloads=True)
+    with chromium_context(tmp_path_factory.mktemp("chromium-profile")) as ctx:
         yield ctx
-        ctx.close()
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +38,7 @@ def page(app, browser):
 
     time.sleep(1.0)  # time in which a run that did not wait would already move
     assert not app.session.playing and app.session.latest()[1].t_s == 0.0
-    pg = browser.new_page()
-    pg.goto(app.url)
-    pg.get_by_role("button", name="Play").wait_for(timeout=30_000)
-    return pg
+    return open_workbench(browser, app.url)
 
 
 def test_the_run_waits_for_the_first_tab_then_says_how_it_ended(app, page):

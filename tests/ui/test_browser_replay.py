@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from chromium import ARTIFACTS, require_chromium
+from chromium import ARTIFACTS, require_chromium, serving
 from recorded_runs import record_run
 from test_browser import _control_for, _open_folder, _slider_box, _wait, world_to_pixel
 
@@ -21,14 +21,8 @@ def intrusion(tmp_path_factory):
 @pytest.fixture(scope="module")
 def app(intrusion):
     """The workbench on the same 14 x 10 m hall as the recording, its folder as --recordings."""
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
-    session = Session(default_episode_factory, source="known-static")
-    app = WorkbenchApp(session, host="127.0.0.1", port=0, recordings_dir=intrusion[0].parent).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+    with serving("known-static", recordings_dir=intrusion[0].parent) as app:
+        yield app
 
 
 def test_the_replay_shows_the_intruder_after_it_appeared(app, page, intrusion):

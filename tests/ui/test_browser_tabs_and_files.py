@@ -3,25 +3,15 @@ tabs editing at once (each with its own click mode, both seeing one map and conf
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
+from chromium import chromium_context, open_workbench, require_chromium, serving
+from test_browser import _control_for, _open_folder, _wait
 
 from workbench.config import config_to_dict
 
-CHROMIUM = "/usr/bin/chromium"
-VIEWPORT = {"width": 1280, "height": 800}
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--no-first-run"]
-
 pytestmark = pytest.mark.browser
-
-if not os.path.exists(CHROMIUM):
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
-playwright_sync = pytest.importorskip("playwright.sync_api", reason="Playwright's Python package is not installed")
-
-from test_browser import _control_for, _open_folder, _wait  # noqa: E402  # after the skips above
+require_chromium()
 
 TINY = """
 name = "tiny"
@@ -61,35 +51,19 @@ def recordings(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def app(recordings):
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session, default_episode_factory
-
-    session = Session(default_episode_factory, source="known-static")
-    app = WorkbenchApp(session, host="127.0.0.1", port=0, recordings_dir=recordings).start()
-    assert session.wait_ready(60.0), session.build_error
-    yield app
-    app.stop()
+    with serving("known-static", recordings_dir=recordings) as app:
+        yield app
 
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    with playwright_sync.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("profile")), executable_path=CHROMIUM,
-                                                   headless=True, args=ARGS, viewport=VIEWPORT)
+    with chromium_context(tmp_path_factory.mktemp("profile")) as ctx:
         yield ctx
-        ctx.close()
-
-
-def _open(browser, app):
-    page = browser.new_page()
-    page.goto(app.url)
-    page.get_by_role("button", name="Play").wait_for(timeout=30_000)
-    return page
 
 
 @pytest.fixture(scope="module")
 def page(browser, app):
-    pg = _open(browser, app)
+    pg = open_workbench(browser, app.url)
     yield pg
     pg.close()
 
@@ -140,7 +114,7 @@ def test_bad_config_uploads_show_one_line_and_change_nothing(app, page, tmp_path
 
 
 def test_two_tabs_each_have_their_own_click_mode_and_share_one_map(app, browser, page):
-    other = _open(browser, app)
+    other = open_workbench(browser, app.url)
     try:
         assert _wait(lambda: len(app.editing.tabs) == 2)
         first, second = sorted(app.editing.tabs)
