@@ -111,6 +111,7 @@ def test_bad_config_uploads_show_one_line_and_change_nothing(app, page, tmp_path
     page.get_by_text(message).first.wait_for(timeout=15_000)
     assert config_to_dict(app.session.config) == before
     assert "Traceback" not in page.content() and app.session.alive
+    assert app.panels.upload_config.value.content == b""  # the server keeps no copy of the upload
 
 
 def test_two_tabs_each_have_their_own_click_mode_and_share_one_map(app, browser, page):

@@ -24,12 +24,12 @@ from workbench.config import Config, config_from_dict, field_bounds, get_value, 
 from workbench.core.navigation.registry import method_names
 from workbench.errors import InputError, WorkbenchError
 from workbench.fileio import parse_toml_text
-from workbench.limits import check_file_size
 from workbench.sim.scenario import scenario_names
 from workbench.ui.events_panel import EventsPanel
 from workbench.ui.layers import colorbar_html, field_vmax
 from workbench.ui.pso_panel import PsoPanel
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
+from workbench.ui.uploads import take_upload
 
 # Sliders, grouped as the panel shows them: folder -> config paths.
 SLIDER_GROUPS: dict[str, tuple[str, ...]] = {
@@ -398,11 +398,9 @@ class Panels:
         _client(self.server, event).send_file_download("workbench-map.zip", data, save_immediately=True)
 
     def _on_upload_config(self, event) -> None:
-        upload = self.upload_config.value
-        label = (upload.name or "uploaded config")[:80]
-        check_file_size(len(upload.content), label)
+        label, content = take_upload(self.upload_config, "uploaded config")
         try:
-            text = upload.content.decode("utf-8")
+            text = content.decode("utf-8")
         except UnicodeDecodeError:
             raise WorkbenchError(f"{label}: not a text (TOML) file") from None
         data = parse_toml_text(text, label)  # raises: nothing changes
@@ -413,7 +411,7 @@ class Panels:
         self.session.set_config(cfg)
         self.sync_sliders(cfg)
         _client(self.server, event).add_notification(
-            "Config loaded", f"{upload.name}: applied", color="green", auto_close_seconds=4.0
+            "Config loaded", f"{label}: applied", color="green", auto_close_seconds=4.0
         )
 
     # --- per-frame ------------------------------------------------------------------------------

@@ -23,9 +23,9 @@ import numpy as np
 from workbench.config import Config, parse_toml
 from workbench.core.maps.fields import Mover, static_fields
 from workbench.errors import InputError, WorkbenchError
-from workbench.limits import check_file_size
 from workbench.sim.commands import Frame, make_frame
 from workbench.ui.layers import Z_ROBOT, polyline_segments
+from workbench.ui.uploads import take_upload
 
 Z_TRAIL = Z_ROBOT - 0.005  # under the robot's outline, over the paths
 
@@ -256,12 +256,12 @@ class ReplayControls:
             lambda data: client.send_file_download("workbench-run.mcap", data, save_immediately=True)))
 
     def _on_upload(self, event) -> None:
-        upload = self.upload.value
-        check_file_size(len(upload.content), (upload.name or "uploaded recording")[:80])
+        label, content = take_upload(self.upload, "uploaded recording")
         with tempfile.NamedTemporaryFile(suffix=".mcap") as f:
-            f.write(upload.content)
+            f.write(content)
+            del content
             f.flush()
-            self.load(Path(f.name), label=upload.name)
+            self.load(Path(f.name), label=label)
 
     def load(self, path: Path, label: str | None = None) -> None:
         data = load_replay(path)  # raises InputError on a bad file: nothing changes
