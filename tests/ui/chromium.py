@@ -14,11 +14,9 @@ from pathlib import Path
 
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
+from workbench.ui.headless import ARGS, CHROMIUM, VIEWPORT
+
 ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
-VIEWPORT = {"width": 1280, "height": 800}
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--no-first-run"]
 
 
 def require_chromium():

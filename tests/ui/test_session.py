@@ -13,7 +13,7 @@ from workbench.config import Config, field_bounds, get_value
 from workbench.errors import InputError
 from workbench.sim.commands import AddMover, PaintCells, SetGoal, SetStart, Undo
 from workbench.sim.scenario import scenario_names
-from workbench.ui import editing, layers, panels
+from workbench.ui import editing, layers, notify, panels
 from workbench.ui.app import episode_fields, episode_grid, top_down_camera
 from workbench.ui.session import Session
 
@@ -344,8 +344,8 @@ def test_guarded_turns_exceptions_into_notifications():
     def crash(event):
         raise ZeroDivisionError("division by zero")
 
-    assert panels.guarded(server, bad)(None) is None
-    panels.guarded(server, crash)(None)
+    assert notify.guarded(server, bad)(None) is None
+    notify.guarded(server, crash)(None)
     assert server.client.notes[0] == ("Invalid input", "config: risk.lambda1 = -1 is out of range")
     assert server.client.notes[1][1].startswith("ZeroDivisionError")
 

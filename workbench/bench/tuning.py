@@ -37,7 +37,7 @@ COLLISION_PENALTY = 1e4
 
 
 def tuned_toml(parameters, values, header: str = "") -> str:
-    """A partial config TOML holding only the tuned keys (load it with --config; the rest stays default).
+    r"""A partial config TOML holding only the tuned keys (load it with --config; the rest stays default).
 
     >>> tuned_toml(("tracker.k_y", "tracker.k_psi"), (1.5, 2.0))
     '[tracker]\nk_y = 1.5\nk_psi = 2.0\n'

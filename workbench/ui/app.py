@@ -23,7 +23,8 @@ import numpy as np
 from workbench.ui.compare import ComparePanel
 from workbench.ui.editing import attach_editing
 from workbench.ui.layers import SceneLayers
-from workbench.ui.panels import Panels, PsoTuner, guarded, notify_error
+from workbench.ui.notify import guarded, notify_error
+from workbench.ui.panels import Panels, PsoTuner
 from workbench.ui.replay import attach_replay
 from workbench.ui.session import Session
 

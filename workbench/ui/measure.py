@@ -20,26 +20,9 @@ import re
 import signal
 import subprocess
 import sys
-import tempfile
 import time
-from contextlib import contextmanager
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--no-first-run"]
-
-
-@contextmanager
-def browser_page():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
-        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True, args=ARGS,
-                                                   viewport={"width": 1280, "height": 800})
-        try:
-            yield ctx.new_page()
-        finally:
-            ctx.close()
+from workbench.ui.headless import CHROMIUM, browser_page, no_browser, serve_app
 
 
 def measure_startup(extra: list[str]) -> dict:
@@ -65,19 +48,6 @@ def measure_startup(extra: list[str]) -> dict:
             proc.send_signal(signal.SIGINT)
             proc.wait(timeout=10)
     return {"url_printed_s": round(t_url, 2), "usable_page_s": round(t_gui, 2), "first_frame_s": round(t_frame, 2)}
-
-
-def _app(factory, source: str):
-    from workbench.ui.app import WorkbenchApp
-    from workbench.ui.session import Session
-
-    session = Session(factory, source=source)
-    return WorkbenchApp(session, host="127.0.0.1", port=0).start()
-
-
-@contextmanager
-def no_browser():
-    yield None
 
 
 class PrecomputedRun:
@@ -132,7 +102,7 @@ def measure_throughput(seconds: float, speed: float, browser: bool = True, metho
         def factory(source, method, cfg, seed):
             return canned
 
-    app = _app(factory, "random-nav")
+    app = serve_app(factory, "random-nav")
     try:
         if methods and not precomputed_s:  # compare mode, as "Compare checked methods" starts it
             from workbench.sim.commands import SetMethods
@@ -219,7 +189,7 @@ def measure_replan(density: float, repeats: int) -> dict:
     def factory(source, method, cfg, seed):
         return Episode(load_scenario("random-nav", density=density, seed=seed), method, cfg, seed)
 
-    app = _app(factory, "random-nav")
+    app = serve_app(factory, "random-nav")
     latencies, plan_times = [], []
     try:
         with browser_page() as page:

@@ -1,7 +1,7 @@
 """The side panels: sim transport, layers, live plots, parameter sliders, metrics, files.
 
 Every control only calls the :class:`~workbench.ui.session.Session` API (which turns it
-into a command for the episode thread); every callback is wrapped by :func:`guarded`,
+into a command for the episode thread); every callback is wrapped by :func:`~workbench.ui.notify.guarded`,
 so an exception becomes a notification in the page and the server goes on.
 
 Sliders are bound to config paths; their ranges come from ``field_bounds``::
@@ -12,9 +12,7 @@ Sliders are bound to config paths; their ranges come from ``field_bounds``::
 from __future__ import annotations
 
 import functools
-import sys
 import threading
-import traceback
 from collections import deque
 from pathlib import Path
 
@@ -27,6 +25,7 @@ from workbench.fileio import parse_toml_text
 from workbench.sim.scenario import scenario_names
 from workbench.ui.events_panel import EventsPanel
 from workbench.ui.layers import colorbar_html, field_vmax
+from workbench.ui.notify import guarded
 from workbench.ui.pso_panel import PsoPanel
 from workbench.ui.session import SPEED_MAX, SPEED_MIN
 from workbench.ui.uploads import take_upload
@@ -199,31 +198,6 @@ def _fmt(v, digits: int = 3) -> str:
 
 
 # --- error handling in callbacks --------------------------------------------------------
-
-
-def guarded(server, fn):
-    """Wrap a viser callback: any exception becomes a notification in the page."""
-
-    def wrapper(event=None, *args):
-        try:
-            return fn(event, *args)
-        except Exception as exc:  # noqa: BLE001
-            notify_error(server, getattr(event, "client", None), exc)
-            return None
-
-    return wrapper
-
-
-def notify_error(server, client, exc: BaseException) -> None:
-    title = "Invalid input" if isinstance(exc, WorkbenchError) else "Error"
-    text = str(exc).strip().splitlines()
-    body = text[0] if text else type(exc).__name__
-    if not isinstance(exc, WorkbenchError):
-        body = f"{type(exc).__name__}: {body}"
-        traceback.print_exception(exc, file=sys.stderr)
-    targets = [client] if client is not None else list(server.get_clients().values())
-    for c in targets:
-        c.add_notification(title, body, color="red", auto_close_seconds=8.0)
 
 
 # --- the panels ---------------------------------------------------------------------------

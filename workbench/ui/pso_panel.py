@@ -20,6 +20,7 @@ import numpy as np
 from workbench.bench.tuning import TUNING_REFERENCES
 from workbench.config import Config
 from workbench.errors import WorkbenchError
+from workbench.ui.notify import notify_error
 
 # (label, particles, iterations): a few minutes here, and the paper's swarm (section 3.3).
 PSO_PRESETS = (("Quick (6 × 10)", 6, 10), ("Paper (30 × 120)", 30, 120))
@@ -108,8 +109,6 @@ class PsoPanel:
         self.text.content = pso_progress_text(done, total, time.monotonic() - self._started, best_j)
 
     def _on_done(self, cfg: Config | None, best_j: float, error: BaseException | None) -> None:
-        from workbench.ui.panels import notify_error
-
         self.button.disabled = False
         self.stop.disabled = True
         if isinstance(error, self._cancelled_type):

@@ -90,10 +90,10 @@ def run_soak(minutes: float, every_s: float = 5.0, sample_s: float = 30.0, speed
     """Run the soak; the rows, one per ``sample_s`` (and one at the start and the end).
     With ``warmup_s`` the actions start that long before the first row (caches filled,
     every method built once), and the rows' times count from the end of the warm-up."""
-    from workbench.ui.measure import _app, browser_page, no_browser
+    from workbench.ui.headless import browser_page, no_browser, serve_app
     from workbench.ui.session import default_episode_factory
 
-    app = _app(default_episode_factory, scenario)
+    app = serve_app(default_episode_factory, scenario)
     rows: list[SoakRow] = []
     try:
         app.session.set_speed(speed)

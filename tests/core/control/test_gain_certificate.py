@@ -3,8 +3,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.config import Config, with_value
+from workbench.core.control.error_model import error_model, gain_matrix
 from workbench.core.control.reference_family import family_member
-from workbench.core.control.tracker import AdaptiveTracker, error_model, gain_matrix
+from workbench.core.control.tracker import AdaptiveTracker
 
 
 def _tracker(**values):

@@ -6,9 +6,10 @@ from unicycle_sim import constant_speed_line, simulate
 
 from workbench.config import Config, with_value
 from workbench.core.control.base import tracking_error
+from workbench.core.control.error_model import error_model
 from workbench.core.control.references import builtin_reference
 from workbench.core.control.registry import make_controller
-from workbench.core.control.tracker import AdaptiveTracker, error_model
+from workbench.core.control.tracker import AdaptiveTracker
 from workbench.core.types import RobotState
 from workbench.errors import InputError
 

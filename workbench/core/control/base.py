@@ -75,8 +75,13 @@ def tracking_error(
 ) -> TrackingError:
     """The error state e = [e_y, e_psi, e_v] (eq. 1) of ``robot_state`` against ``reference``.
 
-    >>> err = tracking_error(ref, RobotState(0.0, 1.0, 0.1, 0.0, 0.5, 0.0))
-    >>> err.e_y, err.e_psi, err.e_v
+    On the built-in straight line along x at 1 m/s, 0.1 m to its left and 0.5 m/s slow:
+
+    >>> from workbench.config import Config
+    >>> from workbench.core.control.references import builtin_reference
+    >>> err = tracking_error(builtin_reference("straight", Config()), RobotState(0.0, 1.0, 0.1, 0.0, 0.5, 0.0))
+    >>> round(err.e_y, 3), round(err.e_psi, 3), round(err.e_v, 3)
+    (0.1, 0.0, -0.5)
     """
     i = closest_sample(reference.x_m, reference.y_m, robot_state.x_m, robot_state.y_m, prev_index,
                        headings=reference.psi_rad)

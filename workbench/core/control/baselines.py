@@ -14,7 +14,7 @@ integrator does not grow while its output is saturated in the same direction). T
 curvature feedforward w_ff is off by default (the classical PID baseline), on with
 ``pid.curvature_feedforward``.
 
-MPC: the error model of eq. 2 (tracker.error_model), time-varying along the horizon with
+MPC: the error model of eq. 2 (error_model.error_model), time-varying along the horizon with
 the reference's v and kappa, states x_0..x_N and inputs u_0..u_{N-1} as QP variables
 (sparse formulation), input bounds from the robot's v/w limits, rate bounds from its
 acceleration limits, stage cost x'Qx + u'Ru + du'S du, terminal cost factor*Q. The sparse
@@ -32,7 +32,8 @@ import osqp
 import scipy.sparse as sp
 
 from workbench.core.control.base import clip, tracking_error
-from workbench.core.control.tracker import check_in_ranges, limit_command, speed_lag_factor
+from workbench.core.control.error_model import speed_lag_factor
+from workbench.core.control.tracker import check_in_ranges, limit_command
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.core.control.error_model import error_model, gain_matrix
+
 KAPPA_MAX_1PM = 2.0  # the sharpest reference the family draws (a 1 m arc, offset 0.5 m inwards)
 _MARGIN = 1e-9
 _SPEED_STEPS = 24
@@ -40,8 +42,6 @@ class GainBox:
 
 
 def _decreases(k, v: float, kappa: float, P: np.ndarray, period_s: float, tau_s: float) -> bool:
-    from workbench.core.control.tracker import error_model, gain_matrix
-
     A, B = error_model(v, kappa, period_s, tau_s)
     a_cl = A - B @ gain_matrix(*k)
     return float(np.linalg.eigvalsh(a_cl.T @ P @ a_cl - P).max()) < -_MARGIN

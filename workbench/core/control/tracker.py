@@ -12,7 +12,7 @@ Control law (eq. 3), u = u_ff - K_k e + d_hat, written for a unicycle:
     v = v_ref - k_v * e_v                                            - d_v / b_v
 
 with e = [e_y, e_psi, e_v] (eq. 1). The error model of eq. 2, linearised around the
-reference at period T with a first-order speed lag tau (``error_model``):
+reference at period T with a first-order speed lag tau (``workbench.core.control.error_model``):
 
     e_y'   = e_y + T v_r e_psi + T^2/2 v_r u_w
     e_psi' = e_psi - T kappa_r e_v + T u_w            u_w = w - v_r kappa_r
@@ -50,10 +50,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
+from workbench.core.control.error_model import lyapunov_p, speed_lag_factor
 from workbench.core.control.gain_certificate import certified_box
 from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
@@ -91,7 +91,7 @@ def handover(offset_m: float, tau_s: float, duration_s: float, v_mps: float) -> 
     e_psi = asin(de_y/dt / v) is the heading that produces that lateral motion.
 
     >>> handover(0.4, 0.0, 1.8, 1.0)
-    (0.4, 0.0, 0.0)
+    (0.4, -0.0, -0.0)
     """
     if duration_s <= 0.0 or tau_s >= duration_s:
         return 0.0, 0.0, 0.0
@@ -113,41 +113,6 @@ def handover(offset_m: float, tau_s: float, duration_s: float, v_mps: float) -> 
     e_psi = math.asin(clip(lateral_rate / v, -0.99, 0.99))
     rate = -offset_m * 2.0 * dg / (duration_s * duration_s * v)
     return e_y, e_psi, rate
-
-
-def speed_lag_factor(period_s: float, tau_s: float) -> float:
-    """a = exp(-T/tau): the part of a speed error left after one period of first-order lag."""
-    return math.exp(-period_s / tau_s) if tau_s > 1e-9 else 0.0
-
-
-def error_model(v_ref: float, kappa_ref: float, period_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """A_k (3x3), B_k (3x2) of eq. 2 for u = [w - v_ref*kappa_ref, v - v_ref].
-
-    >>> A, B = error_model(1.0, 0.0, 0.02, 0.1)
-    """
-    T = period_s
-    a = speed_lag_factor(T, tau_s)
-    A = np.array([[1.0, T * v_ref, 0.0], [0.0, 1.0, -T * kappa_ref], [0.0, 0.0, a]])
-    B = np.array([[0.5 * T * T * v_ref, 0.0], [T, 0.0], [0.0, 1.0 - a]])
-    return A, B
-
-
-def gain_matrix(k_y: float, k_psi: float, k_v: float) -> np.ndarray:
-    """K of eq. 3 for the error order [e_y, e_psi, e_v] and inputs [u_w, u_v]."""
-    return np.array([[k_y, k_psi, 0.0], [0.0, 0.0, k_v]])
-
-
-def lyapunov_p(k_nom, v_nom: float, period_s: float, tau_s: float) -> np.ndarray:
-    """P of eq. 7: the solution of A_cl' P A_cl - P = -I for the nominal closed loop at v_nom.
-
-    With it, e'Pe strictly decreases along the linearised nominal loop, so V_k of eq. 7 is
-    a genuine Lyapunov function there and a useful convergence monitor elsewhere.
-    """
-    A, B = error_model(v_nom, 0.0, period_s, tau_s)
-    a_cl = A - B @ gain_matrix(*k_nom)
-    if np.max(np.abs(np.linalg.eigvals(a_cl))) >= 1.0:
-        return np.eye(3)  # gains that do not stabilise the model: fall back to the plain norm
-    return scipy.linalg.solve_discrete_lyapunov(a_cl.T, np.eye(3))
 
 
 @dataclass(frozen=True)
