@@ -2,7 +2,8 @@
 
 The inflated grid is what planners search on; this is the exactness layer used once
 per trajectory. Static obstacles become few boxes (runs of occupied cells merged into
-rectangles), held by one broad-phase manager built once per grid::
+rectangles), held by one broad-phase manager per grid that all its checkers share, built
+the first time a pose needs fcl::
 
     checker = FootprintChecker(grid, config.robot, clearance_m=fields.clearance_m)
     hits = checker.collides(traj.xy, traj.psi_rad)      # (N,) bool
@@ -15,6 +16,7 @@ the grid's rounding) cannot collide and skip fcl; only the rest are queried.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import fcl
@@ -64,32 +66,18 @@ class FootprintChecker:
         # A pose's true distance to the nearest occupied cell is at least the EDT value of
         # its cell minus one cell diagonal (pose off its cell centre, obstacle cell extent).
         self._rounding_m = float(np.sqrt(2.0) * res)
-        self.boxes = merged_boxes(grid.occupied)
-        ox, oy = grid.origin_xy
-        objects = []
-        for r0, r1, c0, c1 in self.boxes:
-            size = ((c1 - c0) * res, (r1 - r0) * res)
-            centre = (ox + 0.5 * (c0 + c1) * res, oy + 0.5 * (r0 + r1) * res)
-            objects.append(self._box(centre, size))
-        # The map edge is a wall: a footprint leaving the map collides.
-        xmin, ymin, xmax, ymax = grid.bounds_m
-        t = 1.0
-        wx, wy = xmax - xmin + 2 * t, ymax - ymin + 2 * t
-        objects += [
-            self._box(((xmin + xmax) / 2, ymin - t / 2), (wx, t)),
-            self._box(((xmin + xmax) / 2, ymax + t / 2), (wx, t)),
-            self._box((xmin - t / 2, (ymin + ymax) / 2), (t, wy)),
-            self._box((xmax + t / 2, (ymin + ymax) / 2), (t, wy)),
-        ]
-        self._objects = objects  # fcl keeps raw pointers: hold the Python objects alive
-        self.manager = fcl.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects(objects)
-        self.manager.setup()
         self._robot = fcl.CollisionObject(fcl.Box(self.length_m, self.width_m, 1.0), fcl.Transform())
 
-    @staticmethod
-    def _box(centre, size) -> fcl.CollisionObject:
-        return fcl.CollisionObject(fcl.Box(float(size[0]), float(size[1]), 1.0), _transform(centre[0], centre[1], 0.0))
+    @property
+    def boxes(self) -> np.ndarray:
+        """The grid's occupied cells as merged boxes (row0, row1, col0, col1)."""
+        return _obstacles(self.grid).boxes
+
+    @property
+    def manager(self):
+        """The broad-phase manager of the grid's obstacles, shared by every checker of the grid
+        and built on the first pose that needs fcl (most plans need none)."""
+        return _obstacles(self.grid).manager
 
     def _centre_gap_m(self, xy: np.ndarray) -> np.ndarray:
         """Lower bound of the distance from each pose centre to any obstacle or the map edge."""
@@ -119,10 +107,11 @@ class FootprintChecker:
         near = np.flatnonzero(self._centre_gap_m(xy) <= self.circumradius_m)
         if len(near):
             near = near[self._may_touch(xy[near], psi[near])]
+        manager = self.manager if len(near) else None
         for i in near:
             self._robot.setTransform(_transform(xy[i, 0], xy[i, 1], psi[i]))
             data = fcl.CollisionData()
-            self.manager.collide(self._robot, data, fcl.defaultCollisionCallback)
+            manager.collide(self._robot, data, fcl.defaultCollisionCallback)
             out[i] = data.result.is_collision
         return out
 
@@ -158,6 +147,58 @@ class FootprintChecker:
         return float(best)
 
 
+
+
+def _box(centre, size) -> fcl.CollisionObject:
+    return fcl.CollisionObject(fcl.Box(float(size[0]), float(size[1]), 1.0), _transform(centre[0], centre[1], 0.0))
+
+
+class _Obstacles:
+    """A grid's obstacles for fcl: merged boxes plus the map edge as four walls.
+
+    Independent of the robot, so the checkers of one grid (the exact footprint and the
+    grown ones) share it; each part is built on first use.
+    """
+
+    def __init__(self, grid: OccupancyGrid):
+        self.grid = grid
+
+    @functools.cached_property
+    def boxes(self) -> np.ndarray:
+        return merged_boxes(self.grid.occupied)
+
+    @functools.cached_property
+    def manager(self):
+        grid = self.grid
+        res = grid.resolution_m
+        ox, oy = grid.origin_xy
+        objects = []
+        for r0, r1, c0, c1 in self.boxes:
+            size = ((c1 - c0) * res, (r1 - r0) * res)
+            centre = (ox + 0.5 * (c0 + c1) * res, oy + 0.5 * (r0 + r1) * res)
+            objects.append(_box(centre, size))
+        # The map edge is a wall: a footprint leaving the map collides.
+        xmin, ymin, xmax, ymax = grid.bounds_m
+        t = 1.0
+        wx, wy = xmax - xmin + 2 * t, ymax - ymin + 2 * t
+        objects += [
+            _box(((xmin + xmax) / 2, ymin - t / 2), (wx, t)),
+            _box(((xmin + xmax) / 2, ymax + t / 2), (wx, t)),
+            _box((xmin - t / 2, (ymin + ymax) / 2), (t, wy)),
+            _box((xmax + t / 2, (ymin + ymax) / 2), (t, wy)),
+        ]
+        self._objects = objects  # fcl keeps raw pointers: hold the Python objects alive
+        manager = fcl.DynamicAABBTreeCollisionManager()
+        manager.registerObjects(objects)
+        manager.setup()
+        return manager
+
+
+def _obstacles(grid: OccupancyGrid) -> _Obstacles:
+    cache = owned_cache(grid)
+    if "fcl_obstacles" not in cache:
+        cache["fcl_obstacles"] = _Obstacles(grid)
+    return cache["fcl_obstacles"]
 
 
 def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray | None = None,
