@@ -47,6 +47,10 @@ _MIN_USEFUL_SHIFT_M = 0.015
 _END_RAMP_M = 0.5
 
 
+# Row and column offsets of a cell's 3 x 3 neighbourhood.
+_NEIGHBOUR_ROWS, _NEIGHBOUR_COLS = (a.ravel() for a in np.mgrid[-1:2, -1:2])
+
+
 @functools.lru_cache(maxsize=4)
 def _nearest_occupied(fields: StaticFields) -> np.ndarray | None:
     """(2, H, W) row and column of each cell's nearest occupied cell (None: no obstacle)."""
@@ -71,17 +75,17 @@ def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
     xmin, ymin, xmax, ymax = g.bounds_m
     best = np.minimum.reduce([flat[:, 0] - xmin, xmax - flat[:, 0], flat[:, 1] - ymin, ymax - flat[:, 1]])
     feature = _nearest_occupied(fields)
-    if feature is not None:
+    if feature is not None and len(flat):
+        # All 9 neighbour cells at once, (N, 9); the minimum does not depend on their order.
         cell = g.world_to_cell(flat)
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                r = np.clip(cell[:, 1] + dr, 0, g.height - 1)
-                c = np.clip(cell[:, 0] + dc, 0, g.width - 1)
-                cx = g.origin_xy[0] + (feature[1, r, c] + 0.5) * res
-                cy = g.origin_xy[1] + (feature[0, r, c] + 0.5) * res
-                dx = np.maximum(np.abs(flat[:, 0] - cx) - 0.5 * res, 0.0)
-                dy = np.maximum(np.abs(flat[:, 1] - cy) - 0.5 * res, 0.0)
-                best = np.minimum(best, np.hypot(dx, dy))
+        r = np.clip(cell[:, 1, None] + _NEIGHBOUR_ROWS, 0, g.height - 1)
+        c = np.clip(cell[:, 0, None] + _NEIGHBOUR_COLS, 0, g.width - 1)
+        at = r * g.width + c
+        cx = g.origin_xy[0] + (feature[1].ravel()[at] + 0.5) * res
+        cy = g.origin_xy[1] + (feature[0].ravel()[at] + 0.5) * res
+        dx = np.maximum(np.abs(flat[:, 0, None] - cx) - 0.5 * res, 0.0)
+        dy = np.maximum(np.abs(flat[:, 1, None] - cy) - 0.5 * res, 0.0)
+        best = np.minimum(best, np.hypot(dx, dy).min(axis=1))
     return np.maximum(best, 0.0).reshape(xy.shape[:-1])
 
 
@@ -114,13 +118,12 @@ def footprint_gap(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config:
     third = config.robot.length_m / 3.0
     xy = np.asarray(xy, dtype=float)
     heading = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
-    gaps = []
-    for k in (-1.0, 0.0, 1.0):
-        centre = xy + k * third * heading
-        d = surface_distance(fields, centre)
-        if discs is not None and len(discs):
-            d = np.minimum(d, np.maximum(_disc_distance(centre, discs), 0.0))
-        gaps.append(d)
+    # The three disc centres in one look-up: (3, ..., 2).
+    centres = xy[None] + np.array([-1.0, 0.0, 1.0]).reshape((3,) + (1,) * max(xy.ndim, heading.ndim)) * third * heading[None]
+    d = surface_distance(fields, centres)
+    if discs is not None and len(discs):
+        d = np.minimum(d, np.maximum(_disc_distance(centres, discs), 0.0))
+    gaps = list(d)
     return np.minimum.reduce(gaps) - _disc_radius(config.robot)
 
 
