@@ -17,7 +17,7 @@ recomputed for movers each planning tick and touches only the cells near them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
@@ -43,6 +43,10 @@ class StaticFields:
     occupancy_risk: np.ndarray  # O in [0, 1]
     passage_risk: np.ndarray  # S in [0, 1]
     inflation_radius_m: float
+    # (2, H, W) row and column of each cell's nearest occupied cell where the fields were
+    # computed for the whole map (``static_fields``, from the clearance's own EDT); None
+    # where they were not (local updates, crops) or no cell is occupied.
+    nearest_occupied_cell: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def free_clearance_m(self) -> np.ndarray:
@@ -117,11 +121,35 @@ def _clearance(occupied: np.ndarray, resolution_m: float, at_border: tuple[bool,
     return ndimage.distance_transform_edt(~walled)[1:-1, 1:-1] * resolution_m
 
 
+def nearest_cells(occupied: np.ndarray) -> np.ndarray | None:
+    """(2, H, W) row and column of each cell's nearest occupied cell (None: no obstacle)."""
+    if not occupied.any():
+        return None
+    return ndimage.distance_transform_edt(~occupied, return_distances=False, return_indices=True)
+
+
+def _walled_clearance(nearest: np.ndarray | None, shape: tuple[int, int], resolution_m: float) -> np.ndarray:
+    """What ``_clearance`` gives for a whole map, from the nearest occupied cells: the
+    nearest of the map-edge wall (a full ring of cells, so straight across, a whole
+    number of cells) and the nearest occupied cell, each distance as the EDT computes it."""
+    h, w = shape
+    rows, cols = np.arange(h), np.arange(w)
+    wall = np.minimum(np.minimum(rows + 1, h - rows)[:, None], np.minimum(cols + 1, w - cols)[None, :]).astype(float)
+    if nearest is None:
+        return wall * resolution_m
+    # Squared distances in whole cells are exact integers, so their root is what the EDT gives.
+    dr = nearest[0] - rows[:, None]
+    dc = nearest[1] - cols[None, :]
+    return np.minimum(np.sqrt((dr * dr + dc * dc).astype(float)), wall) * resolution_m
+
+
 def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
-             at_border: tuple[bool, bool, bool, bool] = (True, True, True, True)) -> dict[str, np.ndarray]:
+             at_border: tuple[bool, bool, bool, bool] = (True, True, True, True),
+             clearance: np.ndarray | None = None) -> dict[str, np.ndarray]:
     r = config.risk
     inflation = config.map.inflation_radius_m
-    clearance = _clearance(occupied, resolution_m, at_border)
+    if clearance is None:
+        clearance = _clearance(occupied, resolution_m, at_border)
     # Cap so that local updates are exact (fields saturate beyond the cap anyway).
     clearance = np.minimum(clearance, _clearance_cap_m(config))
     inflated = clearance <= inflation + 1e-9
@@ -147,9 +175,14 @@ def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
 
 
 def static_fields(grid: OccupancyGrid, config: Config) -> StaticFields:
-    """All static fields of ``grid`` (inflation, clearance, O, S) in one vectorized pass."""
-    arrays = _compute(grid.occupied, grid.resolution_m, config)
-    return StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m, **arrays)
+    """All static fields of ``grid`` (inflation, clearance, O, S) in one vectorized pass.
+
+    One feature transform gives both the clearance and each cell's nearest occupied
+    cell (``nearest_occupied_cell``, which the braking and centring margins read)."""
+    nearest = nearest_cells(grid.occupied)
+    clearance = _walled_clearance(nearest, grid.shape, grid.resolution_m)
+    arrays = _compute(grid.occupied, grid.resolution_m, config, clearance=clearance)
+    return StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m, nearest_occupied_cell=nearest, **arrays)
 
 
 def dynamic_risk(grid: OccupancyGrid, movers: list[Mover], risk: RiskConfig) -> np.ndarray:

@@ -23,13 +23,12 @@ two cells wide that is the whole margin.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 from scipy import ndimage
 
 from workbench.config import Config
-from workbench.core.maps.fields import StaticFields
+from workbench.core.maps.fields import StaticFields, nearest_cells
+from workbench.core.owned_cache import owned_cache
 from workbench.core.trajectory import Trajectory
 
 # Spacing of the waypoints handed back for smoothing: fine enough to follow the
@@ -51,13 +50,15 @@ _END_RAMP_M = 0.5
 _NEIGHBOUR_ROWS, _NEIGHBOUR_COLS = (a.ravel() for a in np.mgrid[-1:2, -1:2])
 
 
-@functools.lru_cache(maxsize=4)
 def _nearest_occupied(fields: StaticFields) -> np.ndarray | None:
-    """(2, H, W) row and column of each cell's nearest occupied cell (None: no obstacle)."""
-    occ = fields.grid.occupied
-    if not occ.any():
-        return None
-    return ndimage.distance_transform_edt(~occ, return_distances=False, return_indices=True)
+    """(2, H, W) row and column of each cell's nearest occupied cell (None: no obstacle):
+    the one ``static_fields`` computed, else computed once per fields."""
+    if fields.nearest_occupied_cell is not None:
+        return fields.nearest_occupied_cell
+    cache = owned_cache(fields)
+    if "nearest_occupied" not in cache:
+        cache["nearest_occupied"] = nearest_cells(fields.grid.occupied)
+    return cache["nearest_occupied"]
 
 
 def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
