@@ -50,7 +50,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from workbench.core.geometry import densify, segment_samples, wrap_angle
+from workbench.core.geometry import densify, segment_samples
 from workbench.core.maps.fields import risk_field
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.stages import StageClock
@@ -58,6 +58,7 @@ from workbench.core.raster import Raster
 from workbench.core.validity import validity_checker
 
 _TINY = 1e-9
+_TWO_PI = 2.0 * math.pi
 BRUTE_FORCE_NODES = 512  # trees smaller than this answer neighbour queries by a numpy scan
 PROGRESS_PERIOD_S = 0.02  # between progress reports: a 30 Hz viewer finds a bigger tree each frame
 
@@ -122,7 +123,7 @@ class EdgeCost:
             t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :, None]
         # In cell units straight away; on-map points are non-negative there, so the
         # integer cast is the floor.
-        cells = density.cells(a)[:, None, :] + t * (d * density.inv_res)[:, None, :]
+        cells = ((a - density.origin) * density.inv_res)[:, None, :] + t * (d * density.inv_res)[:, None, :]
         cost = density.at_cells(cells).sum(axis=1) * (length / n)
         return cost, np.isfinite(cost)
 
@@ -138,7 +139,8 @@ class EdgeCost:
 
 def turn_cost(gamma: float, heading_in, heading_out, length_m):
     """gamma*|kappa| with kappa = turn angle / edge length; no cost where heading_in is NaN."""
-    turn = np.abs(wrap_angle(np.asarray(heading_out) - np.asarray(heading_in)))
+    # wrap_angle's arithmetic, inline: the tree search calls this twice per iteration.
+    turn = np.abs((np.subtract(heading_out, heading_in) + math.pi) % _TWO_PI - math.pi)
     turn = np.where(np.isnan(turn), 0.0, turn)
     return gamma * turn / np.maximum(length_m, 1e-3)
 
@@ -262,6 +264,7 @@ class GuidedSampler:
         self.guide: np.ndarray | None = None
         self.frontier: int | None = None  # guide index reached so far (None: whole guide)
         self._queue = np.zeros((0, 2))
+        self._goal = np.zeros(0, dtype=bool)
         self._pos = 0
 
     def set_guide(self, path_xy: np.ndarray | None, follow: bool = False) -> None:
@@ -313,15 +316,20 @@ class GuidedSampler:
             iy, ix = np.divmod(cells, self.grid.width)
             jitter = rng.random((k, 2))
             out[uniform] = np.asarray(self.grid.origin_xy) + (np.column_stack([ix, iy]) + jitter) * self.grid.resolution_m
-        keep = goal | self.validity.points_free(out)
-        self._queue, self._pos = out[keep], 0
+        # Most of a batch is dropped unseen when the frontier moves on, so the free-space
+        # test runs on the samples taken (``__call__``), not on the whole batch.
+        self._queue, self._goal, self._pos = out, goal, 0
 
     def __call__(self) -> np.ndarray:
-        while self._pos >= len(self._queue):
-            self._refill()
-        x = self._queue[self._pos]
-        self._pos += 1
-        return x
+        state_free = self.validity.state_free
+        while True:
+            while self._pos >= len(self._queue):
+                self._refill()
+            i = self._pos
+            self._pos += 1
+            x = self._queue[i]
+            if self._goal[i] or state_free(x[0], x[1]):
+                return x
 
 
 # --- the tree -------------------------------------------------------------------------
