@@ -107,7 +107,8 @@ class EdgeCost:
         self._fractions: dict[int, np.ndarray] = {}  # sample fractions per sample count
 
     def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The same for a batch of short edges inside the map, all with one sample count.
+        """The same for a batch of short edges inside the map, all with one sample count
+        (``a`` and ``b`` broadcast: one row of either is a common end).
 
         The inner loop of the tree search: every edge gets the sample count of the
         longest one (shorter ones are oversampled), which needs fewer array operations
@@ -438,10 +439,10 @@ def shortcut(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: int
         js = np.arange(i + 2, min(m, i + 1 + window))
         nxt = i + 1
         if len(js):
-            cost_ij, free = edge_cost.short(np.broadcast_to(p[i], (len(js), 2)), p[js])
+            cost_ij, free = edge_cost.short(p[i:i + 1], p[js])
             with np.errstate(invalid="ignore"):  # a (rare) blocked old segment makes inf - inf
                 old = cum_edges[js] - cum_edges[i] + (cum_turns[js] - cum_turns[i + 1])
-                good = free & (cost_ij <= np.nan_to_num(old, nan=np.inf) + _TINY)
+                good = free & (cost_ij <= np.where(np.isnan(old), np.inf, old) + _TINY)
             if good.any():
                 nxt = int(js[np.flatnonzero(good)[-1]])
         keep.append(nxt)
@@ -638,7 +639,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         if not np.any(nbrs == i_near):
             nbrs = np.append(nbrs, i_near)
         a = tree.xy[nbrs]
-        integ, free = edge_cost.short(a, np.broadcast_to(x_new, a.shape))
+        integ, free = edge_cost.short(a, x_new[None])
         if not free.any():
             if is_goal_sample:
                 failed_goal_parent = i_near
