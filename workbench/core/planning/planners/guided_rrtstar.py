@@ -289,7 +289,7 @@ class GuidedSampler:
             return
         lo = self.frontier
         ahead = self.guide[lo : lo + 2 * self.window()] - xy
-        near = np.flatnonzero(np.einsum("ij,ij->i", ahead, ahead) <= self.gp.guide_sigma_m**2)
+        near = (np.einsum("ij,ij->i", ahead, ahead) <= self.gp.guide_sigma_m**2).nonzero()[0]
         if len(near) and lo + near[-1] > self.frontier:
             self.frontier = lo + int(near[-1])
             self._queue, self._pos = self._queue[: self._pos], self._pos  # redraw around the new frontier
@@ -372,7 +372,7 @@ class _Tree:
         if self.n > self.kd_n:
             buf = self.xy[self.kd_n : self.n] - x
             d2 = np.einsum("ij,ij->i", buf, buf)
-            j = int(np.argmin(d2))
+            j = int(d2.argmin())
             if d2[j] < best_d * best_d:
                 best_i = self.kd_n + j
         return int(best_i)
@@ -383,8 +383,8 @@ class _Tree:
             parts.append(np.asarray(self.kd.query_ball_point(x, radius), dtype=np.int64))
         if self.n > self.kd_n:
             buf = self.xy[self.kd_n : self.n] - x
-            parts.append(self.kd_n + np.flatnonzero(np.einsum("ij,ij->i", buf, buf) <= radius * radius))
-        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+            parts.append(self.kd_n + (np.einsum("ij,ij->i", buf, buf) <= radius * radius).nonzero()[0])
+        return parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
     def reparent(self, j: int, new_parent: int, new_cost: float, heading: float) -> None:
         self.children[self.parent[j]].remove(j)
@@ -636,7 +636,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
                 failed_goal_parent = i_near
             continue
         nbrs = tree.near(x_new, radius)
-        if not np.any(nbrs == i_near):
+        if not (nbrs == i_near).any():
             nbrs = np.append(nbrs, i_near)
         a = tree.xy[nbrs]
         integ, free = edge_cost.short(a, x_new[None])
@@ -649,14 +649,14 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         ang = np.arctan2(dv[:, 1], dv[:, 0])
         via = tree.cost[nbrs] + integ + turn_cost(gamma, tree.heading[nbrs], ang, length)
         via[~free] = np.inf
-        k = int(np.argmin(via))
+        k = int(via.argmin())
         new = tree.add(x_new, int(nbrs[k]), float(via[k]), float(ang[k]))
         # Rewire: the same segments reversed (cost and freeness are symmetric).
         back = ang + np.pi
         through = via[k] + integ + turn_cost(gamma, ang[k], back, length)
         better = free & (through < tree.cost[nbrs] - _TINY)
         better[k] = False
-        for j in np.flatnonzero(better):
+        for j in better.nonzero()[0]:
             tree.reparent(int(nbrs[j]), new, float(through[j]), float(back[j]))
         sampler.reached(x_new)
         # Goal connection.
