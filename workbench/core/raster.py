@@ -67,7 +67,12 @@ class Raster:
         the integer cast is the floor and the clip of ``__call__`` would be wasted.
         """
         ij = np.asarray(cells).astype(np.int64)
-        return self._flat[ij[..., 1] * self._stride + ij[..., 0] + self._pad * (self._stride + 1)]
+        return self.at_cell_indices(ij[..., 0], ij[..., 1])
+
+    def at_cell_indices(self, col: np.ndarray, row: np.ndarray) -> np.ndarray:
+        """Values at integer cells (col, row arrays of one shape) on the map (unchecked):
+        :meth:`at_cells` with the floor already taken."""
+        return self._flat[row * self._stride + col + self._pad * (self._stride + 1)]
 
     def near(self, x, y) -> np.ndarray:
         """Values at world points (x, y arrays of one shape) at most ``reach_m`` off the map

@@ -121,11 +121,14 @@ class EdgeCost:
         n = max(math.ceil(float(length.max()) / self.spacing_m) + 1, 2)
         t = self._fractions.get(n)
         if t is None:
-            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :, None]
+            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :]
         # In cell units straight away; on-map points are non-negative there, so the
-        # integer cast is the floor.
-        cells = ((a - density.origin) * density.inv_res)[:, None, :] + t * (d * density.inv_res)[:, None, :]
-        cost = density.at_cells(cells).sum(axis=1) * (length / n)
+        # integer cast is the floor. x and y apart: contiguous (k, n) arrays throughout.
+        a_cells = (a - density.origin) * density.inv_res
+        d_cells = d * density.inv_res
+        col = (a_cells[:, 0, None] + t * d_cells[:, 0, None]).astype(np.int64)
+        row = (a_cells[:, 1, None] + t * d_cells[:, 1, None]).astype(np.int64)
+        cost = density.at_cell_indices(col, row).sum(axis=1) * (length / n)
         return cost, np.isfinite(cost)
 
     def __call__(self, a_xy, b_xy) -> tuple[np.ndarray, np.ndarray]:
