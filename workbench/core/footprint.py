@@ -42,6 +42,10 @@ def disc_cover(length_m: float, width_m: float, discs: int = 3) -> tuple[np.ndar
     return offsets, float(np.hypot(0.5 * piece, 0.5 * width_m))
 
 
+# Poses whose rectangle is within this of touching a box, either side, are left to fcl.
+SAT_BAND_M = 1e-6
+
+
 def _transform(x: float, y: float, psi: float) -> fcl.Transform:
     c, s = np.cos(psi), np.sin(psi)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -107,6 +111,10 @@ class FootprintChecker:
         near = np.flatnonzero(self._centre_gap_m(xy) <= self.circumradius_m)
         if len(near):
             near = near[self._may_touch(xy[near], psi[near])]
+        if len(near):
+            verdict = self._box_verdict(xy[near], psi[near])
+            out[near[verdict > 0]] = True
+            near = near[verdict == 0]
         manager = self.manager if len(near) else None
         for i in near:
             self._robot.setTransform(_transform(xy[i, 0], xy[i, 1], psi[i]))
@@ -114,6 +122,39 @@ class FootprintChecker:
             manager.collide(self._robot, data, fcl.defaultCollisionCallback)
             out[i] = data.result.is_collision
         return out
+
+    def _box_verdict(self, xy: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """(N,) int8 per pose: -1 clear of every box, +1 overlapping one, 0 undecided (fcl decides).
+
+        The separating-axis test of the oriented rectangle against each box whose
+        axis-aligned bounds meet the rectangle's, in one numpy pass over the pairs (the
+        exact geometry fcl's box-box test computes). Only a pose whose nearest pair
+        lies within ``SAT_BAND_M`` of touching, on either side, is left to fcl, so a
+        verdict never depends on a rounding difference between the two.
+        """
+        obstacles = _obstacles(self.grid)
+        centres, sizes = obstacles.centres_sizes
+        half = 0.5 * sizes
+        a, b = 0.5 * self.length_m, 0.5 * self.width_m
+        c, s = np.cos(psi), np.sin(psi)
+        ac, as_ = np.abs(c), np.abs(s)
+        ex, ey = a * ac + b * as_, a * as_ + b * ac  # the rectangle's axis-aligned half extents
+        pose, box = obstacles.pairs_near(xy, ex + SAT_BAND_M)
+        hx, hy = half[box, 0], half[box, 1]
+        ddx, ddy = centres[box, 0] - xy[pose, 0], centres[box, 1] - xy[pose, 1]
+        meet = (np.abs(ddx) <= ex[pose] + hx + SAT_BAND_M) & (np.abs(ddy) <= ey[pose] + hy + SAT_BAND_M)
+        pose, box, hx, hy, ddx, ddy = pose[meet], box[meet], hx[meet], hy[meet], ddx[meet], ddy[meet]
+        cp, sp, acp, asp = c[pose], s[pose], ac[pose], as_[pose]
+        gap = np.maximum.reduce([
+            np.abs(ddx) - hx - ex[pose],                              # the world x axis
+            np.abs(ddy) - hy - ey[pose],                              # the world y axis
+            np.abs(ddx * cp + ddy * sp) - a - (hx * acp + hy * asp),  # the rectangle's length axis
+            np.abs(ddy * cp - ddx * sp) - b - (hx * asp + hy * acp),  # its width axis
+        ])
+        nearest = np.full(len(xy), np.inf)
+        np.minimum.at(nearest, pose, gap)
+        verdict = np.where(nearest < -SAT_BAND_M, 1, np.where(nearest <= SAT_BAND_M, 0, -1)).astype(np.int8)
+        return verdict
 
     def distance_m(self, x: float, y: float, psi: float) -> float:
         """Distance from the footprint at one pose to the nearest obstacle (0 when touching)."""
@@ -168,25 +209,49 @@ class _Obstacles:
         return merged_boxes(self.grid.occupied)
 
     @functools.cached_property
-    def manager(self):
+    def centres_sizes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(B, 2) centres and (B, 2) sizes in metres of the boxes, the map-edge walls last."""
         grid = self.grid
         res = grid.resolution_m
         ox, oy = grid.origin_xy
-        objects = []
-        for r0, r1, c0, c1 in self.boxes:
-            size = ((c1 - c0) * res, (r1 - r0) * res)
-            centre = (ox + 0.5 * (c0 + c1) * res, oy + 0.5 * (r0 + r1) * res)
-            objects.append(_box(centre, size))
+        b = self.boxes.astype(float)
+        sizes = [np.column_stack([(b[:, 3] - b[:, 2]) * res, (b[:, 1] - b[:, 0]) * res])]
+        centres = [np.column_stack([ox + 0.5 * (b[:, 2] + b[:, 3]) * res, oy + 0.5 * (b[:, 0] + b[:, 1]) * res])]
         # The map edge is a wall: a footprint leaving the map collides.
         xmin, ymin, xmax, ymax = grid.bounds_m
         t = 1.0
         wx, wy = xmax - xmin + 2 * t, ymax - ymin + 2 * t
-        objects += [
-            _box(((xmin + xmax) / 2, ymin - t / 2), (wx, t)),
-            _box(((xmin + xmax) / 2, ymax + t / 2), (wx, t)),
-            _box((xmin - t / 2, (ymin + ymax) / 2), (t, wy)),
-            _box((xmax + t / 2, (ymin + ymax) / 2), (t, wy)),
-        ]
+        centres.append(np.array([[(xmin + xmax) / 2, ymin - t / 2], [(xmin + xmax) / 2, ymax + t / 2],
+                                 [xmin - t / 2, (ymin + ymax) / 2], [xmax + t / 2, (ymin + ymax) / 2]]))
+        sizes.append(np.array([[wx, t], [wx, t], [t, wy], [t, wy]]))
+        return np.vstack(centres), np.vstack(sizes)
+
+    @functools.cached_property
+    def _by_x(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """The boxes (walls apart) sorted by centre x: order, sorted centre x, widest half width."""
+        centres, sizes = self.centres_sizes
+        inner = len(centres) - 4
+        order = np.argsort(centres[:inner, 0], kind="stable")
+        return order, centres[order, 0], float(0.5 * sizes[:inner, 0].max()) if inner else 0.0
+
+    def pairs_near(self, xy: np.ndarray, reach_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pose, box) index pairs of every box whose x extent comes within ``reach_x`` (per
+        pose) of the pose's x, plus the four walls for every pose: a superset of the boxes
+        a footprint reaching that far sideways can meet."""
+        order, sorted_x, widest = self._by_x
+        lo = np.searchsorted(sorted_x, xy[:, 0] - reach_x - widest, side="left")
+        hi = np.searchsorted(sorted_x, xy[:, 0] + reach_x + widest, side="right")
+        counts = hi - lo
+        pose = np.repeat(np.arange(len(xy)), counts)
+        within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        box = order[np.repeat(lo, counts) + within]
+        walls = len(self.centres_sizes[0]) - 4 + np.arange(4)
+        return np.concatenate([pose, np.repeat(np.arange(len(xy)), 4)]), np.concatenate([box, np.tile(walls, len(xy))])
+
+    @functools.cached_property
+    def manager(self):
+        centres, sizes = self.centres_sizes
+        objects = [_box(c, sz) for c, sz in zip(centres.tolist(), sizes.tolist())]
         self._objects = objects  # fcl keeps raw pointers: hold the Python objects alive
         manager = fcl.DynamicAABBTreeCollisionManager()
         manager.registerObjects(objects)
