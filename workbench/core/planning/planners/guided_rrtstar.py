@@ -50,7 +50,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from workbench.core.geometry import densify, segment_samples, wrap_angle
+from workbench.core.geometry import densify, segment_samples
 from workbench.core.maps.fields import risk_field
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.stages import StageClock
@@ -58,6 +58,7 @@ from workbench.core.raster import Raster
 from workbench.core.validity import validity_checker
 
 _TINY = 1e-9
+_TWO_PI = 2.0 * math.pi
 BRUTE_FORCE_NODES = 512  # trees smaller than this answer neighbour queries by a numpy scan
 PROGRESS_PERIOD_S = 0.02  # between progress reports: a 30 Hz viewer finds a bigger tree each frame
 
@@ -106,7 +107,8 @@ class EdgeCost:
         self._fractions: dict[int, np.ndarray] = {}  # sample fractions per sample count
 
     def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The same for a batch of short edges inside the map, all with one sample count.
+        """The same for a batch of short edges inside the map, all with one sample count
+        (``a`` and ``b`` broadcast: one row of either is a common end).
 
         The inner loop of the tree search: every edge gets the sample count of the
         longest one (shorter ones are oversampled), which needs fewer array operations
@@ -119,11 +121,14 @@ class EdgeCost:
         n = max(math.ceil(float(length.max()) / self.spacing_m) + 1, 2)
         t = self._fractions.get(n)
         if t is None:
-            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :, None]
+            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :]
         # In cell units straight away; on-map points are non-negative there, so the
-        # integer cast is the floor.
-        cells = density.cells(a)[:, None, :] + t * (d * density.inv_res)[:, None, :]
-        cost = density.at_cells(cells).sum(axis=1) * (length / n)
+        # integer cast is the floor. x and y apart: contiguous (k, n) arrays throughout.
+        a_cells = (a - density.origin) * density.inv_res
+        d_cells = d * density.inv_res
+        col = (a_cells[:, 0, None] + t * d_cells[:, 0, None]).astype(np.int64)
+        row = (a_cells[:, 1, None] + t * d_cells[:, 1, None]).astype(np.int64)
+        cost = density.at_cell_indices(col, row).sum(axis=1) * (length / n)
         return cost, np.isfinite(cost)
 
     def __call__(self, a_xy, b_xy) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +143,8 @@ class EdgeCost:
 
 def turn_cost(gamma: float, heading_in, heading_out, length_m):
     """gamma*|kappa| with kappa = turn angle / edge length; no cost where heading_in is NaN."""
-    turn = np.abs(wrap_angle(np.asarray(heading_out) - np.asarray(heading_in)))
+    # wrap_angle's arithmetic, inline: the tree search calls this twice per iteration.
+    turn = np.abs((np.subtract(heading_out, heading_in) + math.pi) % _TWO_PI - math.pi)
     turn = np.where(np.isnan(turn), 0.0, turn)
     return gamma * turn / np.maximum(length_m, 1e-3)
 
@@ -262,6 +268,7 @@ class GuidedSampler:
         self.guide: np.ndarray | None = None
         self.frontier: int | None = None  # guide index reached so far (None: whole guide)
         self._queue = np.zeros((0, 2))
+        self._goal = np.zeros(0, dtype=bool)
         self._pos = 0
 
     def set_guide(self, path_xy: np.ndarray | None, follow: bool = False) -> None:
@@ -285,7 +292,7 @@ class GuidedSampler:
             return
         lo = self.frontier
         ahead = self.guide[lo : lo + 2 * self.window()] - xy
-        near = np.flatnonzero(np.einsum("ij,ij->i", ahead, ahead) <= self.gp.guide_sigma_m**2)
+        near = (np.einsum("ij,ij->i", ahead, ahead) <= self.gp.guide_sigma_m**2).nonzero()[0]
         if len(near) and lo + near[-1] > self.frontier:
             self.frontier = lo + int(near[-1])
             self._queue, self._pos = self._queue[: self._pos], self._pos  # redraw around the new frontier
@@ -313,15 +320,20 @@ class GuidedSampler:
             iy, ix = np.divmod(cells, self.grid.width)
             jitter = rng.random((k, 2))
             out[uniform] = np.asarray(self.grid.origin_xy) + (np.column_stack([ix, iy]) + jitter) * self.grid.resolution_m
-        keep = goal | self.validity.points_free(out)
-        self._queue, self._pos = out[keep], 0
+        # Most of a batch is dropped unseen when the frontier moves on, so the free-space
+        # test runs on the samples taken (``__call__``), not on the whole batch.
+        self._queue, self._goal, self._pos = out, goal, 0
 
     def __call__(self) -> np.ndarray:
-        while self._pos >= len(self._queue):
-            self._refill()
-        x = self._queue[self._pos]
-        self._pos += 1
-        return x
+        state_free = self.validity.state_free
+        while True:
+            while self._pos >= len(self._queue):
+                self._refill()
+            i = self._pos
+            self._pos += 1
+            x = self._queue[i]
+            if self._goal[i] or state_free(x[0], x[1]):
+                return x
 
 
 # --- the tree -------------------------------------------------------------------------
@@ -363,7 +375,7 @@ class _Tree:
         if self.n > self.kd_n:
             buf = self.xy[self.kd_n : self.n] - x
             d2 = np.einsum("ij,ij->i", buf, buf)
-            j = int(np.argmin(d2))
+            j = int(d2.argmin())
             if d2[j] < best_d * best_d:
                 best_i = self.kd_n + j
         return int(best_i)
@@ -374,8 +386,8 @@ class _Tree:
             parts.append(np.asarray(self.kd.query_ball_point(x, radius), dtype=np.int64))
         if self.n > self.kd_n:
             buf = self.xy[self.kd_n : self.n] - x
-            parts.append(self.kd_n + np.flatnonzero(np.einsum("ij,ij->i", buf, buf) <= radius * radius))
-        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+            parts.append(self.kd_n + (np.einsum("ij,ij->i", buf, buf) <= radius * radius).nonzero()[0])
+        return parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
     def reparent(self, j: int, new_parent: int, new_cost: float, heading: float) -> None:
         self.children[self.parent[j]].remove(j)
@@ -430,10 +442,10 @@ def shortcut(path_xy: np.ndarray, edge_cost: EdgeCost, gamma: float, window: int
         js = np.arange(i + 2, min(m, i + 1 + window))
         nxt = i + 1
         if len(js):
-            cost_ij, free = edge_cost.short(np.broadcast_to(p[i], (len(js), 2)), p[js])
+            cost_ij, free = edge_cost.short(p[i:i + 1], p[js])
             with np.errstate(invalid="ignore"):  # a (rare) blocked old segment makes inf - inf
                 old = cum_edges[js] - cum_edges[i] + (cum_turns[js] - cum_turns[i + 1])
-                good = free & (cost_ij <= np.nan_to_num(old, nan=np.inf) + _TINY)
+                good = free & (cost_ij <= np.where(np.isnan(old), np.inf, old) + _TINY)
             if good.any():
                 nxt = int(js[np.flatnonzero(good)[-1]])
         keep.append(nxt)
@@ -627,10 +639,10 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
                 failed_goal_parent = i_near
             continue
         nbrs = tree.near(x_new, radius)
-        if not np.any(nbrs == i_near):
+        if not (nbrs == i_near).any():
             nbrs = np.append(nbrs, i_near)
         a = tree.xy[nbrs]
-        integ, free = edge_cost.short(a, np.broadcast_to(x_new, a.shape))
+        integ, free = edge_cost.short(a, x_new[None])
         if not free.any():
             if is_goal_sample:
                 failed_goal_parent = i_near
@@ -640,14 +652,14 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         ang = np.arctan2(dv[:, 1], dv[:, 0])
         via = tree.cost[nbrs] + integ + turn_cost(gamma, tree.heading[nbrs], ang, length)
         via[~free] = np.inf
-        k = int(np.argmin(via))
+        k = int(via.argmin())
         new = tree.add(x_new, int(nbrs[k]), float(via[k]), float(ang[k]))
         # Rewire: the same segments reversed (cost and freeness are symmetric).
         back = ang + np.pi
         through = via[k] + integ + turn_cost(gamma, ang[k], back, length)
         better = free & (through < tree.cost[nbrs] - _TINY)
         better[k] = False
-        for j in np.flatnonzero(better):
+        for j in better.nonzero()[0]:
             tree.reparent(int(nbrs[j]), new, float(through[j]), float(back[j]))
         sampler.reached(x_new)
         # Goal connection.
