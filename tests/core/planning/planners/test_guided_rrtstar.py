@@ -140,3 +140,62 @@ def test_a_closed_door_is_proved_unreachable_before_any_tree_growth():
     result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
     assert not result.success and "not reachable" in result.reason
     assert result.stats["nodes"] == 1
+
+
+# --- the length-bounded first guide ------------------------------------------------------
+
+
+def _wall_with_gap(gap_m: float) -> PlanProblem:
+    """A 20 x 20 m map with a wall across x = 10 that is open above y = 17 and has a gap
+    of ``gap_m`` at y = 11.5 (off the straight line): through the gap the route is about
+    16.3 m, round the wall about 23 m."""
+    occ = np.zeros((200, 200), dtype=bool)
+    occ[:170, 95:105] = True
+    half = int(round(gap_m / 0.1)) // 2
+    occ[115 - half:115 + half, 95:105] = False
+    return PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (2.0, 10.0), (18.0, 10.0))
+
+
+def _first_guide(problem, cfg=CFG):
+    gp = cfg.global_planner
+    density = G.cost_density(problem.fields, risk_field(problem.fields, [], cfg.risk), gp)
+    start, goal = np.asarray(problem.start_xy), np.asarray(problem.goal_xy)
+    guide, _ = G._first_guide(problem.fields, density, start, goal, gp)
+    return density, G.EdgeCost(problem.fields.grid, density), guide
+
+
+def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers():
+    from workbench.core.geometry import path_length_m
+
+    problem = _wall_with_gap(0.9)  # clearance 0.45 m in the gap: cells of the ring round the inflated wall
+    gp = CFG.global_planner
+    density, edge_cost, guide = _first_guide(problem)
+    assert path_length_m(guide) > 1.3 * 16.0  # the eq. 10 cost alone goes round the wall
+    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, gp)
+    assert which == "length"
+    assert path_length_m(bounded) < 1.1 * 16.0
+    assert validity_checker(problem.fields).polyline_free(bounded)
+    result = G.plan_guided_rrtstar(problem, CFG, np.random.default_rng(0))
+    assert result.success and result.stats["guide_route"] == "length"
+    assert path_length_m(result.path_xy) < 1.1 * 16.0
+    assert validity_checker(problem.fields).polyline_free(result.path_xy)
+
+
+def test_within_the_budget_the_cost_still_chooses_the_route():
+    problem = _wall_with_gap(0.9)
+    cfg = with_value(CFG, "global_planner.detour_budget", 2.0)  # the way round is 1.5x: within this budget
+    density, edge_cost, guide = _first_guide(problem, cfg)
+    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+                                            cfg.global_planner)
+    assert which == "cost" and bounded is guide
+    result = G.plan_guided_rrtstar(problem, cfg, np.random.default_rng(0))
+    assert result.success and result.stats["guide_route"] == "cost"
+    assert np.max(result.path_xy[:, 1]) > 16.0  # round the wall, as the cost asks
+
+
+def test_a_wide_gap_is_taken_by_the_cost_itself():
+    problem = _wall_with_gap(2.0)
+    density, edge_cost, guide = _first_guide(problem)
+    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+                                            CFG.global_planner)
+    assert which == "cost" and bounded is guide

@@ -551,6 +551,47 @@ def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, s
     return coarse_guide(fields, density, start, goal, fields.grid.resolution_m), "fine"
 
 
+def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_cost: EdgeCost, gp,
+                         start_heading: float | None = None) -> tuple[np.ndarray, str]:
+    """The first guide, or the cheapest route of the shortest route's corridor when the
+    guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length").
+
+    The eq. 10 cost trades length for clearance without a bound: a passage barely wider
+    than the margin can cost more than a long way round it, so the cheapest route may be
+    a far longer homotopy class than needed. Two candidate routes are compared: the
+    guide, and the cheapest route (full-resolution, eq. 10 density) within
+    ``corridor_half_width_m`` of the shortest free route (found at full resolution near
+    the shortest route of the pooled coarse grid, so narrow passages count). Both are pulled taut by the cost-keeping shortcut
+    pass before their lengths are compared. Inside the budget the cost decides as before,
+    so risk and clearance still choose among routes of similar length::
+
+        guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
+    """
+    from workbench.core.geometry import path_length_m
+
+    length_only = np.where(np.isfinite(density), 1.0, np.inf)
+    shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True)
+    if shortest is None:
+        return guide, "cost"
+    # The pooled route is optimistic (a block is passable if any cell is): the shortest
+    # fine route is searched in a band around it, widened once if the band misses, and
+    # the cheapest route in a band around that one is the candidate.
+    width = gp.corridor_half_width_m
+    fine = corridor_guide(fields, length_only, start, goal, shortest, width)
+    if fine is None:
+        fine = corridor_guide(fields, length_only, start, goal, shortest, 3.0 * width)
+    if fine is None:
+        return guide, "cost"
+    alt = corridor_guide(fields, density, start, goal, fine, width)
+    if alt is None:
+        return guide, "cost"
+    taut = [shortcut(p, edge_cost, gp.gamma, gp.shortcut_window, start_heading) for p in (guide, alt)]
+    length_cost, length_alt = (path_length_m(p) for p in taut)
+    if length_cost > gp.detour_budget * length_alt:
+        return alt, "length"
+    return guide, "cost"
+
+
 def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
     """Guided-sampling RRT* from ``problem.start_xy`` to ``problem.goal_xy`` (eq. 9, 10);
     ``progress(edges)`` sees the growing tree (see the module notes)."""
@@ -585,6 +626,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     clock.lap("guide")
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
+    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh)
     sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
 
