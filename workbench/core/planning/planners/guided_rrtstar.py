@@ -627,6 +627,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
     guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh)
+    clock.lap("guide")
     sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
 
