@@ -552,7 +552,7 @@ def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, s
 
 
 def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_cost: EdgeCost, gp,
-                         start_heading: float | None = None) -> tuple[np.ndarray, str]:
+                         start_heading: float | None = None, config=None) -> tuple[np.ndarray, str]:
     """The first guide, or the cheapest route of the shortest route's corridor when the
     guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length").
 
@@ -563,7 +563,9 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     ``corridor_half_width_m`` of the shortest free route (found at full resolution near
     the shortest route of the pooled coarse grid, so narrow passages count). Both are pulled taut by the cost-keeping shortcut
     pass before their lengths are compared. Inside the budget the cost decides as before,
-    so risk and clearance still choose among routes of similar length::
+    so risk and clearance still choose among routes of similar length. With ``config``,
+    the shorter route is taken only if the robot's footprint can drive it (a passage
+    the centre fits through but the footprint does not would only cost reroutes)::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
     """
@@ -587,9 +589,14 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
         return guide, "cost"
     taut = [shortcut(p, edge_cost, gp.gamma, gp.shortcut_window, start_heading) for p in (guide, alt)]
     length_cost, length_alt = (path_length_m(p) for p in taut)
-    if length_cost > gp.detour_budget * length_alt:
-        return alt, "length"
-    return guide, "cost"
+    if length_cost <= gp.detour_budget * length_alt:
+        return guide, "cost"
+    if config is not None:
+        from workbench.core.planning.fillets import drivable, made_drivable
+
+        if drivable(made_drivable(taut[1], fields, config), fields, config.robot):
+            return guide, "cost"
+    return alt, "length"
 
 
 def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
@@ -626,7 +633,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     clock.lap("guide")
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh)
+    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh, config)
     clock.lap("guide")
     sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
