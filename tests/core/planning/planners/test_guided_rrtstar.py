@@ -199,3 +199,13 @@ def test_a_wide_gap_is_taken_by_the_cost_itself():
     bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
                                             CFG.global_planner)
     assert which == "cost" and bounded is guide
+
+
+def test_a_gap_the_footprint_cannot_drive_does_not_replace_the_cheapest_route():
+    problem = _wall_with_gap(0.9)
+    wide_robot = with_value(CFG, "robot.width_m", 1.0)  # wider than the gap, which the inflated grid lets the centre through
+    density, edge_cost, guide = _first_guide(problem, wide_robot)
+    args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, wide_robot.global_planner)
+    assert G.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
+    bounded, which = G.length_bounded_guide(*args, None, wide_robot)
+    assert which == "cost" and bounded is guide
