@@ -583,6 +583,12 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     """
     from workbench.core.geometry import path_length_m
 
+    taut_guide = shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
+    length_cost = path_length_m(taut_guide)
+    # No route is shorter than the straight line: a guide within the budget of it is kept
+    # whatever the candidate would be, so the candidate's searches are not run at all.
+    if length_cost <= gp.detour_budget * math.dist(start, goal):
+        return guide, "cost"
     length_only = np.where(np.isfinite(density), 1.0, np.inf)
     shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True)
     if shortest is None:
@@ -599,14 +605,13 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     alt = corridor_guide(fields, density, start, goal, fine, width)
     if alt is None:
         return guide, "cost"
-    taut = [shortcut(p, edge_cost, gp.gamma, gp.shortcut_window, start_heading) for p in (guide, alt)]
-    length_cost, length_alt = (path_length_m(p) for p in taut)
-    if length_cost <= gp.detour_budget * length_alt:
+    taut_alt = shortcut(alt, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
+    if length_cost <= gp.detour_budget * path_length_m(taut_alt):
         return guide, "cost"
     if config is not None:
         from workbench.core.planning.fillets import drivable, made_drivable
 
-        if drivable(made_drivable(taut[1], fields, config), fields, config.robot):
+        if drivable(made_drivable(taut_alt, fields, config), fields, config.robot):
             return guide, "cost"
     return alt, "length"
 
