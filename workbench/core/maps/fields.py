@@ -24,6 +24,7 @@ from scipy import ndimage
 
 from workbench.config import Config, RiskConfig
 from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.owned_cache import owned_cache
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,6 +129,18 @@ def nearest_cells(occupied: np.ndarray) -> np.ndarray | None:
     return ndimage.distance_transform_edt(~occupied, return_distances=False, return_indices=True)
 
 
+def grid_nearest_cells(grid: OccupancyGrid) -> np.ndarray | None:
+    """``nearest_cells`` of the grid's occupancy, computed once per grid (the grid is
+    immutable, and every inflation radius and risk setting reads the same transform)."""
+    cache = owned_cache(grid)
+    if "nearest_occupied_cell" not in cache:
+        nearest = nearest_cells(grid.occupied)
+        if nearest is not None:
+            nearest.setflags(write=False)  # shared by every fields of the grid
+        cache["nearest_occupied_cell"] = nearest
+    return cache["nearest_occupied_cell"]
+
+
 def _walled_clearance(nearest: np.ndarray | None, shape: tuple[int, int], resolution_m: float) -> np.ndarray:
     """What ``_clearance`` gives for a whole map, from the nearest occupied cells: the
     nearest of the map-edge wall (a full ring of cells, so straight across, a whole
@@ -174,15 +187,34 @@ def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
     }
 
 
+def _static_key(config: Config) -> tuple:
+    """The config values the static fields read (``_compute`` and ``_clearance_cap_m``):
+    a plan with other lambdas, planner or robot settings reuses them, a changed
+    inflation or risk shape does not."""
+    r = config.risk
+    return (config.map.inflation_radius_m, r.occupancy_decay_m, r.boundary_band_m, r.narrow_passage_width_m)
+
+
 def static_fields(grid: OccupancyGrid, config: Config) -> StaticFields:
     """All static fields of ``grid`` (inflation, clearance, O, S) in one vectorized pass.
 
     One feature transform gives both the clearance and each cell's nearest occupied
-    cell (``nearest_occupied_cell``, which the braking and centring margins read)."""
-    nearest = nearest_cells(grid.occupied)
-    clearance = _walled_clearance(nearest, grid.shape, grid.resolution_m)
-    arrays = _compute(grid.occupied, grid.resolution_m, config, clearance=clearance)
-    return StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m, nearest_occupied_cell=nearest, **arrays)
+    cell (``nearest_occupied_cell``, which the braking and centring margins read).
+    Computed once per grid and static-field settings and kept on the grid (it dies
+    with it), so replanning on an unchanged map does not recompute them; the arrays
+    are read-only because every plan on the map shares them."""
+    per_grid = owned_cache(grid).setdefault("static_fields", {})
+    key = _static_key(config)
+    fields = per_grid.get(key)
+    if fields is None:
+        nearest = grid_nearest_cells(grid)
+        clearance = _walled_clearance(nearest, grid.shape, grid.resolution_m)
+        arrays = _compute(grid.occupied, grid.resolution_m, config, clearance=clearance)
+        for value in arrays.values():
+            value.setflags(write=False)
+        fields = per_grid[key] = StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m,
+                                              nearest_occupied_cell=nearest, **arrays)
+    return fields
 
 
 def dynamic_risk(grid: OccupancyGrid, movers: list[Mover], risk: RiskConfig) -> np.ndarray:

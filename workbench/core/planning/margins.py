@@ -27,8 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.config import Config
-from workbench.core.maps.fields import StaticFields, nearest_cells
-from workbench.core.owned_cache import owned_cache
+from workbench.core.maps.fields import StaticFields, grid_nearest_cells
 from workbench.core.trajectory import Trajectory
 
 # Spacing of the waypoints handed back for smoothing: fine enough to follow the
@@ -52,13 +51,10 @@ _NEIGHBOUR_ROWS, _NEIGHBOUR_COLS = (a.ravel() for a in np.mgrid[-1:2, -1:2])
 
 def _nearest_occupied(fields: StaticFields) -> np.ndarray | None:
     """(2, H, W) row and column of each cell's nearest occupied cell (None: no obstacle):
-    the one ``static_fields`` computed, else computed once per fields."""
+    the one ``static_fields`` computed, else the grid's own, computed once per grid."""
     if fields.nearest_occupied_cell is not None:
         return fields.nearest_occupied_cell
-    cache = owned_cache(fields)
-    if "nearest_occupied" not in cache:
-        cache["nearest_occupied"] = nearest_cells(fields.grid.occupied)
-    return cache["nearest_occupied"]
+    return grid_nearest_cells(fields.grid)
 
 
 def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:

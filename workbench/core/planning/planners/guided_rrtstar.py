@@ -52,6 +52,7 @@ from scipy.spatial import cKDTree
 
 from workbench.core.geometry import densify, segment_samples
 from workbench.core.maps.fields import risk_field
+from workbench.core.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
@@ -139,6 +140,34 @@ class EdgeCost:
         length = np.hypot(*(b - a).T)
         cost = sums / n * length
         return cost, np.isfinite(cost)
+
+
+def _density_key(gp, risk) -> tuple:
+    """The config values the density of a static risk field reads (``cost_density`` of
+    ``lambda1*O + lambda3*S``): a moved slider among them gives a new density."""
+    return (gp.alpha, gp.beta, gp.zeta, gp.epsilon_m, gp.preferred_clearance_m, gp.margin_penalty, gp.ring_penalty,
+            risk.lambda1, risk.lambda3)
+
+
+def cost_of(problem: PlanProblem, config) -> tuple[np.ndarray, EdgeCost]:
+    """The cost density of ``problem`` and its EdgeCost.
+
+    Where the risk is the map's static risk (no movers it weighs, no risk field given),
+    both depend only on the fields and ``_density_key``, so they are kept on the
+    fields (they die with them) and a replan on the same map pays only for the
+    search. Movers' risk changes with every plan and is never cached."""
+    fields, gp, risk = problem.fields, config.global_planner, config.risk
+    if problem.risk is not None or (problem.movers and risk.lambda2 > 0):
+        phi = problem.risk if problem.risk is not None else risk_field(fields, list(problem.movers), risk)
+        density = cost_density(fields, phi, gp)
+        return density, EdgeCost(fields.grid, density)
+    per_fields = owned_cache(fields).setdefault("cost_density", {})
+    key = _density_key(gp, risk)
+    if key not in per_fields:
+        density = cost_density(fields, risk_field(fields, [], risk), gp)
+        density.setflags(write=False)  # shared by every plan on these fields
+        per_fields[key] = density, EdgeCost(fields.grid, density)
+    return per_fields[key]
 
 
 def turn_cost(gamma: float, heading_in, heading_out, length_m):
@@ -572,9 +601,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     fields = problem.fields
     start = np.asarray(problem.start_xy, dtype=float)
     goal = np.asarray(problem.goal_xy, dtype=float)
-    phi = problem.risk if problem.risk is not None else risk_field(fields, list(problem.movers), config.risk)
-    density = cost_density(fields, phi, gp)
-    edge_cost = EdgeCost(fields.grid, density)
+    density, edge_cost = cost_of(problem, config)
     validity = validity_checker(fields)
     clock.lap("cost_field")
     stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none", "stage_times_s": clock.times}
