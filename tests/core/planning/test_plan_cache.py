@@ -13,7 +13,7 @@ from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning.pipeline import solve
 from workbench.core.planning.planners.base import PlanProblem
-from workbench.core.planning.planners.guided_rrtstar import cost_density, cost_of
+from workbench.core.planning.planners.guided_rrtstar import coarse_guide, cost_density, cost_of
 
 CFG = Config()
 START, GOAL = (1.5, 1.5), (13.5, 13.5)
@@ -58,11 +58,11 @@ def test_a_replan_gives_the_plan_of_a_fresh_map():
 def test_a_changed_value_the_density_reads_is_not_served_stale():
     grid = _grid()
     fields = static_fields(grid, CFG)
-    density, _ = cost_of(PlanProblem(fields, START, GOAL), CFG)
+    density, _, _ = cost_of(PlanProblem(fields, START, GOAL), CFG)
     assert cost_of(PlanProblem(fields, START, GOAL), CFG)[0] is density
     for path, value in (("global_planner.zeta", 2.0), ("risk.lambda1", 20.0), ("global_planner.margin_penalty", 9.0)):
         cfg = with_value(CFG, path, value)
-        changed, _ = cost_of(PlanProblem(fields, START, GOAL), cfg)
+        changed, _, _ = cost_of(PlanProblem(fields, START, GOAL), cfg)
         expected = cost_density(fields, risk_field(fields, [], cfg.risk), cfg.global_planner)
         assert np.array_equal(changed, expected) and not np.array_equal(changed, density)
         assert _same(_plan(grid, cfg), _plan(_copy(grid), cfg))
@@ -72,8 +72,8 @@ def test_movers_risk_is_never_cached():
     fields = static_fields(_grid(), CFG)
     mover = Mover(position_xy=(7.0, 7.0), velocity_xy=(0.5, 0.0))
     with_mover = PlanProblem(fields, START, GOAL, movers=(mover,))
-    density, _ = cost_of(with_mover, CFG)
-    static, _ = cost_of(PlanProblem(fields, START, GOAL), CFG)
+    density, _, _ = cost_of(with_mover, CFG)
+    static, _, _ = cost_of(PlanProblem(fields, START, GOAL), CFG)
     assert not np.array_equal(density, static)
     assert cost_of(with_mover, CFG)[0] is not density
     expected = cost_density(fields, risk_field(fields, [mover], CFG.risk), CFG.global_planner)
@@ -86,8 +86,29 @@ def test_the_caches_go_with_their_grid():
         grid = _grid(seed)
         result = _plan(grid)
         fields = static_fields(grid, CFG)
-        density, edge_cost = cost_of(PlanProblem(fields, START, GOAL), CFG)
+        density, edge_cost, _ = cost_of(PlanProblem(fields, START, GOAL), CFG)
         alive += [weakref.ref(grid), weakref.ref(fields), weakref.ref(density), weakref.ref(edge_cost)]
         del grid, fields, density, edge_cost, result
     gc.collect()
     assert [ref() for ref in alive] == [None] * len(alive)
+
+
+def test_the_kept_guide_graph_gives_the_guide_of_a_fresh_one():
+    fields = static_fields(_grid(), CFG)
+    density, _, graphs = cost_of(PlanProblem(fields, START, GOAL), CFG)
+    rng = np.random.default_rng(0)
+    free = np.argwhere(~fields.inflated)
+    # Random free cell centres and points just off them: some coarse cells' centres are
+    # blocked while the point in them is free (the graph is rebuilt), most are not.
+    picks = free[rng.choice(len(free), size=(24, 2))]
+    for cell_m, pooled in ((CFG.global_planner.guide_cell_m, False), (CFG.global_planner.guide_cell_m, True),
+                           (fields.grid.resolution_m, False)):
+        for (s_row, s_col), (g_row, g_col) in picks:
+            start = fields.grid.origin_xy[0] + (s_col + 0.5) * fields.grid.resolution_m, \
+                fields.grid.origin_xy[1] + (s_row + 0.5) * fields.grid.resolution_m
+            goal = fields.grid.origin_xy[0] + (g_col + 0.5) * fields.grid.resolution_m, \
+                fields.grid.origin_xy[1] + (g_row + 0.5) * fields.grid.resolution_m
+            kept = coarse_guide(fields, density, start, goal, cell_m, pooled, graphs=graphs)
+            fresh = coarse_guide(fields, density, start, goal, cell_m, pooled)
+            assert (kept is None and fresh is None) or np.array_equal(kept, fresh)
+    assert len(graphs) == 3

@@ -149,8 +149,9 @@ def _density_key(gp, risk) -> tuple:
             risk.lambda1, risk.lambda3)
 
 
-def cost_of(problem: PlanProblem, config) -> tuple[np.ndarray, EdgeCost]:
-    """The cost density of ``problem`` and its EdgeCost.
+def cost_of(problem: PlanProblem, config) -> tuple[np.ndarray, EdgeCost, dict | None]:
+    """The cost density of ``problem``, its EdgeCost and the dict that keeps the coarse
+    guide's graphs of that density (``coarse_guide``; None where nothing is kept).
 
     Where the risk is the map's static risk (no movers it weighs, no risk field given),
     both depend only on the fields and ``_density_key``, so they are kept on the
@@ -160,13 +161,13 @@ def cost_of(problem: PlanProblem, config) -> tuple[np.ndarray, EdgeCost]:
     if problem.risk is not None or (problem.movers and risk.lambda2 > 0):
         phi = problem.risk if problem.risk is not None else risk_field(fields, list(problem.movers), risk)
         density = cost_density(fields, phi, gp)
-        return density, EdgeCost(fields.grid, density)
+        return density, EdgeCost(fields.grid, density), None
     per_fields = owned_cache(fields).setdefault("cost_density", {})
     key = _density_key(gp, risk)
     if key not in per_fields:
         density = cost_density(fields, risk_field(fields, [], risk), gp)
         density.setflags(write=False)  # shared by every plan on these fields
-        per_fields[key] = density, EdgeCost(fields.grid, density)
+        per_fields[key] = density, EdgeCost(fields.grid, density), {}
     return per_fields[key]
 
 
@@ -193,45 +194,11 @@ def path_cost(path_xy, edge_cost: EdgeCost, gamma: float, start_heading: float |
 # --- the coarse guide --------------------------------------------------------------------
 
 
-def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, pooled: bool = False) -> np.ndarray | None:
-    """Shortest path on a coarse 8-connected grid weighted by the cost density, or None.
-
-    Coarse cells are blocks of whole grid cells (about ``cell_m`` wide). A coarse cell
-    takes the density at its centre (inf when that point is blocked), or with
-    ``pooled`` the smallest density in its block (optimistic: it finds passages narrower
-    than a coarse cell, at the price of some that do not exist; the tree search checks).
-    The pooled graph connects every pair of coarse cells that an 8-connected chain of
-    finite fine cells connects, so when it has no path, no path exists at all.
-    An edge costs its length times the mean density of its two ends; diagonals need both
-    side cells passable. The coarse cells of start and goal take the density at start
-    and goal, so the search can leave and enter them.
-    """
-    grid = fields.grid
-    res = grid.resolution_m
-    f = max(int(round(cell_m / res)), 1)
-    cell_m = f * res
-    h, w = grid.shape
-    ny, nx = -(-h // f), -(-w // f)
-    sample = Raster(grid, density, outside=np.inf)
-    ox, oy = grid.origin_xy
-    cx = ox + (np.arange(nx) + 0.5) * cell_m
-    cy = oy + (np.arange(ny) + 0.5) * cell_m
-    centres = np.stack(np.meshgrid(cx, cy), axis=-1)  # (ny, nx, 2)
-    if pooled:
-        padded = np.full((ny * f, nx * f), np.inf)
-        padded[:h, :w] = density
-        value = padded.reshape(ny, f, nx, f).min(axis=(1, 3))
-    else:
-        value = sample(centres)
-
-    def cell_of(xy):
-        ix = int(np.clip((xy[0] - ox) // cell_m, 0, nx - 1))
-        iy = int(np.clip((xy[1] - oy) // cell_m, 0, ny - 1))
-        return iy, ix
-
-    s_cell, g_cell = cell_of(start_xy), cell_of(goal_xy)
-    value[s_cell] = sample(np.asarray(start_xy, dtype=float))
-    value[g_cell] = sample(np.asarray(goal_xy, dtype=float))
+def _guide_graph(value: np.ndarray, pooled: bool, cell_m: float) -> csr_matrix:
+    """The coarse guide's graph over the coarse cells' densities ``value`` (see
+    ``coarse_guide``): canonical CSR (sorted, no duplicates), so the same edges and
+    weights give the same matrix however it was built."""
+    ny, nx = value.shape
     ok = np.isfinite(value)
     ids = np.arange(ny * nx).reshape(ny, nx)
     rows, cols, weights = [], [], []
@@ -248,7 +215,90 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
         weights.append(w[good])
     r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
     graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(ny * nx,) * 2)
+    graph.sum_duplicates()  # canonical already (no duplicate edges); makes the layout certain
+    return graph
+
+
+def _reweighted(graph: csr_matrix, value: np.ndarray, cells, cell_m: float) -> csr_matrix:
+    """``graph`` with the edges at ``cells`` (flat ids) weighted by ``value``, where the
+    cells' passability is as in the graph: the same matrix ``_guide_graph(value)`` builds,
+    for the cost of a copy (each weight by the same expression, and a + b == b + a)."""
+    nx = value.shape[1]
+    flat = value.ravel()
+    out = graph.copy()
+    indptr, indices, data = out.indptr, out.indices, out.data
+    for x in {int(c) for c in cells}:
+        for k in range(indptr[x], indptr[x + 1]):
+            y = int(indices[k])
+            dy, dx = y // nx - x // nx, y % nx - x % nx
+            w = 0.5 * (flat[x] + flat[y]) * cell_m * np.hypot(dx, dy)
+            data[k] = w
+            back = indptr[y] + int(np.searchsorted(indices[indptr[y]:indptr[y + 1]], x))
+            data[back] = w
+    return out
+
+
+def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, pooled: bool = False,
+                 graphs: dict | None = None) -> np.ndarray | None:
+    """Shortest path on a coarse 8-connected grid weighted by the cost density, or None.
+
+    Coarse cells are blocks of whole grid cells (about ``cell_m`` wide). A coarse cell
+    takes the density at its centre (inf when that point is blocked), or with
+    ``pooled`` the smallest density in its block (optimistic: it finds passages narrower
+    than a coarse cell, at the price of some that do not exist; the tree search checks).
+    The pooled graph connects every pair of coarse cells that an 8-connected chain of
+    finite fine cells connects, so when it has no path, no path exists at all.
+    An edge costs its length times the mean density of its two ends; diagonals need both
+    side cells passable. The coarse cells of start and goal take the density at start
+    and goal, so the search can leave and enter them.
+
+    ``graphs``, a dict that lives as long as ``density`` does not change (``cost_of``
+    keeps one per map), keeps the coarse cells and their graph between plans: a replan
+    then only re-weights the edges of the start and goal cells, unless those cells'
+    passability differs from their centres' (then the graph is built afresh). The path
+    is the same either way.
+    """
+    grid = fields.grid
+    res = grid.resolution_m
+    f = max(int(round(cell_m / res)), 1)
+    cell_m = f * res
+    h, w = grid.shape
+    ny, nx = -(-h // f), -(-w // f)
+    sample = Raster(grid, density, outside=np.inf)
+    ox, oy = grid.origin_xy
+    kept = None if graphs is None else graphs.get((f, pooled))
+    if kept is None:
+        cx = ox + (np.arange(nx) + 0.5) * cell_m
+        cy = oy + (np.arange(ny) + 0.5) * cell_m
+        centres = np.stack(np.meshgrid(cx, cy), axis=-1)  # (ny, nx, 2)
+        if pooled:
+            padded = np.full((ny * f, nx * f), np.inf)
+            padded[:h, :w] = density
+            base = padded.reshape(ny, f, nx, f).min(axis=(1, 3))
+        else:
+            base = sample(centres)
+    else:
+        centres, base, base_graph = kept
+
+    def cell_of(xy):
+        ix = int(np.clip((xy[0] - ox) // cell_m, 0, nx - 1))
+        iy = int(np.clip((xy[1] - oy) // cell_m, 0, ny - 1))
+        return iy, ix
+
+    s_cell, g_cell = cell_of(start_xy), cell_of(goal_xy)
+    value = base.copy()
+    value[s_cell] = sample(np.asarray(start_xy, dtype=float))
+    value[g_cell] = sample(np.asarray(goal_xy, dtype=float))
+    ids = np.arange(ny * nx).reshape(ny, nx)
     s_id, g_id = ids[s_cell], ids[g_cell]
+    if graphs is not None and kept is None:
+        base_graph = _guide_graph(base, pooled, cell_m)
+        graphs[(f, pooled)] = centres, base, base_graph
+    same_passability = all(np.isfinite(value[c]) == np.isfinite(base[c]) for c in (s_cell, g_cell))
+    if graphs is not None and same_passability:
+        graph = _reweighted(base_graph, value, (s_id, g_id), cell_m)
+    else:
+        graph = _guide_graph(value, pooled, cell_m)
     dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
     if not np.isfinite(dist[g_id]):
         return None
@@ -569,10 +619,10 @@ def _fail(reason: str, t0: float, stats: dict, tree: _Tree | None = None) -> Pla
     )
 
 
-def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, str]:
+def _first_guide(fields, density, start, goal, gp, graphs: dict | None = None) -> tuple[np.ndarray | None, str]:
     """The guide before the tree has a solution, and which search found it (None: the goal
-    is unreachable)."""
-    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m)
+    is unreachable); ``graphs`` keeps the graphs of ``density`` (see ``coarse_guide``)."""
+    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m, graphs=graphs)
     if guide is not None:
         return guide, "coarse"
     # Only passages narrower than a coarse cell connect start and goal, or none does.
@@ -585,11 +635,11 @@ def _first_guide(fields, density, start, goal, gp) -> tuple[np.ndarray | None, s
     (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
     if labels[sy, sx] != labels[gy, gx]:
         return None, "none"
-    pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True)
+    pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True, graphs=graphs)
     guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
     if guide is not None:
         return guide, "corridor"
-    return coarse_guide(fields, density, start, goal, fields.grid.resolution_m), "fine"
+    return coarse_guide(fields, density, start, goal, fields.grid.resolution_m, graphs=graphs), "fine"
 
 
 def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, progress=None) -> PlanResult:
@@ -601,7 +651,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     fields = problem.fields
     start = np.asarray(problem.start_xy, dtype=float)
     goal = np.asarray(problem.goal_xy, dtype=float)
-    density, edge_cost = cost_of(problem, config)
+    density, edge_cost, graphs = cost_of(problem, config)
     validity = validity_checker(fields)
     clock.lap("cost_field")
     stats: dict = {"nodes": 1, "iterations": 0, "first_solution_s": None, "guide": "none", "stage_times_s": clock.times}
@@ -620,7 +670,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         stats.update(first_solution_s=time.perf_counter() - t0, best_cost=float(direct_cost[0]), guide="direct")
         return PlanResult(True, path, time.perf_counter() - t0, stats=stats)
 
-    guide, stats["guide"] = _first_guide(fields, density, start, goal, gp)
+    guide, stats["guide"] = _first_guide(fields, density, start, goal, gp, graphs)
     clock.lap("guide")
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
