@@ -111,4 +111,20 @@ def test_the_kept_guide_graph_gives_the_guide_of_a_fresh_one():
             kept = coarse_guide(fields, density, start, goal, cell_m, pooled, graphs=graphs)
             fresh = coarse_guide(fields, density, start, goal, cell_m, pooled)
             assert (kept is None and fresh is None) or np.array_equal(kept, fresh)
-    assert len(graphs) == 3
+    assert len([key for key in graphs if key != "labels"]) == 3
+
+
+def test_a_replan_through_a_narrow_door_gives_the_plan_of_a_fresh_map():
+    # The 0.8 m door is narrower than a coarse cell: the corridor guide, and the labels of
+    # the free space it is kept with, are what the replans reuse.
+    occ = np.zeros((60, 100), dtype=bool)
+    occ[:, 48:52] = True
+    occ[32:40, 48:52] = False
+    grid = OccupancyGrid(occ, 0.1)
+    start, goal = (2.0, 3.0), (8.0, 3.0)
+    for seed in (0, 1, 0):
+        cached = _plan(grid, seed=seed, start=start, goal=goal)
+        fresh = _plan(_copy(grid), seed=seed, start=start, goal=goal)
+        assert cached.success and cached.stats["guide"] == "corridor" and _same(cached, fresh)
+    _, _, graphs = cost_of(PlanProblem(static_fields(grid, CFG), start, goal), CFG)
+    assert "labels" in graphs

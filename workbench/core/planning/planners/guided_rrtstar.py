@@ -338,7 +338,12 @@ class GuidedSampler:
 
     def __init__(self, fields, goal_xy, gp, rng: np.random.Generator, batch: int = 128):
         self.grid = fields.grid
-        self.free_cells = np.flatnonzero(~fields.inflated.ravel())
+        # The map's free cells, once per fields (every plan on the map samples from them).
+        cache = owned_cache(fields)
+        if "free_cells" not in cache:
+            cache["free_cells"] = np.flatnonzero(~fields.inflated.ravel())
+            cache["free_cells"].setflags(write=False)
+        self.free_cells = cache["free_cells"]
         self.validity = validity_checker(fields)
         self.goal = np.asarray(goal_xy, dtype=float)
         self.gp = gp
@@ -631,7 +636,12 @@ def _first_guide(fields, density, start, goal, gp, graphs: dict | None = None) -
     # If connected, the pooled coarse grid (a block is passable if any of its cells
     # is) shows roughly where the passages are, and the full-resolution grid is
     # searched in a band around it, or, when the band misses, over the whole map.
-    labels, _ = ndimage.label(np.isfinite(density))
+    # The labels depend on the density only: kept with its graphs for the next plan.
+    labels = None if graphs is None else graphs.get("labels")
+    if labels is None:
+        labels, _ = ndimage.label(np.isfinite(density))
+        if graphs is not None:
+            graphs["labels"] = labels
     (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
     if labels[sy, sx] != labels[gy, gx]:
         return None, "none"
