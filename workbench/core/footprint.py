@@ -25,7 +25,7 @@ from scipy import ndimage
 
 from workbench.config import Config, RobotConfig
 from workbench.core.maps.grid import OccupancyGrid, merged_boxes
-from workbench.core.owned_cache import owned_cache
+from workbench.core.maps.owned_cache import owned_cache
 
 
 def disc_cover(length_m: float, width_m: float, discs: int = 3) -> tuple[np.ndarray, float]:

@@ -39,7 +39,7 @@ from workbench.config import RobotConfig
 from workbench.core.footprint import FootprintChecker, checker_for, disc_cover
 from workbench.core.geometry import segment_samples
 from workbench.core.maps.fields import StaticFields
-from workbench.core.owned_cache import owned_cache
+from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.raster import Raster
 
 

@@ -24,7 +24,7 @@ from scipy import ndimage
 
 from workbench.config import Config, RiskConfig
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.owned_cache import owned_cache
+from workbench.core.maps.owned_cache import owned_cache
 
 
 @dataclass(frozen=True, eq=False)

@@ -52,7 +52,7 @@ from scipy.spatial import cKDTree
 
 from workbench.core.geometry import densify, segment_samples
 from workbench.core.maps.fields import risk_field
-from workbench.core.owned_cache import owned_cache
+from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster

@@ -5,6 +5,9 @@ checker keeps its grid): the value keeps the key alive, so the entry never goes,
 every painted map left its checkers and their native fcl objects behind. Stored in the
 key object's own ``__dict__`` instead, the cache and its values form at most a cycle
 with the key, which the garbage collector frees together with it.
+
+It lives in ``maps``, the lowest core room, so that the static fields can be kept on
+their grid; every other room may import it from there.
 """
 
 from __future__ import annotations
