@@ -411,7 +411,8 @@ def _coerce(path: str, tp, value, meta) -> Any:
             raise InputError(f"config: {path} must be true or false, got {value!r}")
         return value
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or float(value) != int(value):
+        if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+                or float(value) != int(value)):
             raise InputError(f"config: {path} must be an integer, got {value!r}")
         value = int(value)
     elif tp is float:
@@ -426,7 +427,8 @@ def _coerce(path: str, tp, value, meta) -> Any:
         return value
     lo, hi = meta.get("lo"), meta.get("hi")
     if (lo is not None and value < lo) or (hi is not None and value > hi):
-        raise InputError(f"config: {path} = {value} is out of range [{lo}, {hi}]")
+        shown = f"{value:.6g}" if abs(value) >= 1e15 else value  # an integer of 1e300 has 301 digits
+        raise InputError(f"config: {path} = {shown} is out of range [{lo}, {hi}]")
     return value
 
 
