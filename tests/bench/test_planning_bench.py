@@ -78,3 +78,17 @@ def test_random_maps_of_another_size_and_resolution(tmp_path):
 def test_bad_map_options_are_bad_input(tmp_path, capsys, option):
     assert main(["bench", "planning", *option, "--trials", "1", "--out", str(tmp_path / "b")]) == 2
     assert "error:" in capsys.readouterr().err
+
+
+def test_the_ratio_table_sets_ipc_against_both_the_others_whole_pipeline_and_its_planner_alone():
+    from workbench.bench.planning import ratio_table
+
+    def row(planner, seed, whole, alone, length):
+        return {"planner": planner, "density_pct": 25.0, "map_seed": seed, "success": True,
+                "planning_time_s": whole, "planner_time_s": alone, "path_length_m": length}
+
+    rows = [row("ipc", 1, 0.3, 0.2, 90.0), row("ompl-bitstar", 1, 0.6, 0.1, 100.0),
+            row("ipc", 2, 0.3, 0.2, 90.0), row("ompl-bitstar", 2, 0.6, 0.1, 100.0)]
+    table = ratio_table(rows, ["ipc", "ompl-bitstar"], [25.0])
+    assert "median time ratio (ipc whole / other's planner alone)" in table
+    assert "| 25.000 | ompl-bitstar | 2 | 0.500 | 3.000 | 0.900 |" in table

@@ -191,10 +191,15 @@ def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> 
 
 
 def ratio_table(rows: list[dict], planners: list[str], densities: list[float]) -> str:
-    """ipc against each other planner, on the maps both solved: time and length ratios."""
+    """ipc against each other planner, on the maps both solved: time and length ratios.
+
+    Two time ratios: both whole pipelines, and ipc's whole pipeline against the other's
+    planner alone (for OMPL's planners, the time to their first solution, before the
+    shared smoothing repairs their path), the comparison that asks most of ipc."""
     if "ipc" not in planners:
         return ""
-    headers = ["density %", "vs", "maps both solved", "median time ratio (ipc / other)", "median length ratio (ipc / other)"]
+    headers = ["density %", "vs", "maps both solved", "median time ratio (ipc / other)",
+               "median time ratio (ipc whole / other's planner alone)", "median length ratio (ipc / other)"]
     table = []
     for d in densities:
         ipc = {r["map_seed"]: r for r in rows if r["planner"] == "ipc" and r["density_pct"] == d and r["success"]}
@@ -206,6 +211,7 @@ def ratio_table(rows: list[dict], planners: list[str], densities: list[float]) -
             table.append([
                 d, name, len(both),
                 nanmedian(ipc[s]["planning_time_s"] / other[s]["planning_time_s"] for s in both),
+                nanmedian(ipc[s]["planning_time_s"] / other[s]["planner_time_s"] for s in both),
                 nanmedian(ipc[s]["path_length_m"] / other[s]["path_length_m"] for s in both),
             ])
     return "### ipc against the others (same maps)\n\n" + markdown_table(headers, table)
