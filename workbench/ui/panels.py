@@ -197,9 +197,6 @@ def _fmt(v, digits: int = 3) -> str:
     return "-" if not np.isfinite(f) else f"{f:.{digits}f}"
 
 
-# --- error handling in callbacks --------------------------------------------------------
-
-
 # --- the panels ---------------------------------------------------------------------------
 
 

@@ -120,8 +120,7 @@ def footprint_gap(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config:
     d = surface_distance(fields, centres)
     if discs is not None and len(discs):
         d = np.minimum(d, np.maximum(_disc_distance(centres, discs), 0.0))
-    gaps = list(d)
-    return np.minimum.reduce(gaps) - _disc_radius(config.robot)
+    return d.min(axis=0) - _disc_radius(config.robot)
 
 
 def _target_gap_m(fields: StaticFields, config: Config) -> float:

@@ -653,7 +653,8 @@ def _first_guide(fields, density, start, goal, gp, graphs: dict | None = None) -
 
 
 def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_cost: EdgeCost, gp,
-                         start_heading: float | None = None, config=None) -> tuple[np.ndarray, str]:
+                         start_heading: float | None = None, config=None,
+                         graphs: dict | None = None) -> tuple[np.ndarray, str]:
     """The first guide, or the cheapest route of the shortest route's corridor when the
     guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length").
 
@@ -666,7 +667,8 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     pass before their lengths are compared. Inside the budget the cost decides as before,
     so risk and clearance still choose among routes of similar length. With ``config``,
     the shorter route is taken only if the robot's footprint can drive it (a passage
-    the centre fits through but the footprint does not would only cost reroutes)::
+    the centre fits through but the footprint does not would only cost reroutes).
+    ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
     """
@@ -678,8 +680,15 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     # whatever the candidate would be, so the candidate's searches are not run at all.
     if length_cost <= gp.detour_budget * math.dist(start, goal):
         return guide, "cost"
-    length_only = np.where(np.isfinite(density), 1.0, np.inf)
-    shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True)
+    # The length-only density depends on the density's free cells alone: kept with its graphs.
+    length_graphs = None if graphs is None else graphs.setdefault("length_only", {})
+    length_only = None if length_graphs is None else length_graphs.get("density")
+    if length_only is None:
+        length_only = np.where(np.isfinite(density), 1.0, np.inf)
+        if length_graphs is not None:
+            length_only.setflags(write=False)  # shared by every plan on these fields
+            length_graphs["density"] = length_only
+    shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True, graphs=length_graphs)
     if shortest is None:
         return guide, "cost"
     # The pooled route is optimistic (a block is passable if any cell is): the shortest
@@ -737,7 +746,8 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     clock.lap("guide")
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh, config)
+    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh, config,
+                                                       graphs)
     clock.lap("guide")
     sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
