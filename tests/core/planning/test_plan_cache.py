@@ -13,7 +13,8 @@ from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning.pipeline import solve
 from workbench.core.planning.planners.base import PlanProblem
-from workbench.core.planning.planners.guided_rrtstar import coarse_guide, cost_density, cost_of
+from workbench.core.planning.planners.cost import cost_density, cost_of
+from workbench.core.planning.planners.guides import coarse_guide
 
 CFG = Config()
 START, GOAL = (1.5, 1.5), (13.5, 13.5)

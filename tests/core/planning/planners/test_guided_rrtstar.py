@@ -9,6 +9,7 @@ from workbench.config import Config, with_value
 from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
+from workbench.core.planning.planners import cost, guides, refinement
 from workbench.core.planning.planners import guided_rrtstar as G
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.reachability import reachable
@@ -24,7 +25,7 @@ def _problem(seed: int, density: float = 0.2) -> PlanProblem:
 
 
 def _density(problem):
-    return G.cost_density(problem.fields, risk_field(problem.fields, [], CFG.risk), CFG.global_planner)
+    return cost.cost_density(problem.fields, risk_field(problem.fields, [], CFG.risk), CFG.global_planner)
 
 
 def test_finds_a_free_path_from_start_to_goal_with_tree_and_stats():
@@ -66,9 +67,9 @@ def test_cost_density_is_infinite_on_inflated_cells_and_the_map_edge():
 
 def test_coarse_guide_connects_start_and_goal():
     problem = _problem(5)
-    guide = G.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3)
+    guide = guides.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3)
     if guide is None:  # only passages narrower than a coarse cell: the pooled guide finds them
-        guide = G.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3, pooled=True)
+        guide = guides.coarse_guide(problem.fields, _density(problem), START, GOAL, 0.3, pooled=True)
     assert guide is not None
     assert np.allclose(guide[0], START) and np.allclose(guide[-1], GOAL)
     assert np.all(np.hypot(*np.diff(guide[1:-1], axis=0).T) <= 0.3 * np.sqrt(2) + 1e-9)
@@ -81,13 +82,13 @@ def test_refinement_never_raises_the_cost_and_stays_free(seed):
     if not reachable(problem.fields, START, GOAL):
         return
     density = _density(problem)
-    guide = G.coarse_guide(problem.fields, density, START, GOAL, 0.3)
-    edge_cost = G.EdgeCost(problem.fields.grid, density)
-    if guide is None or not np.isfinite(G.path_cost(guide, edge_cost, CFG.global_planner.gamma)):
+    guide = guides.coarse_guide(problem.fields, density, START, GOAL, 0.3)
+    edge_cost = cost.EdgeCost(problem.fields.grid, density)
+    if guide is None or not np.isfinite(cost.path_cost(guide, edge_cost, CFG.global_planner.gamma)):
         return
     gamma = CFG.global_planner.gamma
-    refined = G.refine_path(guide, edge_cost, gamma, CFG.global_planner.shortcut_window)
-    assert G.path_cost(refined, edge_cost, gamma) <= G.path_cost(guide, edge_cost, gamma) + 1e-9
+    refined = refinement.refine_path(guide, edge_cost, gamma, CFG.global_planner.shortcut_window)
+    assert cost.path_cost(refined, edge_cost, gamma) <= cost.path_cost(guide, edge_cost, gamma) + 1e-9
     assert np.allclose(refined[0], START) and np.allclose(refined[-1], GOAL)
     assert validity_checker(problem.fields).polyline_free(refined)
 
@@ -122,10 +123,10 @@ def test_a_passage_narrower_than_a_coarse_cell_is_found_by_the_corridor_guide():
     problem = _door_problem(32, 8)
     f = problem.fields
     density = _density(problem)
-    assert G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m) is None
-    pooled = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m, pooled=True)
-    band = G.corridor_guide(f, density, (2.0, 3.0), (8.0, 3.0), pooled, CFG.global_planner.corridor_half_width_m)
-    whole = G.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), f.grid.resolution_m)
+    assert guides.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m) is None
+    pooled = guides.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), CFG.global_planner.guide_cell_m, pooled=True)
+    band = guides.corridor_guide(f, density, (2.0, 3.0), (8.0, 3.0), pooled, CFG.global_planner.corridor_half_width_m)
+    whole = guides.coarse_guide(f, density, (2.0, 3.0), (8.0, 3.0), f.grid.resolution_m)
     assert band is not None and validity_checker(f).polyline_free(band)
     # Within the band the full-resolution search finds the same shortest path as on the whole map.
     assert np.hypot(*np.diff(band, axis=0).T).sum() == pytest.approx(np.hypot(*np.diff(whole, axis=0).T).sum())
@@ -158,10 +159,10 @@ def _wall_with_gap(gap_m: float) -> PlanProblem:
 
 def _first_guide(problem, cfg=CFG):
     gp = cfg.global_planner
-    density = G.cost_density(problem.fields, risk_field(problem.fields, [], cfg.risk), gp)
+    density = cost.cost_density(problem.fields, risk_field(problem.fields, [], cfg.risk), gp)
     start, goal = np.asarray(problem.start_xy), np.asarray(problem.goal_xy)
-    guide, _ = G._first_guide(problem.fields, density, start, goal, gp)
-    return density, G.EdgeCost(problem.fields.grid, density), guide
+    guide, _ = guides.first_guide(problem.fields, density, start, goal, gp)
+    return density, cost.EdgeCost(problem.fields.grid, density), guide
 
 
 def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers():
@@ -171,7 +172,7 @@ def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers()
     gp = CFG.global_planner
     density, edge_cost, guide = _first_guide(problem)
     assert path_length_m(guide) > 1.3 * 16.0  # the eq. 10 cost alone goes round the wall
-    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, gp)
+    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, gp)
     assert which == "length"
     assert path_length_m(bounded) < 1.1 * 16.0
     assert validity_checker(problem.fields).polyline_free(bounded)
@@ -185,7 +186,7 @@ def test_within_the_budget_the_cost_still_chooses_the_route():
     problem = _wall_with_gap(0.9)
     cfg = with_value(CFG, "global_planner.detour_budget", 2.0)  # the way round is 1.5x: within this budget
     density, edge_cost, guide = _first_guide(problem, cfg)
-    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
                                             cfg.global_planner)
     assert which == "cost" and bounded is guide
     result = G.plan_guided_rrtstar(problem, cfg, np.random.default_rng(0))
@@ -196,7 +197,7 @@ def test_within_the_budget_the_cost_still_chooses_the_route():
 def test_a_wide_gap_is_taken_by_the_cost_itself():
     problem = _wall_with_gap(2.0)
     density, edge_cost, guide = _first_guide(problem)
-    bounded, which = G.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
                                             CFG.global_planner)
     assert which == "cost" and bounded is guide
 
@@ -206,6 +207,6 @@ def test_a_gap_the_footprint_cannot_drive_does_not_replace_the_cheapest_route():
     wide_robot = with_value(CFG, "robot.width_m", 1.0)  # wider than the gap, which the inflated grid lets the centre through
     density, edge_cost, guide = _first_guide(problem, wide_robot)
     args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, wide_robot.global_planner)
-    assert G.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
-    bounded, which = G.length_bounded_guide(*args, None, wide_robot)
+    assert guides.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
+    bounded, which = guides.length_bounded_guide(*args, None, wide_robot)
     assert which == "cost" and bounded is guide

@@ -1,0 +1,69 @@
+"""The guides' grid searches: the band search agrees with the whole-grid search it replaces."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from workbench.config import Config
+from workbench.core.maps.fields import risk_field, static_fields
+from workbench.core.maps.mapgen import random_density_map
+from workbench.core.planning.planners import cost, guides
+from workbench.core.planning.reachability import reachable
+
+CFG = Config()
+START, GOAL = (1.5, 1.5), (18.5, 13.5)
+
+
+def _fields_and_density(seed: int, density: float):
+    grid = random_density_map(density, seed, size_m=(20.0, 15.0), start_xy=START, goal_xy=GOAL)
+    fields = static_fields(grid, CFG)
+    return fields, cost.cost_density(fields, risk_field(fields, [], CFG.risk), CFG.global_planner)
+
+
+def _graph_cost(fields, density, path_xy) -> float:
+    """The path's cost on the full-resolution guide graph: each step between neighbouring
+    cells weighs its length times the mean density of its two cells."""
+    cells = fields.grid.world_to_cell(path_xy)
+    values = density[cells[:, 1], cells[:, 0]]
+    steps = np.hypot(*np.diff(cells, axis=0).T) * fields.grid.resolution_m
+    return float((0.5 * (values[:-1] + values[1:]) * steps).sum())
+
+
+def _band(fields, around_xy, half_width_m):
+    band = np.zeros(fields.grid.shape, dtype=bool)
+    cells = fields.grid.world_to_cell(around_xy)
+    band[cells[:, 1], cells[:, 0]] = True
+    return ndimage.maximum_filter(band, size=2 * int(np.ceil(half_width_m / fields.grid.resolution_m)) + 1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_band_search_finds_a_path_as_cheap_as_the_whole_grid_search_on_the_masked_density(seed):
+    fields, density = _fields_and_density(seed, 0.3)
+    if not reachable(fields, START, GOAL):
+        pytest.skip("map without a route")
+    res = fields.grid.resolution_m
+    whole = guides.fine_guide(fields, density, START, GOAL)
+    old_whole = guides.coarse_guide(fields, density, START, GOAL, res)
+    assert whole is not None and old_whole is not None
+    assert _graph_cost(fields, density, whole) == pytest.approx(_graph_cost(fields, density, old_whole), rel=1e-12)
+    band = _band(fields, whole, 0.5)
+    in_band = guides.fine_guide(fields, density, START, GOAL, band)
+    masked = guides.coarse_guide(fields, np.where(band, density, np.inf), START, GOAL, res)
+    assert in_band is not None and masked is not None
+    assert _graph_cost(fields, density, in_band) == pytest.approx(_graph_cost(fields, density, masked), rel=1e-12)
+    # Every step joins 8-neighbours inside the band, and the ends are start and goal.
+    cells = fields.grid.world_to_cell(in_band[1:-1])
+    assert band[cells[:, 1], cells[:, 0]].all() and np.isfinite(density[cells[:, 1], cells[:, 0]]).all()
+    assert np.abs(np.diff(cells, axis=0)).max() == 1
+    assert tuple(in_band[0]) == START and tuple(in_band[-1]) == GOAL
+
+
+def test_the_band_search_finds_nothing_when_the_band_misses_start_goal_or_every_route():
+    fields, density = _fields_and_density(0, 0.1)
+    empty = np.zeros(fields.grid.shape, dtype=bool)
+    assert guides.fine_guide(fields, density, START, GOAL, empty) is None
+    ends_only = empty.copy()
+    for xy in (START, GOAL):
+        col, row = fields.grid.world_to_cell(np.asarray(xy))
+        ends_only[row, col] = True
+    assert guides.fine_guide(fields, density, START, GOAL, ends_only) is None

@@ -1,0 +1,306 @@
+"""The guides of the IPC planner: shortest paths on grids weighted by the eq. 10 cost density.
+
+    guide, which = first_guide(fields, density, start, goal, gp, graphs)   # None: unreachable
+    guide, route = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
+
+The first guide is a *coarse guide*: a shortest path on a coarse 8-connected grid
+(``guide_cell_m`` cells) whose edge weights are the cost density, so the first corridor
+already avoids risky, narrow and cluttered regions. When the coarse grid finds no path
+(only passages narrower than its cells), a connected-component labelling of the free
+cells proves the goal unreachable at once, or a *pooled* coarse grid (a block is passable
+if any of its cells is) shows roughly where the passages are; the full-resolution grid is
+then searched only in a band of ``corridor_half_width_m`` around that pooled path (a band
+of a few metres holds a small share of a 600 x 600 grid's cells, and the search's cost
+with it), and over the whole grid only if the band misses. The length bound then keeps
+the cost from buying a far longer route than needed (``length_bounded_guide``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from workbench.core.geometry import densify, path_length_m
+from workbench.core.planning.planners.cost import EdgeCost
+from workbench.core.planning.planners.refinement import shortcut
+from workbench.core.raster import Raster
+
+
+def _guide_graph(value: np.ndarray, pooled: bool, cell_m: float) -> csr_matrix:
+    """The coarse guide's graph over the coarse cells' densities ``value`` (see
+    ``coarse_guide``): canonical CSR (sorted, no duplicates), so the same edges and
+    weights give the same matrix however it was built."""
+    ny, nx = value.shape
+    ok = np.isfinite(value)
+    ids = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, weights = [], [], []
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        x0, x1 = max(0, -dx), nx - max(0, dx)
+        src = (slice(0, ny - dy), slice(x0, x1))
+        dst = (slice(dy, ny), slice(x0 + dx, x1 + dx))
+        good = ok[src] & ok[dst]
+        if dy and dx and not pooled:
+            good &= ok[(slice(0, ny - dy), slice(x0 + dx, x1 + dx))] & ok[(slice(dy, ny), slice(x0, x1))]
+        w = 0.5 * (value[src] + value[dst]) * cell_m * np.hypot(dx, dy)
+        rows.append(ids[src][good])
+        cols.append(ids[dst][good])
+        weights.append(w[good])
+    r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(ny * nx,) * 2)
+    graph.sum_duplicates()  # canonical already (no duplicate edges); makes the layout certain
+    return graph
+
+
+def _reweighted(graph: csr_matrix, value: np.ndarray, cells, cell_m: float) -> csr_matrix:
+    """``graph`` with the edges at ``cells`` (flat ids) weighted by ``value``, where the
+    cells' passability is as in the graph: the same matrix ``_guide_graph(value)`` builds,
+    for the cost of a copy (each weight by the same expression, and a + b == b + a)."""
+    nx = value.shape[1]
+    flat = value.ravel()
+    out = graph.copy()
+    indptr, indices, data = out.indptr, out.indices, out.data
+    for x in {int(c) for c in cells}:
+        for k in range(indptr[x], indptr[x + 1]):
+            y = int(indices[k])
+            dy, dx = y // nx - x // nx, y % nx - x % nx
+            w = 0.5 * (flat[x] + flat[y]) * cell_m * np.hypot(dx, dy)
+            data[k] = w
+            back = indptr[y] + int(np.searchsorted(indices[indptr[y]:indptr[y + 1]], x))
+            data[back] = w
+    return out
+
+
+def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, pooled: bool = False,
+                 graphs: dict | None = None) -> np.ndarray | None:
+    """Shortest path on a coarse 8-connected grid weighted by the cost density, or None.
+
+    Coarse cells are blocks of whole grid cells (about ``cell_m`` wide). A coarse cell
+    takes the density at its centre (inf when that point is blocked), or with
+    ``pooled`` the smallest density in its block (optimistic: it finds passages narrower
+    than a coarse cell, at the price of some that do not exist; the tree search checks).
+    The pooled graph connects every pair of coarse cells that an 8-connected chain of
+    finite fine cells connects, so when it has no path, no path exists at all.
+    An edge costs its length times the mean density of its two ends; diagonals need both
+    side cells passable. The coarse cells of start and goal take the density at start
+    and goal, so the search can leave and enter them.
+
+    ``graphs``, a dict that lives as long as ``density`` does not change (``cost_of``
+    keeps one per map), keeps the coarse cells and their graph between plans: a replan
+    then only re-weights the edges of the start and goal cells, unless those cells'
+    passability differs from their centres' (then the graph is built afresh). The path
+    is the same either way.
+    """
+    grid = fields.grid
+    res = grid.resolution_m
+    f = max(int(round(cell_m / res)), 1)
+    cell_m = f * res
+    h, w = grid.shape
+    ny, nx = -(-h // f), -(-w // f)
+    sample = Raster(grid, density, outside=np.inf)
+    ox, oy = grid.origin_xy
+    kept = None if graphs is None else graphs.get((f, pooled))
+    if kept is None:
+        cx = ox + (np.arange(nx) + 0.5) * cell_m
+        cy = oy + (np.arange(ny) + 0.5) * cell_m
+        centres = np.stack(np.meshgrid(cx, cy), axis=-1)  # (ny, nx, 2)
+        if pooled:
+            padded = np.full((ny * f, nx * f), np.inf)
+            padded[:h, :w] = density
+            base = padded.reshape(ny, f, nx, f).min(axis=(1, 3))
+        else:
+            base = sample(centres)
+    else:
+        centres, base, base_graph = kept
+
+    def cell_of(xy):
+        ix = int(np.clip((xy[0] - ox) // cell_m, 0, nx - 1))
+        iy = int(np.clip((xy[1] - oy) // cell_m, 0, ny - 1))
+        return iy, ix
+
+    s_cell, g_cell = cell_of(start_xy), cell_of(goal_xy)
+    value = base.copy()
+    value[s_cell] = sample(np.asarray(start_xy, dtype=float))
+    value[g_cell] = sample(np.asarray(goal_xy, dtype=float))
+    ids = np.arange(ny * nx).reshape(ny, nx)
+    s_id, g_id = ids[s_cell], ids[g_cell]
+    if graphs is not None and kept is None:
+        base_graph = _guide_graph(base, pooled, cell_m)
+        graphs[(f, pooled)] = centres, base, base_graph
+    same_passability = all(np.isfinite(value[c]) == np.isfinite(base[c]) for c in (s_cell, g_cell))
+    if graphs is not None and same_passability:
+        graph = _reweighted(base_graph, value, (s_id, g_id), cell_m)
+    else:
+        graph = _guide_graph(value, pooled, cell_m)
+    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
+    if not np.isfinite(dist[g_id]):
+        return None
+    chain = [g_id]
+    while chain[-1] != s_id:
+        chain.append(pred[chain[-1]])
+    chain = np.array(chain[::-1])
+    pts = centres.reshape(-1, 2)[chain[1:-1]]
+    return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
+
+
+def fine_guide(fields, density: np.ndarray, start_xy, goal_xy, band: np.ndarray | None = None) -> np.ndarray | None:
+    """Shortest path on the full-resolution 8-connected grid weighted by ``density``,
+    through the cells of ``band`` only (a boolean mask; None: the whole map), or None.
+
+    The path ``coarse_guide`` finds at one cell per block on ``density`` masked to the band,
+    found on a graph of the band's finite cells alone: a band of a few metres holds a
+    small share of a large grid's cells, and building the graph over the whole grid
+    cost far more than the search. Node ids keep the grid's row-major order, so the
+    search visits the cells in the same order and returns the same path.
+    """
+    grid = fields.grid
+    res = grid.resolution_m
+    ok = np.isfinite(density) if band is None else band & np.isfinite(density)
+    ox, oy = grid.origin_xy
+    h, w = grid.shape
+
+    def cell_of(xy):
+        return (int(np.clip((xy[1] - oy) // res, 0, h - 1)), int(np.clip((xy[0] - ox) // res, 0, w - 1)))
+
+    (sr, sc), (gr, gc) = cell_of(start_xy), cell_of(goal_xy)
+    if not (ok[sr, sc] and ok[gr, gc]):
+        return None
+    rows, cols = np.nonzero(ok)
+    n = len(rows)
+    stride = w + 2
+    ids = np.full((h + 2) * stride, -1, dtype=np.int64)  # a ring of -1: neighbours off the map are no nodes
+    at = (rows + 1) * stride + cols + 1
+    ids[at] = np.arange(n)
+    # Each node's eight neighbours in increasing id order, so the CSR rows come out sorted.
+    steps = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in steps])]
+    has = nbr >= 0
+    for k, (dy, dx) in enumerate(steps):
+        if dy and dx:  # a diagonal needs both side cells passable
+            has[:, k] &= has[:, steps.index((dy, 0))] & has[:, steps.index((0, dx))]
+    value = density[rows, cols]
+    step_length = np.array([math.hypot(dx, dy) for dy, dx in steps])
+    # coarse_guide's weight, term for term (a + b == b + a, so either end may come first).
+    weight = 0.5 * (value[:, None] + value[np.where(has, nbr, 0)]) * res * step_length
+    graph = csr_matrix((weight[has], nbr[has], np.concatenate([[0], np.cumsum(has.sum(axis=1))])), shape=(n, n))
+    s_id, g_id = int(ids[(sr + 1) * stride + sc + 1]), int(ids[(gr + 1) * stride + gc + 1])
+    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
+    if not np.isfinite(dist[g_id]):
+        return None
+    chain = [g_id]
+    while chain[-1] != s_id:
+        chain.append(pred[chain[-1]])
+    chain = np.array(chain[::-1])[1:-1]
+    pts = np.stack([ox + (cols[chain] + 0.5) * res, oy + (rows[chain] + 0.5) * res], axis=1)
+    return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
+
+
+def corridor_guide(fields, density: np.ndarray, start_xy, goal_xy, around_xy: np.ndarray, half_width_m: float) -> np.ndarray | None:
+    """Full-resolution guide searched only within ``half_width_m`` of the path ``around_xy``.
+
+    The pooled coarse guide says roughly where the narrow passages are; a fine search
+    restricted to a band around it costs a fraction of the whole-map search::
+
+        guide = corridor_guide(fields, density, start, goal, pooled_path, 1.5)
+    """
+    grid = fields.grid
+    res = grid.resolution_m
+    band = np.zeros(grid.shape, dtype=bool)
+    ij = grid.world_to_cell(densify(around_xy, 0.5 * res))
+    ix = np.clip(ij[:, 0], 0, grid.width - 1)
+    iy = np.clip(ij[:, 1], 0, grid.height - 1)
+    band[iy, ix] = True
+    k = 2 * int(np.ceil(half_width_m / res)) + 1
+    band = ndimage.maximum_filter(band, size=k)
+    return fine_guide(fields, density, start_xy, goal_xy, band)
+
+
+def first_guide(fields, density, start, goal, gp, graphs: dict | None = None) -> tuple[np.ndarray | None, str]:
+    """The guide before the tree has a solution, and which search found it (None: the goal
+    is unreachable); ``graphs`` keeps the graphs of ``density`` (see ``coarse_guide``)."""
+    guide = coarse_guide(fields, density, start, goal, gp.guide_cell_m, graphs=graphs)
+    if guide is not None:
+        return guide, "coarse"
+    # Only passages narrower than a coarse cell connect start and goal, or none does.
+    # Labelling the free cells (4-connected: the fine guide's diagonals need both side
+    # cells free, so it connects exactly these components) decides which, in ~4 ms.
+    # If connected, the pooled coarse grid (a block is passable if any of its cells
+    # is) shows roughly where the passages are, and the full-resolution grid is
+    # searched in a band around it, or, when the band misses, over the whole map.
+    # The labels depend on the density only: kept with its graphs for the next plan.
+    labels = None if graphs is None else graphs.get("labels")
+    if labels is None:
+        labels, _ = ndimage.label(np.isfinite(density))
+        if graphs is not None:
+            graphs["labels"] = labels
+    (sx, sy), (gx, gy) = fields.grid.world_to_cell(np.array([start, goal]))
+    if labels[sy, sx] != labels[gy, gx]:
+        return None, "none"
+    pooled = coarse_guide(fields, density, start, goal, gp.guide_cell_m, pooled=True, graphs=graphs)
+    guide = None if pooled is None else corridor_guide(fields, density, start, goal, pooled, gp.corridor_half_width_m)
+    if guide is not None:
+        return guide, "corridor"
+    return fine_guide(fields, density, start, goal), "fine"
+
+
+def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_cost: EdgeCost, gp,
+                         start_heading: float | None = None, config=None,
+                         graphs: dict | None = None) -> tuple[np.ndarray, str]:
+    """The first guide, or the cheapest route of the shortest route's corridor when the
+    guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length").
+
+    The eq. 10 cost trades length for clearance without a bound: a passage barely wider
+    than the margin can cost more than a long way round it, so the cheapest route may be
+    a far longer homotopy class than needed. Two candidate routes are compared: the
+    guide, and the cheapest route (full-resolution, eq. 10 density) within
+    ``corridor_half_width_m`` of the shortest free route (found at full resolution near
+    the shortest route of the pooled coarse grid, so narrow passages count). Both are pulled taut by the cost-keeping shortcut
+    pass before their lengths are compared. Inside the budget the cost decides as before,
+    so risk and clearance still choose among routes of similar length. With ``config``,
+    the shorter route is taken only if the robot's footprint can drive it (a passage
+    the centre fits through but the footprint does not would only cost reroutes).
+    ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
+
+        guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
+    """
+    taut_guide = shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
+    length_cost = path_length_m(taut_guide)
+    # No route is shorter than the straight line: a guide within the budget of it is kept
+    # whatever the candidate would be, so the candidate's searches are not run at all.
+    if length_cost <= gp.detour_budget * math.dist(start, goal):
+        return guide, "cost"
+    # The length-only density depends on the density's free cells alone: kept with its graphs.
+    length_graphs = None if graphs is None else graphs.setdefault("length_only", {})
+    length_only = None if length_graphs is None else length_graphs.get("density")
+    if length_only is None:
+        length_only = np.where(np.isfinite(density), 1.0, np.inf)
+        if length_graphs is not None:
+            length_only.setflags(write=False)  # shared by every plan on these fields
+            length_graphs["density"] = length_only
+    shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True, graphs=length_graphs)
+    if shortest is None:
+        return guide, "cost"
+    # The pooled route is optimistic (a block is passable if any cell is): the shortest
+    # fine route is searched in a band around it, widened once if the band misses, and
+    # the cheapest route in a band around that one is the candidate.
+    width = gp.corridor_half_width_m
+    fine = corridor_guide(fields, length_only, start, goal, shortest, width)
+    if fine is None:
+        fine = corridor_guide(fields, length_only, start, goal, shortest, 3.0 * width)
+    if fine is None:
+        return guide, "cost"
+    alt = corridor_guide(fields, density, start, goal, fine, width)
+    if alt is None:
+        return guide, "cost"
+    taut_alt = shortcut(alt, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
+    if length_cost <= gp.detour_budget * path_length_m(taut_alt):
+        return guide, "cost"
+    if config is not None:
+        from workbench.core.planning.fillets import drivable, made_drivable
+
+        if drivable(made_drivable(taut_alt, fields, config), fields, config.robot):
+            return guide, "cost"
+    return alt, "length"
