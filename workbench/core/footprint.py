@@ -284,3 +284,15 @@ def checker_for(grid: OccupancyGrid, robot: RobotConfig, clearance_m: np.ndarray
 def robot_radius_m(config: Config) -> float:
     """Circumscribed radius of the footprint: a mover closer than this plus a margin may touch it."""
     return 0.5 * math.hypot(config.robot.length_m, config.robot.width_m)
+
+
+def spot_cells(fields, where, ends_xy, config: Config) -> tuple[np.ndarray, np.ndarray] | None:
+    """The cells of the disc the robot's footprint sweeps around ``where`` (any heading),
+    to block a spot the robot cannot drive through for planning only; None when the spot
+    is so near one of ``ends_xy`` (start, goal) that blocking it would block that end."""
+    robot_r = robot_radius_m(config)
+    keep_free = robot_r + fields.inflation_radius_m + fields.grid.resolution_m
+    ends = np.asarray(ends_xy, dtype=float).reshape(-1, 2)
+    if np.min(np.hypot(*(ends - np.asarray(where, dtype=float)).T)) < keep_free:
+        return None
+    return fields.grid.cells_around(where, robot_r)

@@ -92,6 +92,17 @@ class OccupancyGrid:
         """True where the world points lie on an occupied cell or off the map."""
         return self.lookup(self.occupied, xy, outside=True).astype(bool)
 
+    def cells_around(self, xy, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the on-map cells whose centres lie within ``radius_m`` of the
+        centre of the cell holding the world point ``xy``."""
+        n = int(np.ceil(radius_m / self.resolution_m))
+        dr, dc = np.mgrid[-n:n + 1, -n:n + 1]
+        inside = np.hypot(dr, dc) * self.resolution_m <= radius_m
+        col, row = self.world_to_cell(np.asarray(xy, dtype=float))
+        rows, cols = row + dr[inside], col + dc[inside]
+        on_map = (rows >= 0) & (rows < self.height) & (cols >= 0) & (cols < self.width)
+        return rows[on_map], cols[on_map]
+
     # --- derived grids ---------------------------------------------------------------
     def with_cells(self, rows: np.ndarray, cols: np.ndarray, value: bool) -> OccupancyGrid:
         """A copy with the given cells set to ``value`` (painting, erasing)."""

@@ -34,7 +34,7 @@ from functools import cache
 
 import numpy as np
 
-from workbench.core.footprint import robot_radius_m
+from workbench.core.footprint import spot_cells
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
 from workbench.core.planning.fillets import drivable, fillet_curve, made_drivable
@@ -141,19 +141,11 @@ def rerouted(problem: PlanProblem, original: PlanProblem, where: np.ndarray, con
 
     The cells are blocked for planning only: the trajectory is still validated against
     the original map, so this can cost a detour, never validity."""
-    robot_r = robot_radius_m(config)
-    keep_free = robot_r + problem.fields.inflation_radius_m + problem.fields.grid.resolution_m
-    ends = np.array([original.start_xy, original.goal_xy], dtype=float)
-    if np.min(np.hypot(*(ends - where).T)) < keep_free:
+    cells = spot_cells(problem.fields, where, [original.start_xy, original.goal_xy], config)
+    if cells is None:
         return None
+    rows, cols = cells
     grid = problem.fields.grid
-    n = int(np.ceil(robot_r / grid.resolution_m))
-    dr, dc = np.mgrid[-n:n + 1, -n:n + 1]
-    inside = np.hypot(dr, dc) * grid.resolution_m <= robot_r
-    col, row = grid.world_to_cell(where)
-    rows, cols = row + dr[inside], col + dc[inside]
-    on_map = (rows >= 0) & (rows < grid.height) & (cols >= 0) & (cols < grid.width)
-    rows, cols = rows[on_map], cols[on_map]
     blocked = grid.with_cells(rows, cols, True)
     return dataclasses.replace(problem, fields=problem.fields.updated(blocked, rows, cols, config))
 

@@ -1,13 +1,17 @@
-"""The guides' grid searches: the band search agrees with the whole-grid search it replaces."""
+"""The guides' grid searches: the band search agrees with the whole-grid search it replaces;
+the length bound tries the next shortest route where the footprint cannot drive the shortest."""
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
-from workbench.config import Config
+from workbench.config import Config, with_value
+from workbench.core.geometry import path_length_m
 from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.mapgen import random_density_map
-from workbench.core.planning.planners import cost, guides
+from workbench.core.planning.fillets import made_drivable, undrivable_poses
+from workbench.core.planning.planners import cost, guides, refinement
+from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.reachability import reachable
 
 CFG = Config()
@@ -67,3 +71,24 @@ def test_the_band_search_finds_nothing_when_the_band_misses_start_goal_or_every_
         col, row = fields.grid.world_to_cell(np.asarray(xy))
         ends_only[row, col] = True
     assert guides.fine_guide(fields, density, START, GOAL, ends_only) is None
+
+
+def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_next_shortest_taken():
+    # On this map the shortest route threads a gap the robot's centre fits through but
+    # its footprint cannot turn in; the next shortest route is still far shorter than
+    # the cheapest one.
+    start, goal = (2.0, 2.0), (18.0, 18.0)
+    grid = random_density_map(0.25, 556, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
+    fields = static_fields(grid, CFG)
+    gp = CFG.global_planner
+    density, edge_cost, _ = cost.cost_of(PlanProblem(fields, start, goal), CFG)
+    guide, _ = guides.first_guide(fields, density, start, goal, gp)
+    no_retry = with_value(CFG, "global_planner.reroute_attempts", 0)
+    once = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, no_retry.global_planner, None, no_retry)
+    assert once[1] == "cost"
+    route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
+    assert which == "length"
+    taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)
+    assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) == 0
+    taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
+    assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)

@@ -24,7 +24,9 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from workbench.core.footprint import spot_cells
 from workbench.core.geometry import densify, path_length_m
+from workbench.core.planning.fillets import made_drivable, undrivable_poses
 from workbench.core.planning.planners.cost import EdgeCost
 from workbench.core.planning.planners.refinement import shortcut
 from workbench.core.raster import Raster
@@ -268,12 +270,12 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     than the margin can cost more than a long way round it, so the cheapest route may be
     a far longer homotopy class than needed. Two candidate routes are compared: the
     guide, and the cheapest route (full-resolution, eq. 10 density) within
-    ``corridor_half_width_m`` of the shortest free route (found at full resolution near
-    the shortest route of the pooled coarse grid, so narrow passages count). Both are pulled taut by the cost-keeping shortcut
-    pass before their lengths are compared. Inside the budget the cost decides as before,
-    so risk and clearance still choose among routes of similar length. With ``config``,
-    the shorter route is taken only if the robot's footprint can drive it (a passage
-    the centre fits through but the footprint does not would only cost reroutes).
+    ``corridor_half_width_m`` of the shortest free route (see ``_shortest_route_corridor``).
+    Both are pulled taut by the cost-keeping shortcut pass before their lengths are
+    compared. Inside the budget the cost decides as before, so risk and clearance still
+    choose among routes of similar length. With ``config``, the shorter route is taken
+    only if the robot's footprint can drive it; where it cannot, that spot is blocked and
+    the next shortest route is tried, ``reroute_attempts`` times at most.
     ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
@@ -292,27 +294,51 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
         if length_graphs is not None:
             length_only.setflags(write=False)  # shared by every plan on these fields
             length_graphs["density"] = length_only
+    # A shorter route the footprint cannot drive (a gap the centre fits through but the
+    # robot cannot turn in) is blocked at the spot where it cannot, for this search only,
+    # and the next shortest route is tried: at most ``reroute_attempts`` more times.
+    attempts = 1 + (gp.reroute_attempts if config is not None else 0)
+    for attempt in range(attempts):
+        alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
+                                       length_graphs if attempt == 0 else None)
+        if alt is None:
+            return guide, "cost"
+        cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
+        taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
+        if length_cost <= gp.detour_budget * path_length_m(taut_alt):
+            return guide, "cost"
+        if config is None:
+            return alt, "length"
+        bad = undrivable_poses(made_drivable(taut_alt, fields, config), fields, config.robot)
+        if len(bad) == 0:
+            return alt, "length"
+        cells = spot_cells(fields, bad[0], [start, goal], config)
+        if cells is None:
+            break
+        density, length_only = density.copy(), length_only.copy()
+        density[cells] = np.inf
+        length_only[cells] = np.inf
+    return guide, "cost"
+
+
+def _shortest_route_corridor(fields, density, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
+    """The cheapest route (on ``density``) in a band around the shortest free route, or None.
+
+    The shortest route is found at full resolution near the shortest route of the pooled
+    coarse grid; that one is optimistic (a block is passable if any cell is), so the band
+    is widened once if it misses, and where no fine route runs near the pooled one at all
+    (it threads blocks no chain of fine cells joins, on dense maps) the whole grid is
+    searched. ``length_graphs`` keeps the pooled graph of an unchanged ``length_only``.
+    """
     shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True, graphs=length_graphs)
     if shortest is None:
-        return guide, "cost"
-    # The pooled route is optimistic (a block is passable if any cell is): the shortest
-    # fine route is searched in a band around it, widened once if the band misses, and
-    # the cheapest route in a band around that one is the candidate.
+        return None
     width = gp.corridor_half_width_m
     fine = corridor_guide(fields, length_only, start, goal, shortest, width)
     if fine is None:
         fine = corridor_guide(fields, length_only, start, goal, shortest, 3.0 * width)
     if fine is None:
-        return guide, "cost"
-    alt = corridor_guide(fields, density, start, goal, fine, width)
-    if alt is None:
-        return guide, "cost"
-    taut_alt = shortcut(alt, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
-    if length_cost <= gp.detour_budget * path_length_m(taut_alt):
-        return guide, "cost"
-    if config is not None:
-        from workbench.core.planning.fillets import drivable, made_drivable
-
-        if drivable(made_drivable(taut_alt, fields, config), fields, config.robot):
-            return guide, "cost"
-    return alt, "length"
+        fine = fine_guide(fields, length_only, start, goal)
+    if fine is None:
+        return None
+    return corridor_guide(fields, density, start, goal, fine, width)
