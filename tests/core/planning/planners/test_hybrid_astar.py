@@ -4,8 +4,12 @@ import numpy as np
 import pytest
 from small_maps import make_config, random_problem, rect_problem
 
+from workbench.config import Config, with_value
 from workbench.core.geometry import wrap_angle
+from workbench.core.maps.fields import static_fields
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.planning.dubins import dubins_lengths
+from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.planners.hybrid_astar import plan_hybrid_astar, turn_then_straight_m
 from workbench.core.validity import validity_checker
 
@@ -75,3 +79,18 @@ def test_unreachable_goal_fails_with_a_reason():
     walled = rect_problem([(7.0, 0.0, 8.0, 15.0)])
     r = plan_hybrid_astar(walled, make_config(), None)
     assert not r.success and "not reachable" in r.reason and len(r.path_xy) == 0
+
+
+def test_nodes_the_grid_heuristic_cannot_join_to_the_goal_end_the_search_with_a_reason():
+    # A corner of a random-nav map (seed 36) where, facing north-east, every primitive
+    # from the start ends on cells the heuristic's grid does not join to the goal: their
+    # infinite heuristic once crashed the shot schedule (int(inf)).
+    occ = np.zeros((60, 60), dtype=bool)
+    for r0, r1, c0, c1 in [(29, 55, 11, 35), (0, 16, 33, 60), (16, 38, 40, 48), (44, 60, 46, 59)]:
+        occ[r0:r1, c0:c1] = True
+    config = with_value(Config(), "map.inflation_radius_m", 0.4)
+    fields = static_fields(OccupancyGrid(occ, 0.1), config)
+    problem = PlanProblem(fields, (1.93297302686457, 2.063682424890959), (0.45, 4.35),
+                          start_heading_rad=0.7806061202019388)
+    result = plan_hybrid_astar(problem, config, None)
+    assert not result.success and result.reason == "open list exhausted"

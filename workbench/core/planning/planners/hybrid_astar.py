@@ -235,7 +235,14 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
         # The path always ends with a Dubins shot (a straight hop from a nearby node could
         # turn sharper than the robot can); near the goal every expansion tries one.
         near_goal = math.hypot(pose[0] - goal[0], pose[1] - goal[1]) <= tol + 2.0 * cfg.step_m
-        interval = 1 if near_goal else 1 + int(h_here / cfg.analytic_every_m)
+        # A primitive can reach a free cell that the heuristic's 8-connected grid does not
+        # join to the goal (it passes between cells the grid leaves unconnected): there
+        # the heuristic is infinite, such nodes come off the queue last, and each tries
+        # the shot, which may still get through.
+        if near_goal or not math.isfinite(h_here):
+            interval = 1
+        else:
+            interval = 1 + int(h_here / cfg.analytic_every_m)
         if expansions % interval == 0:
             shot = _dubins_shot(valid_poses, pose, goal, radius_m, goal_headings, free.spacing_m)
             if shot is not None:
