@@ -113,13 +113,43 @@ def test_a_spot_no_curve_can_pass_is_planned_around_and_reported(monkeypatch):
     assert validate(result.trajectory, problem, CFG) == ""  # valid on the original map
 
 
-def test_no_reroute_when_the_spot_is_at_the_start(monkeypatch):
+def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again(monkeypatch):
     import workbench.core.planning.pipeline as pipeline
 
     grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
     problem = PlanProblem(static_fields(grid, CFG), START, GOAL)
     real = pipeline.smoothed
-    monkeypatch.setattr(pipeline, "smoothed",
-                        lambda *a: (real(*a)[0], "stuck at the start", "none", np.array(START)))
+    seen = []
+
+    def stuck(path_xy, attempt, config, clock):
+        seen.append(attempt)
+        return real(path_xy, attempt, config, clock)[0], "stuck at the start", "none", np.array(START)
+
+    monkeypatch.setattr(pipeline, "smoothed", stuck)
     result = pipeline.solve(problem, "astar", CFG, np.random.default_rng(0))
-    assert not result.success and result.reason == "stuck at the start" and result.stats["reroutes"] == 0
+    assert not result.success and result.reason == "stuck at the start"
+    assert result.stats["reroutes"] == CFG.global_planner.reroute_attempts
+    assert all(attempt is problem for attempt in seen)  # the start stays free
+
+
+def test_a_spot_in_the_only_passage_is_searched_through_again_not_blocked(monkeypatch):
+    import workbench.core.planning.pipeline as pipeline
+    from workbench.core.maps.grid import OccupancyGrid
+
+    occupied = np.zeros((150, 150), dtype=bool)
+    occupied[:, 70:80] = True
+    occupied[60:76, 70:80] = False  # the one gap, 1.6 m wide
+    problem = PlanProblem(static_fields(OccupancyGrid(occupied, 0.1), CFG), START, GOAL)
+    real = pipeline.smoothed
+    calls = []
+
+    def fails_once_in_the_gap(path_xy, attempt, config, clock):
+        calls.append(attempt)
+        traj, reason, curve, where = real(path_xy, attempt, config, clock)
+        return (traj, "no curve passes here", "none", np.array([7.5, 6.8])) if len(calls) == 1 else (traj, reason, curve, where)
+
+    monkeypatch.setattr(pipeline, "smoothed", fails_once_in_the_gap)
+    result = pipeline.solve(problem, "ipc", CFG, np.random.default_rng(0))
+    assert result.success, result.reason
+    assert result.stats["reroutes"] == 1 and calls[1] is problem  # blocking the gap would cut the goal off
+    assert validate(result.trajectory, problem, CFG) == ""

@@ -41,6 +41,7 @@ from workbench.core.planning.fillets import drivable, fillet_curve, made_drivabl
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import get_planner
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing import heading_curvature, smooth_path, trajectory_along
 from workbench.core.planning.stages import StageClock
 from workbench.core.safety import reference_checker
@@ -193,10 +194,13 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         traj, reason, stats["smoothing"], where = smoothed(raw.path_xy, attempt, config, clock)
         if not reason or where is None or reroutes == config.global_planner.reroute_attempts:
             break
-        attempt = rerouted(attempt, problem, where, config)
+        around = rerouted(attempt, problem, where, config)
+        # Where the spot is the only way on (or next to start or goal), blocking it would
+        # lose the route: the planner searches the same map again instead, and its
+        # random draws (the generator has moved on) give another path through the spot.
+        if around is not None and reachable(around.fields, problem.start_xy, problem.goal_xy):
+            attempt = around
         clock.lap("reroute")
-        if attempt is None:
-            break
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")
     elapsed = time.perf_counter() - t0
