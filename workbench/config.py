@@ -150,14 +150,14 @@ class TrackerConfig:
     observer_gain_y: float = bounded(0.005, 0.0, 1.0, "observer gain of the lateral channel (its estimate steers via heading, so it sees noise amplified)")
     observer_limit: float = bounded(0.5, 0.0, 10.0, "cap on |d_hat| per channel as a fraction of what the robot's limits change in one period")
     jump_threshold_m: float = bounded(0.1, 0.001, 100.0, "a lateral residual above this in one period is a reference jump, not a disturbance")
-    jump_blend_s: float = bounded(0.4, 0.0, 60.0, "time constant with which an absorbed reference jump is handed back to the feedback")
-    jump_blend_s_range: tuple[float, float] = bounded((0.0, 1.0), 0.0, 60.0, "PSO range of jump_blend_s (adaptive law only)")
-    jump_limit_fraction: float = bounded(0.7, 0.05, 1.0, "share of the robot's w_max and alpha_max the lateral hand-over of an absorbed jump may use")
+    heading_jumps: bool = bounded(True, doc="adaptive law: a heading residual above heading_jump_threshold_rad is a reference jump too (a kink in the path), absorbed as a lateral jump is; false: only the lateral residual detects jumps")
+    heading_jump_threshold_rad: float = bounded(0.1, 0.001, 3.2, "a heading residual above this in one period (the reference turns at a kink faster than any yaw rate explains) is a reference jump, not a disturbance")
+    jump_limit_fraction: float = bounded(0.7, 0.05, 1.0, "share of the robot's w_max and alpha_max the hand-over of an absorbed jump (its turn and lane change) may use")
     jump_limit_fraction_range: tuple[float, float] = bounded((0.2, 1.0), 0.05, 1.0, "PSO range of jump_limit_fraction (adaptive law only)")
     observer_gain_range: tuple[float, float] = bounded((0.0, 0.3), 0.0, 1.0, "PSO range of observer_gain (adaptive law only)")
     observer_gain_y_range: tuple[float, float] = bounded((0.0, 0.02), 0.0, 1.0, "PSO range of observer_gain_y (adaptive law only)")
     lookahead_s: float = bounded(0.1, 0.0, 5.0, "feedforward reads the reference this far ahead (leads the actuator lag)")
-    jump_handover: bool = bounded(True, doc="adaptive law: a detected reference jump is handed over along a planned lane change (false: the feedback meets the full jump, as the fixed law does; the jump still bypasses the observer)")
+    jump_handover: bool = bounded(True, doc="adaptive law: a detected reference jump is handed over along a planned turn and lane change (false: the feedback meets the full jump, as the fixed law does; the jump still bypasses the observer)")
     observer_deadzone_sigma: float = bounded(2.0, 0.0, 100.0, "adaptive law: the observer's estimate is applied only beyond this many std-devs of what the sensor noise alone (disturbance.pose_noise_*, velocity_noise) makes it wander; 0 applies it all")
 
 

@@ -24,14 +24,18 @@ estimate is compensated in control space: through u_w for the heading channel, t
 a heading offset -d_y/v_ref for the lateral channel (a unicycle cannot push sideways),
 through u_v for speed.
 
-Reference jumps (a replacement Trajectory, or a residual no physical motion explains)
-are *absorbed* ("a part of the sudden changes can be interpreted as compensable terms",
-section 3.1): the lateral part of the jump becomes a planned hand-over (``handover``), a
-lane change from the old line onto the new one as fast as ``jump_limit_fraction`` of
-the robot's yaw-rate and yaw-acceleration limits allow. Its heading and yaw rate are fed
-forward, and the feedback acts only on the deviation from it, so the steering does not
-spike and the pressure on the feedback is released in advance. A heading part of the
-jump is handed back exponentially with ``jump_blend_s``.
+Reference jumps (a replacement Trajectory, or a residual no physical motion explains:
+a lateral one above ``jump_threshold_m``, a sideways step of the path, or a heading one
+above ``heading_jump_threshold_rad``, a kink) are *absorbed* ("a part of the sudden
+changes can be interpreted as compensable terms", section 3.1): the jump's error
+becomes a planned hand-over (``Handover``) as fast as ``jump_limit_fraction`` of the
+robot's yaw-rate and yaw-acceleration limits allow. Its heading part returns along a
+time-optimal turn (``heading_return``); its lateral part, plus the sideways drift that
+turn causes, along a lane change from the old line onto the new one (``handover``).
+The plan's heading and yaw rate are fed forward, and the feedback acts only on the
+deviation from it, so the steering does not spike, the pressure on the feedback is
+released in advance, and neither the observer nor the scheduler sees the jump as a
+disturbance.
 
 Gain scheduling (eq. 6): K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k -
 K_nom)), Omega' = Omega cut to K_nom*(1 -+ fuzzy.band), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
@@ -48,6 +52,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -62,7 +67,7 @@ from workbench.errors import InputError
 
 _NAN = float("nan")
 _MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
-_MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offsets the observer and the jump blend ask for
+_MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offset the lateral observer asks for
 _MAX_HANDOVER_HEADING_RAD = 0.6  # steepest approach angle a jump hand-over plans
 
 
@@ -115,6 +120,66 @@ def handover(offset_m: float, tau_s: float, duration_s: float, v_mps: float) -> 
     return e_y, e_psi, rate
 
 
+def heading_return_duration_s(heading_rad: float, w_cap: float, alpha_cap: float) -> float:
+    """Shortest duration D of the return of a heading offset (see :func:`heading_return`).
+
+    The yaw rate is one triangle (bang-bang yaw acceleration): with D its peaks are yaw
+    rate 2|h|/D and yaw acceleration 4|h|/D^2; D is the least that keeps both within their caps.
+
+    >>> round(heading_return_duration_s(0.3, 1.05, 2.1), 3)
+    0.756
+    """
+    h = abs(heading_rad)
+    return max(2.0 * h / w_cap, 2.0 * math.sqrt(h / alpha_cap))
+
+
+def heading_return(heading_rad: float, tau_s: float, duration_s: float, v_mps: float) -> tuple[float, float, float]:
+    """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` into the return of a heading offset h to 0.
+
+    e_psi runs from h to 0 in ``duration_s`` as h (1 - S(u)), u = tau/D, S the smooth step
+    whose slope is a triangle (the time-optimal turn under a yaw-acceleration limit).
+    While the heading returns the robot still drifts sideways, v h D R(u) with
+    R(u) = int_u^1 (1 - S); e_y is minus that drift still to come, so the plan ends on
+    the line when a lateral hand-over of v h D / 2 runs beside it (small-angle).
+
+    >>> heading_return(0.3, 0.0, 0.8, 1.0)
+    (-0.12, 0.3, -0.0)
+    """
+    if duration_s <= 0.0 or tau_s >= duration_s:
+        return 0.0, 0.0, 0.0
+    u = max(tau_s, 0.0) / duration_s
+    h = heading_rad
+    if u < 0.5:
+        e_psi, rate, rest = h * (1.0 - 2.0 * u * u), -4.0 * h * u / duration_s, 0.5 - u + 2.0 / 3.0 * u**3
+    else:
+        e_psi, rate, rest = 2.0 * h * (1.0 - u) ** 2, -4.0 * h * (1.0 - u) / duration_s, 2.0 / 3.0 * (1.0 - u) ** 3
+    return -v_mps * h * duration_s * rest, e_psi, rate
+
+
+class Handover(NamedTuple):
+    """An absorbed jump's plan: a lateral lane change and a heading return, started together."""
+
+    offset_m: float = 0.0  # lateral offset the lane change hands over (the jump's and the turn's drift)
+    heading_rad: float = 0.0  # heading offset the turn hands back
+    elapsed_s: float = 0.0
+    duration_y_s: float = 0.0
+    duration_psi_s: float = 0.0
+
+    @property
+    def running(self) -> bool:
+        return self.elapsed_s < max(self.duration_y_s, self.duration_psi_s)
+
+    def plan(self, tau_s: float, v_mps: float) -> tuple[float, float, float]:
+        """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` after the current time: lane change plus turn."""
+        t = self.elapsed_s + tau_s
+        a = handover(self.offset_m, t, self.duration_y_s, v_mps)
+        b = heading_return(self.heading_rad, t, self.duration_psi_s, v_mps)
+        return a[0] + b[0], a[1] + b[1], a[2] + b[2]
+
+
+NO_HANDOVER = Handover()
+
+
 @dataclass(frozen=True)
 class TrackerState:
     """Everything the tracker carries from one period to the next (immutable)."""
@@ -124,8 +189,7 @@ class TrackerState:
     index: int | None = None
     gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
     w_hat: tuple[float, float, float] = (0.0, 0.0, 0.0)  # disturbance w_k of eq. 2 per period
-    offset: tuple[float, float] = (0.0, 0.0)  # absorbed jump (unused, e_psi) still to hand back
-    handover: tuple[float, float, float] = (0.0, 0.0, 0.0)  # lateral jump hand-over: (offset_m, elapsed_s, duration_s)
+    handover: Handover = NO_HANDOVER  # the plan of the last absorbed jump
     e_raw: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last error against the reference
     abs_e_fb: tuple[float, float, float] = (0.0, 0.0, 0.0)  # last |error| the feedback saw
     rate: tuple[float, float, float] = (0.0, 0.0, 0.0)  # filtered d|e|/dt
@@ -156,7 +220,7 @@ class TrackerState:
             "d_hat_y": self.w_hat[0],
             "d_hat_psi": self.w_hat[1],
             "d_hat_v": self.w_hat[2],
-            "jump_offset_y": handover(*self.handover, self.v_ref)[0],
+            "jump_offset_y": self.handover.plan(0.0, self.v_ref)[0],
             "V": self.V,
             "jumps": float(self.jumps),
         }
@@ -211,8 +275,8 @@ class AdaptiveTracker:
         f = tr.observer_limit
         self.obs_cap = (f * rb.v_max_mps * self.T, f * rb.w_max_radps * self.T, f * rb.a_max_mps2 * self.T)
         self.jump_threshold_m = tr.jump_threshold_m
-        self.blend = math.exp(-self.T / tr.jump_blend_s) if tr.jump_blend_s > 0 else 0.0
-        self.blend_tau = tr.jump_blend_s
+        # a kink of the path (the heading turns at one sample) is a jump as a sideways step is
+        self.heading_jump_threshold_rad = tr.heading_jump_threshold_rad if tr.heading_jumps else math.inf
         self.handover_w_cap = tr.jump_limit_fraction * rb.w_max_radps
         self.handover_alpha_cap = tr.jump_limit_fraction * rb.alpha_max_radps2
         self.lookahead_s = tr.lookahead_s
@@ -274,7 +338,7 @@ class AdaptiveTracker:
         )
         e = (err.e_y, err.e_psi, err.e_v)
         v_r, k_r = err.v_ref, err.kappa_ref
-        w_hat, offset, jumps, ho = state.w_hat, state.offset, state.jumps, state.handover
+        w_hat, jumps, ho = state.w_hat, state.jumps, state.handover
         uw_lag = state.uw_lagged
 
         if self.adaptive and state.started:
@@ -291,35 +355,36 @@ class AdaptiveTracker:
                 ep0 - T * kr0 * ev0 + T * uw_eff + w_hat[1],
                 self.a_v * ev0 + (1.0 - self.a_v) * uv0 + w_hat[2],
             )
-            r = (e[0] - pred[0], e[1] - pred[1], e[2] - pred[2])
-            if ho[2] > 0.0:
-                ho = (ho[0], ho[1] + T, ho[2])
-                # done, or the robot is past the new line already: following the rest of the
-                # plan would carry it further beyond, so the plain feedback takes over
-                if ho[1] >= ho[2] or e[0] * ho[0] < 0.0:
-                    ho = (0.0, 0.0, 0.0)
-            if replaced or abs(r[0]) > self.jump_threshold_m:
-                # a reference jump: absorb it instead of treating it as a disturbance; the
-                # lateral part (plus what is left of a running hand-over) is handed over
-                # along a planned lane change, the heading part decays
+            r = (e[0] - pred[0], wrap_angle(e[1] - pred[1]), e[2] - pred[2])
+            if ho.running:
+                ho = ho._replace(elapsed_s=ho.elapsed_s + T)
+                y_now, y_next = ho.plan(0.0, v_r)[0], ho.plan(T, v_r)[0]
+                # the robot is past the new line already while the plan closes on it: following
+                # the rest would carry it further beyond, so the plain feedback takes over
+                if e[0] * y_now < 0.0 and abs(y_next) < abs(y_now):
+                    ho = NO_HANDOVER
+            if replaced or abs(r[0]) > self.jump_threshold_m or abs(r[1]) > self.heading_jump_threshold_rad:
+                # a reference jump (a sideways step or a kink): absorb it instead of treating
+                # it as a disturbance. What is left of a running plan plus the jump is handed
+                # over afresh: the heading returns along a planned turn, the lateral part and
+                # the drift that turn adds along a planned lane change
                 if self.handover_on:
-                    left = handover(ho[0], ho[1], ho[2], v_r)[0] + r[0]
-                    ho = (left, 0.0, handover_duration_s(left, v_r, self.handover_w_cap, self.handover_alpha_cap))
-                    offset = (0.0, offset[1] + r[1])
+                    y_left, psi_left, _ = ho.plan(0.0, v_r)
+                    h = psi_left + r[1]
+                    d_psi = heading_return_duration_s(h, self.handover_w_cap, self.handover_alpha_cap)
+                    o = y_left + r[0] + 0.5 * v_r * h * d_psi  # heading_return's drift still to come at its start
+                    ho = Handover(o, h, 0.0, handover_duration_s(o, v_r, self.handover_w_cap, self.handover_alpha_cap), d_psi)
                 jumps += 1
             else:
                 w_hat = tuple(
                     clip(w_hat[i] + self.obs_gain[i] * r[i], -self.obs_cap[i], self.obs_cap[i]) for i in range(3)
                 )
-            offset = (offset[0] * self.blend, offset[1] * self.blend)
 
-        # --- the error the feedback acts on: relative to the hand-over plan
-        plan_y, plan_psi, plan_w = 0.0, 0.0, 0.0
-        if ho[2] > 0.0:
-            plan_y, plan_psi, _ = handover(ho[0], ho[1], ho[2], v_r)
-            # its yaw rate is fed forward ``lookahead_s`` early, as the reference's is
-            plan_w = handover(ho[0], ho[1] + self.lookahead_s, ho[2], v_r)[2]
-        e_fb = (e[0] - plan_y, wrap_angle(e[1] - offset[1] - plan_psi), e[2])
+        # --- the error the feedback acts on: relative to the hand-over plan (zeros when none runs)
+        plan_y, plan_psi, _ = ho.plan(0.0, v_r)
+        # its yaw rate is fed forward ``lookahead_s`` early, as the reference's is
+        plan_w = ho.plan(self.lookahead_s, v_r)[2]
+        e_fb = (e[0] - plan_y, wrap_angle(e[1] - plan_psi), e[2])
 
         scheduled = self.scheduled_v[0] <= v_r <= self.scheduled_v[1]
         # outside the certified speeds the fixed gains act (gain_certificate.py)
@@ -373,7 +438,6 @@ class AdaptiveTracker:
             index=err.index,
             gains=gains,
             w_hat=w_hat,
-            offset=offset,
             handover=ho,
             e_raw=e,
             abs_e_fb=abs_fb,
