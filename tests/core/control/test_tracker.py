@@ -166,3 +166,72 @@ def test_observer_dead_zone_ignores_noise_sized_estimates_and_still_compensates_
             for n in ("adaptive", "fixed")}
     # a drift well beyond the noise's wander is still compensated, in part (the zone is subtracted)
     assert abs(runs["adaptive"]["e_y"][-1]) < 0.8 * abs(runs["fixed"]["e_y"][-1])
+
+
+def test_heading_return_turns_from_offset_to_zero_within_the_limits():
+    from workbench.core.control.tracker import handover, handover_duration_s, heading_return, heading_return_duration_s
+
+    w_cap, alpha_cap, v, h = 1.05, 2.1, 0.6, -0.4
+    D = heading_return_duration_s(h, w_cap, alpha_cap)
+    t = np.linspace(0.0, D, 2001)
+    plan = np.array([heading_return(h, tt, D, v) for tt in t])
+    assert plan[0, 1] == pytest.approx(h) and abs(plan[-1, 1]) < 1e-9 and abs(plan[-1, 0]) < 1e-9
+    assert np.all(np.diff(plan[:, 1]) >= -1e-12)  # turns monotonically back onto the reference heading
+    # its e_y is the sideways drift that heading still causes (small-angle): de_y/dt = v e_psi
+    np.testing.assert_allclose(np.gradient(plan[:, 0], t), v * plan[:, 1], atol=2e-3)
+    # the turn's yaw rate and yaw acceleration stay within the caps
+    assert np.max(np.abs(plan[:, 2])) <= w_cap * 1.001
+    assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= alpha_cap * 1.001
+    # beside the lane change of that drift the whole plan ends on the line
+    o = -plan[0, 0]
+    D_y = handover_duration_s(o, v, w_cap, alpha_cap)
+    end = max(D, D_y)
+    assert heading_return(h, end, D, v)[0] + handover(o, end, D_y, v)[0] == 0.0
+    assert plan[0, 0] + handover(o, 0.0, D_y, v)[0] == pytest.approx(0.0)
+
+
+def _kink_window(member, run):
+    """The periods from 1 s before the robot reaches the kink of ``member`` to 3 s after, and every period's distance to the path."""
+    from workbench.sim.metrics import project_on_polyline
+
+    kink = next(j for j in member.jumps if j.kind == "heading")
+    proj = project_on_polyline(run.xy, member.trajectory.xy)
+    k0 = int(np.argmax(proj.segment >= kink.index))
+    return slice(max(k0 - 50, 0), k0 + 150), proj.distance_m
+
+
+@pytest.mark.parametrize("seed", [1005, 1007])  # training members with a kink of -0.45 and -0.25 rad
+def test_a_heading_jump_is_detected_handed_over_and_no_worse_than_fixed_gains(seed):
+    from workbench.core.control.reference_family import family_member
+    from workbench.sim.tracking import run_tracking
+
+    runs = {}
+    for name, flag in (("fixed", True), ("adaptive", True), ("adaptive-off", False)):
+        cfg = with_value(Config(), "tracker.heading_jumps", flag)
+        member = family_member(seed, cfg)
+        runs[name] = run_tracking(member.trajectory, make_controller(name.removesuffix("-off"), cfg), cfg, seed=0)
+    at_kink = {n: _kink_window(member, r) for n, r in runs.items()}
+    jumps = {n: r.telemetry["jumps"][at_kink[n][0]] for n, r in runs.items()}
+    assert jumps["adaptive"][-1] > jumps["adaptive"][0] and jumps["adaptive-off"][-1] == jumps["adaptive-off"][0]
+    # absorbed, not estimated: the observer's heading channel stays within its noise-sized dead zone
+    cap = AdaptiveTracker(Config()).obs_cap[1]
+    assert np.max(np.abs(runs["adaptive"].telemetry["d_hat_psi"][at_kink["adaptive"][0]])) < 0.2 * cap
+    # the same gains as fixed: around the kink and over the whole run within 10 % of fixed's error
+    area = {n: d[window].sum() for n, (window, d) in at_kink.items()}
+    assert area["adaptive"] <= 1.1 * area["fixed"]
+    assert at_kink["adaptive"][1].mean() <= 1.1 * at_kink["fixed"][1].mean()
+
+
+@pytest.mark.parametrize("name", ["straight", "curve", "s-curve", "family:1003", "family:1009"])
+def test_heading_jump_detection_never_fires_on_a_smooth_path(name):
+    # the built-ins have no jump at all, the two members only sideways ones (and pulses, noise and speed steps)
+    from workbench.core.control.references import reference_by_name
+    from workbench.sim.tracking import run_tracking
+
+    counts = {}
+    for flag in (True, False):
+        cfg = with_value(Config(), "tracker.heading_jumps", flag)
+        ref = reference_by_name(name, cfg)
+        counts[flag] = [run_tracking(ref, make_controller("adaptive", cfg), cfg, seed=s).telemetry["jumps"][-1]
+                        for s in range(2)]
+    assert counts[True] == counts[False]
