@@ -76,6 +76,18 @@ def _reweighted(graph: csr_matrix, value: np.ndarray, cells, cell_m: float) -> c
     return out
 
 
+def _shortest_chain(graph: csr_matrix, s_id: int, g_id: int) -> np.ndarray | None:
+    """The nodes strictly between ``s_id`` and ``g_id`` on a shortest path of ``graph``, in
+    order (None: no path)."""
+    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
+    if not np.isfinite(dist[g_id]):
+        return None
+    chain = [g_id]
+    while chain[-1] != s_id:
+        chain.append(pred[chain[-1]])
+    return np.array(chain[::-1][1:-1], dtype=np.int64)
+
+
 def _block_min(values: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
     """The smallest value of each f x f block (blocks past the edge see +inf): one
     elementwise minimum per offset in the block, ten times faster than a reduction over
@@ -149,14 +161,10 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
         graph = _reweighted(base_graph, value, (s_id, g_id), cell_m)
     else:
         graph = _guide_graph(value, pooled, cell_m)
-    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
-    if not np.isfinite(dist[g_id]):
+    between = _shortest_chain(graph, s_id, g_id)
+    if between is None:
         return None
-    chain = [g_id]
-    while chain[-1] != s_id:
-        chain.append(pred[chain[-1]])
-    chain = np.array(chain[::-1])
-    pts = centres.reshape(-1, 2)[chain[1:-1]]
+    pts = centres.reshape(-1, 2)[between]
     return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
 
 
@@ -201,14 +209,10 @@ def fine_guide(fields, density: np.ndarray, start_xy, goal_xy, band: np.ndarray 
     weight = 0.5 * (value[:, None] + value[np.where(has, nbr, 0)]) * res * step_length
     graph = csr_matrix((weight[has], nbr[has], np.concatenate([[0], np.cumsum(has.sum(axis=1))])), shape=(n, n))
     s_id, g_id = int(ids[(sr + 1) * stride + sc + 1]), int(ids[(gr + 1) * stride + gc + 1])
-    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
-    if not np.isfinite(dist[g_id]):
+    between = _shortest_chain(graph, s_id, g_id)
+    if between is None:
         return None
-    chain = [g_id]
-    while chain[-1] != s_id:
-        chain.append(pred[chain[-1]])
-    chain = np.array(chain[::-1])[1:-1]
-    pts = np.stack([ox + (cols[chain] + 0.5) * res, oy + (rows[chain] + 0.5) * res], axis=1)
+    pts = np.stack([ox + (cols[between] + 0.5) * res, oy + (rows[between] + 0.5) * res], axis=1)
     return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
 
 
