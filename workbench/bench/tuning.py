@@ -28,7 +28,7 @@ import numpy as np
 from workbench.bench.executors import Backend, TrialFailed, open_backend
 from workbench.config import Config, config_to_dict, get_value, with_value
 from workbench.core.control.pso import SwarmState, pso_minimize, tracking_cost
-from workbench.core.control.references import reference_by_name
+from workbench.core.control.reference_names import reference_by_name
 from workbench.core.control.registry import controller_entry, make_controller, tunable_controller_names
 from workbench.errors import InputError, WorkbenchError
 

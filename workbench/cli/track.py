@@ -34,7 +34,7 @@ def register(sub, help_text: str) -> None:
 
 def main(args) -> int:
     from workbench.config import load_config
-    from workbench.core.control.references import reference_by_name
+    from workbench.core.control.reference_names import reference_by_name
     from workbench.core.control.registry import make_controller
     from workbench.errors import InputError
     from workbench.sim.metrics import tracking_metrics

@@ -11,7 +11,7 @@ from workbench.core.control.reference_family import (
     family_member,
     parse_reference_list,
 )
-from workbench.core.control.references import reference_by_name
+from workbench.core.control.reference_names import reference_by_name
 from workbench.errors import InputError
 
 SEEDS = range(30)

@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 
 from workbench.config import Config
+from workbench.core.control.reference_names import reference_by_name
 from workbench.core.control.references import (
     BUILTIN_REFERENCES,
     JUMP_OFFSET_M,
     builtin_reference,
     load_reference_csv,
-    reference_by_name,
 )
 from workbench.errors import InputError
 

@@ -3,7 +3,7 @@
     member = family_member(7, cfg)          # the same seed gives the same reference
     member.trajectory                       # a Trajectory, as builtin_reference returns
     member.jumps                            # the discontinuities: (sample index, kind, size)
-    reference_by_name("family:7", cfg)      # the same trajectory (workbench track --reference family:7)
+    reference_by_name("family:7", cfg)      # the same trajectory (reference_names; workbench track --reference family:7)
 
 A member is 3-5 pieces along arc length, each drawn from: a straight, an arc (|kappa| up
 to ``MAX_KAPPA_1PM``, what the speed profile still serves at a crawl), a lane change (two

@@ -2,14 +2,13 @@
 
     ref = builtin_reference("s-curve")              # straight | curve | s-curve | jump
     ref = load_reference_csv("my_ref.csv")           # columns t,x,y,psi,v,kappa (header)
-    ref = reference_by_name("curve", cfg)           # a built-in name, family:SEED or a .csv path
 
 The built-ins are made from a curvature profile over arc length (sampled every 2 cm),
 with a speed profile that accelerates at 0.5 m/s^2 from rest to a cruise speed, respects
 the lateral-acceleration limit (``smoothing.a_lat_max_mps2``) and the robot's w_max, and
 brakes to rest at the end. ``jump`` is a straight line whose samples step 0.4 m sideways
-5 m in, as a replan with a discontinuity does. ``family:SEED`` draws a member of the
-seeded reference family (``reference_family.py``).
+5 m in, as a replan with a discontinuity does. Any reference by name (a built-in, ``family:SEED``
+or a CSV file): ``reference_names.reference_by_name``.
 """
 
 from __future__ import annotations
@@ -168,17 +167,3 @@ def load_reference_csv(path: str | Path) -> Trajectory:
     if np.any(data[:, 4] < 0):
         raise InputError(f"{path}: negative reference speed in column v")
     return Trajectory.from_array(data)
-
-
-def reference_by_name(name: str, config=None) -> Trajectory:
-    """A built-in reference by name, ``family:SEED``, or a CSV file if ``name`` ends in .csv or is a file."""
-    from workbench.core.control.reference_family import family_member, parse_family_name
-
-    if name in BUILTIN_REFERENCES:
-        return builtin_reference(name, config)
-    seed = parse_family_name(name)
-    if seed is not None:
-        return family_member(seed, config).trajectory
-    if name.lower().endswith(".csv") or Path(name).exists():
-        return load_reference_csv(name)
-    raise InputError(f"unknown reference '{name}' (choose from {', '.join(BUILTIN_REFERENCES)}, family:SEED or a .csv file)")
