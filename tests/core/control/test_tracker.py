@@ -225,7 +225,7 @@ def test_a_heading_jump_is_detected_handed_over_and_no_worse_than_fixed_gains(se
 @pytest.mark.parametrize("name", ["straight", "curve", "s-curve", "family:1003", "family:1009"])
 def test_heading_jump_detection_never_fires_on_a_smooth_path(name):
     # the built-ins have no jump at all, the two members only sideways ones (and pulses, noise and speed steps)
-    from workbench.core.control.references import reference_by_name
+    from workbench.core.control.reference_names import reference_by_name
     from workbench.sim.tracking import run_tracking
 
     counts = {}
