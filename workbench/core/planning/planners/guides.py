@@ -172,11 +172,11 @@ def fine_guide(fields, density: np.ndarray, start_xy, goal_xy, band: np.ndarray 
     """Shortest path on the full-resolution 8-connected grid weighted by ``density``,
     through the cells of ``band`` only (a boolean mask; None: the whole map), or None.
 
-    The path ``coarse_guide`` finds at one cell per block on ``density`` masked to the band,
-    found on a graph of the band's finite cells alone: a band of a few metres holds a
-    small share of a large grid's cells, and building the graph over the whole grid
-    cost far more than the search. Node ids keep the grid's row-major order, so the
-    search visits the cells in the same order and returns the same path.
+    The graph ``coarse_guide`` builds at one cell per block on ``density`` masked to the
+    band, edge for edge and weight for weight, but over the band's finite cells alone: a
+    band of a few metres holds a small share of a large grid's cells, and building the
+    graph over the whole grid cost far more than the search. So the path is as short;
+    where several are equally short, the two searches may take different ones.
     """
     grid = fields.grid
     res = grid.resolution_m
