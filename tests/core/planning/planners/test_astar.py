@@ -5,7 +5,7 @@ import pytest
 from small_maps import GOAL, START, make_config, random_problem, rect_problem
 
 from workbench.core.geometry import path_length_m
-from workbench.core.planning.planners.astar import grid_graph, plan_astar, plan_theta_star
+from workbench.core.planning.planners.astar import plan_astar, plan_theta_star
 from workbench.core.validity import validity_checker
 
 SEEDS = [0, 1, 5, 7]
@@ -51,13 +51,6 @@ def test_any_angle_goes_round_a_wall_tightly():
     lower = math.dist((2, 2), corner) + 1.0 + math.dist((6.35, 10.35), (10, 2))
     assert lower - 0.3 <= path_length_m(t.path_xy) <= path_length_m(a.path_xy)
     assert path_length_m(t.path_xy) < 0.98 * path_length_m(a.path_xy)
-
-
-def test_no_corner_cutting_between_diagonal_cells():
-    free = np.ones((3, 3), bool)
-    free[0, 1] = free[1, 0] = False  # cells (0,0) and (1,1) touch only at a corner
-    g = grid_graph(free, 0.1)
-    assert g[0, 4] == 0 and g[4, 0] == 0
 
 
 def test_unreachable_goal_and_blocked_start_fail_with_a_reason():

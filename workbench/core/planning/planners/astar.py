@@ -21,54 +21,20 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from workbench.core.geometry import densify, path_length_m
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, endpoint_problem
+from workbench.core.planning.planners.cell_graph import cell_graph, distances, shortest_chain
 from workbench.core.validity import ValidityChecker, validity_checker
 
-# Half of the 8 neighbour offsets (dy, dx); the graph is undirected.
-_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
-
-def grid_graph(free: np.ndarray, resolution_m: float) -> csr_matrix:
-    """Undirected 8-connected graph over the cells of ``free`` (H, W), weights in metres.
-
-    Node id of cell (iy, ix) is iy*W + ix. A diagonal edge needs both orthogonal
-    neighbours free (no corner cutting).
-    """
-    h, w = free.shape
-    ids = np.arange(h * w).reshape(h, w)
-    rows, cols, weights = [], [], []
-    for dy, dx in _OFFSETS:
-        # Source cells (iy, ix) and destination cells (iy+dy, ix+dx), both on the map.
-        x0, x1 = max(0, -dx), w - max(0, dx)
-        src = (slice(0, h - dy), slice(x0, x1))
-        dst = (slice(dy, h), slice(x0 + dx, x1 + dx))
-        ok = free[src] & free[dst]
-        if dy and dx:
-            ok &= free[(slice(0, h - dy), slice(x0 + dx, x1 + dx))] & free[(slice(dy, h), slice(x0, x1))]
-        rows.append(ids[src][ok])
-        cols.append(ids[dst][ok])
-        weights.append(np.full(int(ok.sum()), resolution_m * np.hypot(dx, dy)))
-    r, c, wt = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-    return csr_matrix((wt, (r, c)), shape=(h * w, h * w))
-
-
-def distances_from(free: np.ndarray, resolution_m: float, cell_ixy, return_predecessors: bool = False):
-    """Shortest 8-connected distances (m) from one cell to all cells, reshaped (H, W).
-
-    Unreachable cells are ``inf``. With ``return_predecessors``, also the flat predecessor
-    array (-9999 where none).
-    """
-    h, w = free.shape
-    graph = grid_graph(free, resolution_m)
-    source = int(cell_ixy[1]) * w + int(cell_ixy[0])
-    if return_predecessors:
-        dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-        return dist.reshape(h, w), pred
-    return dijkstra(graph, directed=False, indices=source).reshape(h, w)
+def grid_distances(free: np.ndarray, resolution_m: float, cell_ixy) -> np.ndarray:
+    """Shortest 8-connected distances (m) from one cell to all cells, reshaped (H, W); inf
+    where unreachable (and on blocked cells)."""
+    cg = cell_graph(np.where(free, 1.0, np.inf), resolution_m)
+    out = np.full(free.shape, np.inf)
+    out[cg.rows, cg.cols] = distances(cg, (int(cell_ixy[1]), int(cell_ixy[0])))
+    return out
 
 
 def turning_points(xy: np.ndarray) -> np.ndarray:
@@ -90,27 +56,21 @@ def grid_path(problem: PlanProblem) -> tuple[np.ndarray | None, str, dict]:
     if reason:
         return None, reason, {}
     grid = fields.grid
-    free = ~fields.inflated
     s = grid.world_to_cell(problem.start_xy)
     g = grid.world_to_cell(problem.goal_xy)
-    dist, pred = distances_from(free, grid.resolution_m, s, return_predecessors=True)
-    goal_id = int(g[1]) * grid.width + int(g[0])
-    if not np.isfinite(dist.flat[goal_id]):
+    cg = cell_graph(np.where(fields.inflated, np.inf, 1.0), grid.resolution_m)
+    between = shortest_chain(cg, (int(s[1]), int(s[0])), (int(g[1]), int(g[0])))
+    if between is None:
         return None, "goal not reachable from start in the inflated grid", {}
-    # Walk the predecessor chain back from the goal (a few hundred steps, C-level indexing).
-    chain = [goal_id]
-    start_id = int(s[1]) * grid.width + int(s[0])
-    while chain[-1] != start_id:
-        chain.append(int(pred[chain[-1]]))
-    ids = np.array(chain[::-1])
-    cells = np.column_stack([ids % grid.width, ids // grid.width])
+    cells = np.vstack([[s[0], s[1]], between[:, ::-1], [g[0], g[1]]]) if (s != g).any() else np.array([s])
     xy = grid.cell_to_world(cells)
     # Exact endpoints: each lies in its own (free) cell, so the joining step stays free.
     xy[0] = problem.start_xy
     xy[-1] = problem.goal_xy
     if len(xy) == 1:
         xy = np.array([problem.start_xy, problem.goal_xy], dtype=float)
-    stats = {"grid_length_m": float(dist.flat[goal_id]), "cells_on_path": int(len(ids))}
+    steps = np.hypot(*np.diff(cells, axis=0).T)
+    stats = {"grid_length_m": float(steps.sum() * grid.resolution_m), "cells_on_path": int(len(cells))}
     return turning_points(xy), "", stats
 
 

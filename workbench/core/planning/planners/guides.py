@@ -21,71 +21,14 @@ import math
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from workbench.core.footprint import spot_cells
 from workbench.core.geometry import densify, path_length_m
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
+from workbench.core.planning.planners.cell_graph import cell_graph, reweighted, shortest_chain
 from workbench.core.planning.planners.cost import EdgeCost
 from workbench.core.planning.planners.refinement import shortcut
 from workbench.core.raster import Raster
-
-
-def _guide_graph(value: np.ndarray, pooled: bool, cell_m: float) -> csr_matrix:
-    """The coarse guide's graph over the coarse cells' densities ``value`` (see
-    ``coarse_guide``): canonical CSR (sorted, no duplicates), so the same edges and
-    weights give the same matrix however it was built."""
-    ny, nx = value.shape
-    ok = np.isfinite(value)
-    ids = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, weights = [], [], []
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        x0, x1 = max(0, -dx), nx - max(0, dx)
-        src = (slice(0, ny - dy), slice(x0, x1))
-        dst = (slice(dy, ny), slice(x0 + dx, x1 + dx))
-        good = ok[src] & ok[dst]
-        if dy and dx and not pooled:
-            good &= ok[(slice(0, ny - dy), slice(x0 + dx, x1 + dx))] & ok[(slice(dy, ny), slice(x0, x1))]
-        w = 0.5 * (value[src] + value[dst]) * cell_m * np.hypot(dx, dy)
-        rows.append(ids[src][good])
-        cols.append(ids[dst][good])
-        weights.append(w[good])
-    r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(ny * nx,) * 2)
-    graph.sum_duplicates()  # canonical already (no duplicate edges); makes the layout certain
-    return graph
-
-
-def _reweighted(graph: csr_matrix, value: np.ndarray, cells, cell_m: float) -> csr_matrix:
-    """``graph`` with the edges at ``cells`` (flat ids) weighted by ``value``, where the
-    cells' passability is as in the graph: the same matrix ``_guide_graph(value)`` builds,
-    for the cost of a copy (each weight by the same expression, and a + b == b + a)."""
-    nx = value.shape[1]
-    flat = value.ravel()
-    out = graph.copy()
-    indptr, indices, data = out.indptr, out.indices, out.data
-    for x in {int(c) for c in cells}:
-        for k in range(indptr[x], indptr[x + 1]):
-            y = int(indices[k])
-            dy, dx = y // nx - x // nx, y % nx - x % nx
-            w = 0.5 * (flat[x] + flat[y]) * cell_m * np.hypot(dx, dy)
-            data[k] = w
-            back = indptr[y] + int(np.searchsorted(indices[indptr[y]:indptr[y + 1]], x))
-            data[back] = w
-    return out
-
-
-def _shortest_chain(graph: csr_matrix, s_id: int, g_id: int) -> np.ndarray | None:
-    """The nodes strictly between ``s_id`` and ``g_id`` on a shortest path of ``graph``, in
-    order (None: no path)."""
-    dist, pred = dijkstra(graph, directed=True, indices=s_id, return_predecessors=True)
-    if not np.isfinite(dist[g_id]):
-        return None
-    chain = [g_id]
-    while chain[-1] != s_id:
-        chain.append(pred[chain[-1]])
-    return np.array(chain[::-1][1:-1], dtype=np.int64)
 
 
 def _block_min(values: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
@@ -151,20 +94,20 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     value = base.copy()
     value[s_cell] = sample(np.asarray(start_xy, dtype=float))
     value[g_cell] = sample(np.asarray(goal_xy, dtype=float))
-    ids = np.arange(ny * nx).reshape(ny, nx)
-    s_id, g_id = ids[s_cell], ids[g_cell]
+    if not (np.isfinite(value[s_cell]) and np.isfinite(value[g_cell])):
+        return None
     if graphs is not None and kept is None:
-        base_graph = _guide_graph(base, pooled, cell_m)
+        base_graph = cell_graph(base, cell_m, corner_cutting=pooled)
         graphs[(f, pooled)] = centres, base, base_graph
     same_passability = all(np.isfinite(value[c]) == np.isfinite(base[c]) for c in (s_cell, g_cell))
     if graphs is not None and same_passability:
-        graph = _reweighted(base_graph, value, (s_id, g_id), cell_m)
+        graph = reweighted(base_graph, value, (s_cell, g_cell), cell_m)
     else:
-        graph = _guide_graph(value, pooled, cell_m)
-    between = _shortest_chain(graph, s_id, g_id)
+        graph = cell_graph(value, cell_m, corner_cutting=pooled)
+    between = shortest_chain(graph, s_cell, g_cell)
     if between is None:
         return None
-    pts = centres.reshape(-1, 2)[between]
+    pts = centres[between[:, 0], between[:, 1]]
     return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
 
 
@@ -172,47 +115,24 @@ def fine_guide(fields, density: np.ndarray, start_xy, goal_xy, band: np.ndarray 
     """Shortest path on the full-resolution 8-connected grid weighted by ``density``,
     through the cells of ``band`` only (a boolean mask; None: the whole map), or None.
 
-    The graph ``coarse_guide`` builds at one cell per block on ``density`` masked to the
-    band, edge for edge and weight for weight, but over the band's finite cells alone: a
-    band of a few metres holds a small share of a large grid's cells, and building the
-    graph over the whole grid cost far more than the search. So the path is as short;
-    where several are equally short, the two searches may take different ones.
+    ``coarse_guide``'s graph at one cell per block, on ``density`` masked to the band:
+    its nodes are the band's finite cells alone (see ``cell_graph``), so a band of a few
+    metres costs a small share of a whole-grid search.
     """
     grid = fields.grid
     res = grid.resolution_m
-    ok = np.isfinite(density) if band is None else band & np.isfinite(density)
     ox, oy = grid.origin_xy
     h, w = grid.shape
 
     def cell_of(xy):
         return (int(np.clip((xy[1] - oy) // res, 0, h - 1)), int(np.clip((xy[0] - ox) // res, 0, w - 1)))
 
-    (sr, sc), (gr, gc) = cell_of(start_xy), cell_of(goal_xy)
-    if not (ok[sr, sc] and ok[gr, gc]):
-        return None
-    rows, cols = np.nonzero(ok)
-    n = len(rows)
-    stride = w + 2
-    ids = np.full((h + 2) * stride, -1, dtype=np.int64)  # a ring of -1: neighbours off the map are no nodes
-    at = (rows + 1) * stride + cols + 1
-    ids[at] = np.arange(n)
-    # Each node's eight neighbours in increasing id order, so the CSR rows come out sorted.
-    steps = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
-    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in steps])]
-    has = nbr >= 0
-    for k, (dy, dx) in enumerate(steps):
-        if dy and dx:  # a diagonal needs both side cells passable
-            has[:, k] &= has[:, steps.index((dy, 0))] & has[:, steps.index((0, dx))]
-    value = density[rows, cols]
-    step_length = np.array([math.hypot(dx, dy) for dy, dx in steps])
-    # coarse_guide's weight, term for term (a + b == b + a, so either end may come first).
-    weight = 0.5 * (value[:, None] + value[np.where(has, nbr, 0)]) * res * step_length
-    graph = csr_matrix((weight[has], nbr[has], np.concatenate([[0], np.cumsum(has.sum(axis=1))])), shape=(n, n))
-    s_id, g_id = int(ids[(sr + 1) * stride + sc + 1]), int(ids[(gr + 1) * stride + gc + 1])
-    between = _shortest_chain(graph, s_id, g_id)
+    value = density if band is None else np.where(band, density, np.inf)
+    between = shortest_chain(cell_graph(value, res), cell_of(start_xy), cell_of(goal_xy))
     if between is None:
         return None
-    pts = np.stack([ox + (cols[between] + 0.5) * res, oy + (rows[between] + 0.5) * res], axis=1)
+    rows, cols = between.T
+    pts = np.stack([ox + (cols + 0.5) * res, oy + (rows + 0.5) * res], axis=1)
     return np.vstack([np.asarray(start_xy, dtype=float), pts, np.asarray(goal_xy, dtype=float)])
 
 

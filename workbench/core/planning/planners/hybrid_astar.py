@@ -40,7 +40,7 @@ import numpy as np
 
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.dubins import WORDS, DubinsPath, advance, word_segments
-from workbench.core.planning.planners.astar import distances_from
+from workbench.core.planning.planners.astar import grid_distances
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet, endpoint_problem
 from workbench.core.planning.planners.waypoints import sparse_waypoints
 from workbench.core.validity import validity_checker
@@ -147,7 +147,7 @@ def plan_hybrid_astar(problem: PlanProblem, config, rng: np.random.Generator) ->
     start = np.asarray(problem.start_xy, dtype=float)
 
     # (a) holonomic-with-obstacles heuristic: grid distances from the goal cell.
-    h_grid = distances_from(~fields.inflated, grid.resolution_m, grid.world_to_cell(goal))
+    h_grid = grid_distances(~fields.inflated, grid.resolution_m, grid.world_to_cell(goal))
     s_cell = grid.world_to_cell(start)
     if not np.isfinite(h_grid[s_cell[1], s_cell[0]]):
         return fail("goal not reachable from start in the inflated grid")
