@@ -2,6 +2,7 @@
 drive (segments heading along them, corners turned in place) becomes a valid trajectory."""
 
 import numpy as np
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -113,7 +114,9 @@ def test_a_spot_no_curve_can_pass_is_planned_around_and_reported(monkeypatch):
     assert validate(result.trajectory, problem, CFG) == ""  # valid on the original map
 
 
-def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again(monkeypatch):
+@pytest.mark.parametrize("planner", ["ipc", "astar"])
+def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again_by_a_randomized_planner(
+        monkeypatch, planner):
     import workbench.core.planning.pipeline as pipeline
 
     grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
@@ -126,10 +129,12 @@ def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again(m
         return real(path_xy, attempt, config, clock)[0], "stuck at the start", "none", np.array(START)
 
     monkeypatch.setattr(pipeline, "smoothed", stuck)
-    result = pipeline.solve(problem, "astar", CFG, np.random.default_rng(0))
+    result = pipeline.solve(problem, planner, CFG, np.random.default_rng(0))
     assert not result.success and result.reason == "stuck at the start"
-    assert result.stats["reroutes"] == CFG.global_planner.reroute_attempts
     assert all(attempt is problem for attempt in seen)  # the start stays free
+    # A* would give the same path, and the same failure, again: it is not asked twice.
+    searches = 1 + CFG.global_planner.reroute_attempts if registry.planner_entry(planner).randomized else 1
+    assert len(seen) == searches and result.stats["reroutes"] == searches - 1
 
 
 def test_a_spot_in_the_only_passage_is_searched_through_again_not_blocked(monkeypatch):

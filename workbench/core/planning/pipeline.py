@@ -39,7 +39,7 @@ from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
 from workbench.core.planning.fillets import drivable, fillet_curve, made_drivable
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
-from workbench.core.planning.planners import get_planner
+from workbench.core.planning.planners import planner_entry
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing import heading_curvature, smooth_path, trajectory_along
@@ -173,7 +173,8 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     planners ignore it).
     """
     t0 = time.perf_counter()
-    planner = get_planner(planner_name)
+    entry = planner_entry(planner_name)
+    planner = entry.plan
     progress = progress if progress is not None else _TREE_PROGRESS.get()
     clock = StageClock()
     attempt, reason = problem, ""
@@ -196,10 +197,13 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
             break
         around = rerouted(attempt, problem, where, config)
         # Where the spot is the only way on (or next to start or goal), blocking it would
-        # lose the route: the planner searches the same map again instead, and its
-        # random draws (the generator has moved on) give another path through the spot.
+        # lose the route: a randomized planner searches the same map again instead, and
+        # its draws (the generator has moved on) give another path through the spot; a
+        # deterministic one would give the same path, so the failure stands.
         if around is not None and reachable(around.fields, problem.start_xy, problem.goal_xy):
             attempt = around
+        elif not entry.randomized:
+            break
         clock.lap("reroute")
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")

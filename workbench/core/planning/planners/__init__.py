@@ -33,6 +33,9 @@ class PlannerEntry:
     plan: PlannerFn
     sections: tuple[str, ...]  # config sections it reads (besides map and robot): a change there replans
     description: str = ""
+    # Draws from the rng: a search of the same problem again may give another path (the
+    # others give the same path, and the same failure, every time).
+    randomized: bool = True
 
 
 _ENTRIES = (
@@ -40,11 +43,11 @@ _ENTRIES = (
                  "RRT* with guided sampling on the risk field (eq. 8-10)"),
     PlannerEntry("rrtstar", plan_rrtstar, ("global_planner", "rrtstar"), "RRT*, uniform sampling, length cost"),
     PlannerEntry("hybrid-astar", plan_hybrid_astar, ("global_planner", "hybrid_astar"),
-                 "Hybrid A* with Dubins expansion"),
+                 "Hybrid A* with Dubins expansion", randomized=False),
     PlannerEntry("dwa", plan_dwa, ("global_planner", "dwa", "local_planner"),
-                 "the eq. 11 local planner driven to the goal"),
-    PlannerEntry("astar", plan_astar, (), "8-connected grid A* on the inflated grid"),
-    PlannerEntry("theta-star", plan_theta_star, (), "grid A* pulled taut by line of sight"),
+                 "the eq. 11 local planner driven to the goal", randomized=False),
+    PlannerEntry("astar", plan_astar, (), "8-connected grid A* on the inflated grid", randomized=False),
+    PlannerEntry("theta-star", plan_theta_star, (), "grid A* pulled taut by line of sight", randomized=False),
     PlannerEntry("ompl-rrtstar", ompl_peers.plan_rrtstar, ("global_planner",), "OMPL's RRT* (optional bindings)"),
     PlannerEntry("ompl-bitstar", ompl_peers.plan_bitstar, ("global_planner",), "OMPL's BIT* (optional bindings)"),
 )
