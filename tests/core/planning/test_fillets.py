@@ -11,9 +11,9 @@ from workbench.core.maps.fields import static_fields
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning import planners as registry
 from workbench.core.planning.fillets import drivable, fillet_curve
-from workbench.core.planning.pipeline import smoothed, validate
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.smoothing import heading_curvature, trajectory_along
+from workbench.core.planning.smoothing_stage import smoothed, validate
 from workbench.core.planning.stages import StageClock
 from workbench.core.validity import validity_checker
 
@@ -61,7 +61,7 @@ def test_every_drivable_raw_path_becomes_a_valid_trajectory(seed, density, plann
 
 
 def test_the_fallback_is_used_and_reported_when_the_b_spline_cannot_be_repaired(monkeypatch):
-    import workbench.core.planning.pipeline as pipeline
+    import workbench.core.planning.smoothing_stage as smoothing_stage
     from workbench.core.planning.smoothing import smooth_path
 
     grid = random_density_map(0.2, 7, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
@@ -71,7 +71,7 @@ def test_the_fallback_is_used_and_reported_when_the_b_spline_cannot_be_repaired(
     problem = PlanProblem(fields, START, GOAL)
     assert drivable(path, fields, CFG.robot) == "" and len(path) > 3
     # A B-spline that cuts every corner (no repairs, the start joined to the goal).
-    monkeypatch.setattr(pipeline, "smooth_path", lambda p, *a, **k: smooth_path(np.array([p[0], p[-1]]), *a, **k))
+    monkeypatch.setattr(smoothing_stage, "smooth_path", lambda p, *a, **k: smooth_path(np.array([p[0], p[-1]]), *a, **k))
     traj, reason, curve, _ = smoothed(path, problem, CFG, StageClock())
     assert validate(smooth_path(np.array([path[0], path[-1]]), fields, CFG), problem, CFG) != ""
     assert (reason, curve) == ("", "arc fillets")

@@ -10,10 +10,11 @@ from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning import planners as registry
-from workbench.core.planning.pipeline import solve, validate
+from workbench.core.planning.pipeline import solve
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing import smooth_path
+from workbench.core.planning.smoothing_stage import validate
 from workbench.core.safety import reference_checker
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
