@@ -74,17 +74,24 @@ def smoothed(path_xy, problem, config, clock: StageClock) -> tuple[Trajectory, s
         clock.lap("validation")
         if not reason:
             return traj, "", name, None
+    arcs, why_not = filleted(path_xy, problem, config)
+    clock.lap("smoothing")
+    if arcs is None:
+        return traj, f"{reason}; {why_not}", "none", where
+    return arcs, "", "arc fillets", None
+
+
+def filleted(path_xy, problem, config) -> tuple[Trajectory | None, str]:
+    """The smoothing stage's last curve: the path made drivable, each corner rounded by
+    the largest arc its clearance allows (:mod:`fillets`), as a valid trajectory; or None
+    and why not."""
+    fields = problem.fields
     polyline = made_drivable(path_xy, fields, config)
     curve = fillet_curve(polyline, fields, config)
     if curve is None:
-        clock.lap("smoothing")
-        return traj, f"{reason}; no drivable polyline either: {drivable(polyline, fields, config.robot)}", "none", where
+        return None, f"no drivable polyline either: {drivable(polyline, fields, config.robot)}"
     arcs = trajectory_along(curve.s_m, curve.xy, curve.psi_rad, heading_curvature(curve.s_m, curve.psi_rad), config)
-    clock.lap("smoothing")
-    arc_reason = validate(arcs, problem, config)
-    clock.lap("validation")
-    if arc_reason:
-        return traj, reason, "none", where
-    return arcs, "", "arc fillets", None
+    reason = validate(arcs, problem, config)
+    return (None, f"its arc-rounded polyline is invalid too: {reason}") if reason else (arcs, "")
 
 

@@ -1,5 +1,6 @@
 """The guides' grid searches: the band search agrees with the whole-grid search it replaces;
-the length bound tries the next shortest route where the footprint cannot drive the shortest."""
+the length bound takes the shortest route where the footprint can drive it (turning in place
+or along its smoothed curve) and tries the next shortest where it cannot."""
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from workbench.core.planning.fillets import made_drivable, undrivable_poses
 from workbench.core.planning.planners import cost, guides, refinement
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.reachability import reachable
+from workbench.core.planning.smoothing_stage import smoothed
+from workbench.core.planning.stages import StageClock
 
 CFG = Config()
 START, GOAL = (1.5, 1.5), (18.5, 13.5)
@@ -73,16 +76,23 @@ def test_the_band_search_finds_nothing_when_the_band_misses_start_goal_or_every_
     assert guides.fine_guide(fields, density, START, GOAL, ends_only) is None
 
 
-def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_next_shortest_taken():
-    # On this map the shortest route threads a gap the robot's centre fits through but
-    # its footprint cannot turn in; the next shortest route is still far shorter than
-    # the cheapest one.
+def _gap_map():
+    # On this map the shortest route threads a gap the robot's centre fits through but its
+    # footprint cannot turn in on the spot; the next shortest route is still far shorter
+    # than the cheapest one.
     start, goal = (2.0, 2.0), (18.0, 18.0)
     grid = random_density_map(0.25, 556, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
     fields = static_fields(grid, CFG)
-    gp = CFG.global_planner
     density, edge_cost, _ = cost.cost_of(PlanProblem(fields, start, goal), CFG)
-    guide, _ = guides.first_guide(fields, density, start, goal, gp)
+    guide, _ = guides.first_guide(fields, density, start, goal, CFG.global_planner)
+    return fields, density, edge_cost, guide, start, goal
+
+
+def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_next_shortest_taken(monkeypatch):
+    fields, density, edge_cost, guide, start, goal = _gap_map()
+    gp = CFG.global_planner
+    # As if no curve of the smoothing stage passed where turning in place fails either.
+    monkeypatch.setattr(guides, "smoothed", lambda path, problem, config, clock: (None, "no curve", "none", None))
     no_retry = with_value(CFG, "global_planner.reroute_attempts", 0)
     once = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, no_retry.global_planner, None, no_retry)
     assert once[1] == "cost"
@@ -90,5 +100,18 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     assert which == "length"
     taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) == 0
+    taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
+    assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
+
+
+def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corners_cannot_be_turned_in_place():
+    fields, density, edge_cost, guide, start, goal = _gap_map()
+    no_retry = with_value(CFG, "global_planner.reroute_attempts", 0)
+    gp = no_retry.global_planner
+    route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
+    assert which == "length"
+    taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)
+    assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) > 0
+    assert smoothed(taut, PlanProblem(fields, start, goal), CFG, StageClock())[1] == ""
     taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)

@@ -53,18 +53,21 @@ def cell_graph(value: np.ndarray, cell_m: float, corner_cutting: bool = False) -
     rows, cols = np.nonzero(np.isfinite(value))
     n = len(rows)
     stride = w + 2
-    ids = np.full((h + 2) * stride, -1, dtype=np.int64)  # a ring of -1: no nodes off the grid
+    ids = np.full((h + 2) * stride, -1, dtype=np.int32)  # a ring of -1: no nodes off the grid
     at = (rows + 1) * stride + cols + 1
-    ids[at] = np.arange(n)
-    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in _STEPS])]
+    ids[at] = np.arange(n, dtype=np.int32)
+    # Step-major (8, n) arrays: each step's row is contiguous for the side-cell tests, and
+    # indexing their transposes reads them node by node, the order the CSR rows need.
+    nbr = ids[at[None, :] + np.array([dy * stride + dx for dy, dx in _STEPS])[:, None]]
     has = nbr >= 0
     if not corner_cutting:
         for k, (a, b) in _SIDES.items():
-            has[:, k] &= has[:, a] & has[:, b]
+            has[k] &= has[a] & has[b]
     v = value[rows, cols]
-    weight = 0.5 * (v[:, None] + v[np.where(has, nbr, 0)]) * cell_m * _STEP_LENGTH
-    indptr = np.concatenate([[0], np.cumsum(has.sum(axis=1))])
-    graph = csr_matrix((weight[has], nbr[has], indptr), shape=(n, n))
+    weight = 0.5 * (v[None, :] + v[np.where(has, nbr, 0)]) * cell_m * _STEP_LENGTH[:, None]
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(has.sum(axis=0), out=indptr[1:])
+    graph = csr_matrix((weight.T[has.T], nbr.T[has.T], indptr), shape=(n, n))
     node_of = ids.reshape(h + 2, stride)[1:-1, 1:-1]
     return CellGraph(graph, rows, cols, node_of)
 

@@ -25,9 +25,12 @@ from scipy import ndimage
 from workbench.core.footprint import spot_cells
 from workbench.core.geometry import densify, path_length_m
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
+from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.planners.cell_graph import cell_graph, reweighted, shortest_chain
 from workbench.core.planning.planners.cost import EdgeCost
 from workbench.core.planning.planners.refinement import shortcut
+from workbench.core.planning.smoothing_stage import smoothed
+from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
 
 
@@ -198,8 +201,9 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     Both are pulled taut by the cost-keeping shortcut pass before their lengths are
     compared. Inside the budget the cost decides as before, so risk and clearance still
     choose among routes of similar length. With ``config``, the shorter route is taken
-    only if the robot's footprint can drive it; where it cannot, that spot is blocked and
-    the next shortest route is tried, ``reroute_attempts`` times at most.
+    only if the robot's footprint can drive it, as a polyline turning in place at its
+    corners or (the shortest route) along the curve the smoothing stage makes of it; where it cannot, that
+    spot is blocked and the next shortest route is tried, ``reroute_attempts`` times at most.
     ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
@@ -236,7 +240,17 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
         bad = undrivable_poses(made_drivable(taut_alt, fields, config), fields, config.robot)
         if len(bad) == 0:
             return alt, "length"
-        cells = spot_cells(fields, bad[0], [start, goal], config)
+        spot = bad[0]
+        if attempt == 0:
+            # Turning in place at every corner is stricter than the smoothing stage: a
+            # curve through the corners may clear where the footprint turning on the spot
+            # does not. The stage costs about what a plan does, so only the shortest
+            # route is put through it; the next ones must be drivable as polylines.
+            _, why, _, where = smoothed(taut_alt, PlanProblem(fields, start, goal), config, StageClock())
+            if not why:
+                return alt, "length"
+            spot = where if where is not None else spot
+        cells = spot_cells(fields, spot, [start, goal], config)
         if cells is None:
             break
         density, length_only = density.copy(), length_only.copy()
