@@ -29,6 +29,7 @@ def test_one_map_writes_csv_table_and_plot(tmp_path, capsys):
     if ipc["success"] == "True":
         assert float(ipc["length_ratio"]) >= 0.999  # never shorter than the any-angle reference
     assert (out / "planning_success.png").stat().st_size > 0
+    assert (out / "planning_stages.png").stat().st_size > 0
     assert "### density 15%" in (out / "planning_summary.md").read_text()
     assert "| ipc |" in capsys.readouterr().out
 
@@ -92,3 +93,23 @@ def test_the_ratio_table_sets_ipc_against_both_the_others_whole_pipeline_and_its
     table = ratio_table(rows, ["ipc", "ompl-bitstar"], [25.0])
     assert "median time ratio (ipc whole / other's planner alone)" in table
     assert "| 25.000 | ompl-bitstar | 2 | 0.500 | 3.000 | 0.900 |" in table
+
+
+def test_the_stage_table_gives_each_stage_its_median_and_counts_a_stage_a_plan_skipped_as_zero():
+    from workbench.bench.planning import stage_medians, stage_table
+
+    def row(name, success, whole, **stages):
+        return {"planner": name, "density_pct": 25.0, "map_seed": 1, "success": success, "planning_time_s": whole,
+                **{f"stage_time_{k}_s": v for k, v in stages.items()}}
+
+    rows = [row("ipc", True, 0.30, guide=0.05, tree=0.10), row("ipc", True, 0.40, guide=0.07, tree=0.20, reroute=0.03),
+            row("ipc", True, 0.50, guide=0.09, tree=0.30), row("ipc", False, 9.0, guide=9.0, tree=9.0),
+            row("ompl-bitstar", True, 0.2, planner=0.1, smoothing=0.1)]
+    medians = stage_medians(rows, "ipc", 25.0)
+    assert list(medians) == ["guide", "tree", "reroute"]  # in the order the stages ran
+    assert medians["guide"] == 0.07 and medians["tree"] == 0.2
+    assert medians["reroute"] == 0.0  # one plan of three rerouted: the median plan did not
+    table = stage_table(rows, ["ipc", "ompl-bitstar"], [25.0])
+    assert "| density % | planner | plans | guide ms | tree ms | reroute ms | planner ms | smoothing ms | whole pipeline ms |" in table
+    assert "| 25.000 | ipc | 3 | 70.000 | 200.000 | 0.000 |  |  | 400.000 |" in table
+    assert "| 25.000 | ompl-bitstar | 1 |  |  |  | 100.000 | 100.000 | 200.000 |" in table

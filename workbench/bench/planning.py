@@ -4,7 +4,8 @@ Each trial is one random map (density d, seed s) on which every requested planne
 the any-angle reference run, so all planners see exactly the same maps, limits and
 validity check. Metrics come from the one planning pipeline (`core.planning.solve`).
 Outputs in ``--out``: ``planning_trials.csv`` (every planner on every map),
-``planning_summary.md`` (a table per density) and ``planning_success.png`` (Fig. 5).
+``planning_summary.md`` (a table per density, the ratio and stage tables),
+``planning_success.png`` (Fig. 5) and ``planning_stages.png`` (where each planner's time goes).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from workbench.bench.args import add_sweep_arguments, parse_densities
 from workbench.bench.executors import backend_from_args
 from workbench.bench.ompl_log import log_paths, write_ompl_logs
-from workbench.bench.report import line_plot, markdown_table, nanmean, nanmedian, percent, write_csv
+from workbench.bench.report import line_plot, markdown_table, nanmean, nanmedian, percent, stacked_bar_plot, write_csv
 from workbench.bench.runner import partial_path, run_trials
 from workbench.config import Config, load_config, to_toml
 from workbench.core.maps.mapgen import PAPER_GOAL_XY, PAPER_RESOLUTION_M, PAPER_SIZE_M, PAPER_START_XY
@@ -187,7 +188,44 @@ def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> 
         title = f"{', '.join(files)} (density {d:g}%)" if files else f"density {d:g}% ({n_maps} maps, {n_solvable} solvable)"
         out.append(f"### {title}\n\n" + markdown_table(headers, table))
     out.append(ratio_table(rows, planners, densities))
+    out.append(stage_table(rows, planners, densities))
     return "\n".join(out)
+
+
+_STAGE_PREFIX, _STAGE_SUFFIX = "stage_time_", "_s"
+
+
+def stage_medians(rows: list[dict], planner: str, density: float) -> dict[str, float]:
+    """Median seconds of each pipeline stage over ``planner``'s successful plans at
+    ``density``, in the order the stages ran; a stage a plan did not need (a reroute)
+    counts 0 for it."""
+    ok = [r for r in rows if r["planner"] == planner and r["density_pct"] == density and r["success"]]
+    keys = dict.fromkeys(k for r in ok for k in r if k.startswith(_STAGE_PREFIX) and k.endswith(_STAGE_SUFFIX))
+    return {k[len(_STAGE_PREFIX):-len(_STAGE_SUFFIX)]: nanmedian(r.get(k, 0.0) for r in ok) for k in keys}
+
+
+def stage_table(rows: list[dict], planners: list[str], densities: list[float]) -> str:
+    """Markdown: per density and planner, the median time of each stage (ms), so that a
+    regression shows in the stage it is in. Medians of the stages do not add up to the
+    median of the whole."""
+    medians = {(d, name): stage_medians(rows, name, d) for d in densities for name in planners}
+    stages = list(dict.fromkeys(stage for m in medians.values() for stage in m))
+    if not stages:
+        return ""
+    headers = ["density %", "planner", "plans", *(f"{stage} ms" for stage in stages), "whole pipeline ms"]
+    table = []
+    for (d, name), m in medians.items():
+        ok = [r for r in rows if r["planner"] == name and r["density_pct"] == d and r["success"]]
+        table.append([d, name, len(ok), *(1e3 * m[stage] if stage in m else "" for stage in stages),
+                      1e3 * nanmedian(r["planning_time_s"] for r in ok)])
+    return ("### Median time per stage, successful plans (ms)\n\n" + markdown_table(headers, table))
+
+
+def plot_stages(path: Path, rows: list[dict], planners: list[str], densities: list[float]) -> None:
+    """``stage_medians`` as one stacked bar per density and planner."""
+    bars = {f"{d:g}%\n{name}": stage_medians(rows, name, d) for d in densities for name in planners}
+    stacked_bar_plot(path, {label: {stage: 1e3 * t for stage, t in m.items()} for label, m in bars.items()},
+                     "median time per stage (ms)", "Where the planning time goes (successful plans)")
 
 
 def ratio_table(rows: list[dict], planners: list[str], densities: list[float]) -> str:
@@ -276,8 +314,9 @@ def main(args) -> int:
     }
     line_plot(out / "planning_success.png", series, "obstacle density (%)", "success rate on solvable maps (%)",
               "Planning success against density (Fig. 5)")
+    plot_stages(out / "planning_stages.png", rows, planners, densities)
     sys.stdout.write(summary)
-    print(f"wrote {out}/planning_trials.csv, planning_summary.md, planning_success.png", file=sys.stderr)
+    print(f"wrote {out}/planning_trials.csv, planning_summary.md, planning_success.png, planning_stages.png", file=sys.stderr)
     if args.ompl_log:
         maps = (f"the maps {args.maps}" if args.maps else
                 f"{args.trials} random {size_m[0]:g} x {size_m[1]:g} m maps at {args.resolution:g} m per density, "

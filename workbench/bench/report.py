@@ -112,3 +112,27 @@ def line_plot(path, series: dict[str, tuple[Sequence[float], Sequence[float]]], 
     ax.grid(True, alpha=0.3)
     save_figure(fig, path)
     plt.close(fig)
+
+
+def stacked_bar_plot(path, bars: dict[str, dict[str, float]], ylabel: str, title: str) -> None:
+    """One bar per label, stacked from its parts (name -> value), saved as PNG. A part
+    keeps its colour on every bar; parts a bar lacks count 0."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    parts = list(dict.fromkeys(name for stack in bars.values() for name in stack))
+    labels = list(bars)
+    fig, ax = plt.subplots(figsize=(max(6.4, 0.8 * len(labels) + 2.0), 4.4))
+    bottom = np.zeros(len(labels))
+    for i, name in enumerate(parts):
+        values = np.array([bars[label].get(name, 0.0) for label in labels], dtype=float)
+        ax.bar(labels, values, bottom=bottom, label=name, color=f"C{i % 10}")
+        bottom += values
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize="small", ncol=2)
+    save_figure(fig, path)
+
