@@ -176,8 +176,20 @@ def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
 
 
-def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ...]:
-    """The repaired B-spline of one cleaned polyline, sampled: (s, xy, psi, kappa)."""
+# A corner offset this many cells or less keeps the curve within a hundredth of a cell
+# of the polyline: shrinking it further cannot move the curve off an obstacle.
+_SPENT_OFFSET_CELLS = 0.01
+
+
+def _fit_curve(p: np.ndarray, fields, config, footprint, known: dict | None = None) -> tuple[np.ndarray, ...]:
+    """The repaired B-spline of one cleaned polyline, sampled: (s, xy, psi, kappa).
+
+    A corner still touching after its offset has shrunk to nothing (the polyline itself
+    touches there, which only moving the corner can mend) stops the rounds once it is the
+    only one left touching. ``known`` remembers such corners (by the vertex and both
+    neighbours, see ``_corner_keys``) between the fits of one smoothing: a refit after
+    other corners moved starts them spent instead of shrinking them through every round
+    again, and the rounds go on for the other corners only."""
     sm, robot = config.smoothing, config.robot
     free = validity_checker(fields)
     grid = fields.grid
@@ -190,6 +202,9 @@ def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ..
         r = np.minimum(r, 0.45 * np.minimum(seg[:-1], seg[1:]))
     else:
         r = np.zeros(0)
+    keys = _corner_keys(p)
+    if known:
+        r = np.array([min(rk, known.get(key, rk)) for rk, key in zip(r, keys)])
     # Clearance the curve must keep near each part of the polyline: what the polyline
     # itself keeps there (less a cell of rounding), at most keep_clearance_m.
     dense = densify(p, 2 * grid.resolution_m)
@@ -215,9 +230,20 @@ def _fit_curve(p: np.ndarray, fields, config, footprint) -> tuple[np.ndarray, ..
         touched = np.any((u_hit[None, :] >= lo[:, None]) & (u_hit[None, :] <= hi[:, None]), axis=1)
         if not touched.any():
             touched[:] = True
+        if np.all(r[touched] <= _SPENT_OFFSET_CELLS * grid.resolution_m):
+            break  # those corners are the polyline already: shrinking them changes nothing
         factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
         r = np.where(touched, r * factor, r)
+    if known is not None:
+        spent = r <= _SPENT_OFFSET_CELLS * grid.resolution_m
+        known.update((key, rk) for key, rk, done in zip(keys, r.tolist(), spent) if done)
     return s, xy, psi, kappa
+
+
+def _corner_keys(p: np.ndarray) -> list[tuple[float, ...]]:
+    """One key per interior vertex of a polyline: the vertex with both its neighbours,
+    which together fix the corner's geometry."""
+    return [tuple(p[i - 1 : i + 2].ravel().tolist()) for i in range(1, len(p) - 1)]
 
 
 def push_from_obstacles(p: np.ndarray, touch_xy: np.ndarray, fields, step_m: float) -> np.ndarray | None:
@@ -379,7 +405,8 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
         x = np.full(2, p[0, 0])
         y = np.full(2, p[0, 1])
         return Trajectory(np.array([0.0, sm.sample_spacing_m]), x, y, np.zeros(2), np.zeros(2), np.zeros(2))
-    s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
+    known: dict = {}
+    s, xy, psi, kappa = _fit_curve(p, fields, config, footprint, known)
     if footprint is not None:
         need_m = footprint.circumradius_m + np.sqrt(2.0) * fields.grid.resolution_m
         for round_ in range(min(sm.max_repair_rounds, 6)):
@@ -396,7 +423,7 @@ def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=Non
             if moved is None:
                 break
             p = clean_polyline(moved)
-            s, xy, psi, kappa = _fit_curve(p, fields, config, footprint)
+            s, xy, psi, kappa = _fit_curve(p, fields, config, footprint, known)
     return trajectory_along(s, xy, psi, kappa, config, v_start_mps)
 
 
