@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from compare_paths import point_on_both_paths
+from compare_paths import points_ahead_on_every_path
 
 from workbench.config import Config
 from workbench.errors import InputError
@@ -73,8 +73,8 @@ def test_a_paint_reaches_every_episode_in_the_same_tick_and_both_replan(hall):
     run = LockstepEpisodes(hall, TWO, Config(), seed=2, display=False)
     for _ in range(20):
         run.tick()
-    xy = point_on_both_paths(run.frame(), 2.0)
-    rows, cols = brush_cells(run.grid, xy, 0.5)
+    cells = [brush_cells(run.grid, xy, 0.5) for xy in points_ahead_on_every_path(run.frame())]
+    rows, cols = (tuple(np.concatenate(axis)) for axis in zip(*cells))
     before = [len(ep.events) for ep in run.episodes]
     t_paint = run.frame().t_s
     run.submit(PaintCells(rows, cols, True))

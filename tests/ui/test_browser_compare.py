@@ -1,5 +1,5 @@
 """Compare mode end to end in real headless Chromium: two methods, an obstacle painted on
-their path, both replan in the same tick, the table fills, the download parses.
+their paths, both replan in the same tick, the table fills, the download parses.
 
 The page fixture is conftest's (tests/ui/chromium.py), the helpers are test_browser.py's;
 this module brings its own server (two methods whose first plans succeed on this hall
@@ -15,7 +15,7 @@ import zipfile
 import numpy as np
 import pytest
 from chromium import ARTIFACTS, require_chromium, serving
-from compare_paths import point_on_both_paths
+from compare_paths import points_ahead_on_every_path
 from test_browser import _control_for, _open_folder, _slider_box, _wait, world_to_pixel
 
 from workbench.config import Config, parse_toml, with_value
@@ -49,7 +49,7 @@ def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_pa
     frame = session.latest()[1]
     assert [f.t_s for f in frame.lanes] == [frame.t_s] * 2  # the same sim time
 
-    target = point_on_both_paths(frame)
+    targets = points_ahead_on_every_path(frame)
     box = _slider_box(page, "Brush radius")
     box.fill("0.5")
     box.press("Enter")
@@ -61,9 +61,11 @@ def test_two_methods_side_by_side_replan_together_and_download(app, page, tmp_pa
     episodes = session.episode.episodes
     before = [ep.grid.occupied.copy() for ep in episodes]
     n_events = [len(ep.events) for ep in episodes]
-    page.mouse.click(*world_to_pixel(app, target))
+    for target in targets:
+        page.mouse.click(*world_to_pixel(app, target))
+    centres = episodes[0].grid.world_to_cell(np.array(targets))  # (col, row) per disc
     # Applied while paused to every episode alike, before any sim time passes.
-    assert _wait(lambda: all((ep.grid.occupied & ~b).any() for ep, b in zip(episodes, before)))
+    assert _wait(lambda: all(ep.grid.occupied[centres[:, 1], centres[:, 0]].all() for ep in episodes))
     painted = [ep.grid.occupied & ~b for ep, b in zip(episodes, before)]
     assert np.array_equal(painted[0], painted[1])
     t_paint = session.latest()[1].t_s
