@@ -195,11 +195,15 @@ def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> 
 _STAGE_PREFIX, _STAGE_SUFFIX = "stage_time_", "_s"
 
 
+def _successes(rows: list[dict], planner: str, density: float) -> list[dict]:
+    return [r for r in rows if r["planner"] == planner and r["density_pct"] == density and r["success"]]
+
+
 def stage_medians(rows: list[dict], planner: str, density: float) -> dict[str, float]:
     """Median seconds of each pipeline stage over ``planner``'s successful plans at
     ``density``, in the order the stages ran; a stage a plan did not need (a reroute)
     counts 0 for it."""
-    ok = [r for r in rows if r["planner"] == planner and r["density_pct"] == density and r["success"]]
+    ok = _successes(rows, planner, density)
     keys = dict.fromkeys(k for r in ok for k in r if k.startswith(_STAGE_PREFIX) and k.endswith(_STAGE_SUFFIX))
     return {k[len(_STAGE_PREFIX):-len(_STAGE_SUFFIX)]: nanmedian(r.get(k, 0.0) for r in ok) for k in keys}
 
@@ -215,7 +219,7 @@ def stage_table(rows: list[dict], planners: list[str], densities: list[float]) -
     headers = ["density %", "planner", "plans", *(f"{stage} ms" for stage in stages), "whole pipeline ms"]
     table = []
     for (d, name), m in medians.items():
-        ok = [r for r in rows if r["planner"] == name and r["density_pct"] == d and r["success"]]
+        ok = _successes(rows, name, d)
         table.append([d, name, len(ok), *(1e3 * m[stage] if stage in m else "" for stage in stages),
                       1e3 * nanmedian(r["planning_time_s"] for r in ok)])
     return ("### Median time per stage, successful plans (ms)\n\n" + markdown_table(headers, table))

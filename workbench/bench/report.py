@@ -135,4 +135,4 @@ def stacked_bar_plot(path, bars: dict[str, dict[str, float]], ylabel: str, title
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize="small", ncol=2)
     save_figure(fig, path)
-
+    plt.close(fig)

@@ -203,6 +203,7 @@ def _fit_curve(p: np.ndarray, fields, config, footprint, known: dict | None = No
     else:
         r = np.zeros(0)
     keys = _corner_keys(p)
+    spent_m = _SPENT_OFFSET_CELLS * grid.resolution_m
     if known:
         r = np.array([min(rk, known.get(key, rk)) for rk, key in zip(r, keys)])
     # Clearance the curve must keep near each part of the polyline: what the polyline
@@ -230,13 +231,12 @@ def _fit_curve(p: np.ndarray, fields, config, footprint, known: dict | None = No
         touched = np.any((u_hit[None, :] >= lo[:, None]) & (u_hit[None, :] <= hi[:, None]), axis=1)
         if not touched.any():
             touched[:] = True
-        if np.all(r[touched] <= _SPENT_OFFSET_CELLS * grid.resolution_m):
+        if np.all(r[touched] <= spent_m):
             break  # those corners are the polyline already: shrinking them changes nothing
         factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
         r = np.where(touched, r * factor, r)
     if known is not None:
-        spent = r <= _SPENT_OFFSET_CELLS * grid.resolution_m
-        known.update((key, rk) for key, rk, done in zip(keys, r.tolist(), spent) if done)
+        known.update((key, rk) for key, rk in zip(keys, r.tolist()) if rk <= spent_m)
     return s, xy, psi, kappa
 
 
