@@ -104,26 +104,6 @@ def test_reference_replacement_is_absorbed():
     assert np.max(np.abs(np.diff(ad["w_cmd"]))) <= cfg.robot.alpha_max_radps2 / cfg.sim.control_hz + 1e-9
 
 
-def test_handover_plan_runs_from_offset_to_zero_within_the_limits():
-    from workbench.core.control.tracker import handover, handover_duration_s
-
-    w_cap, alpha_cap, v = 1.05, 2.1, 1.0
-    D = handover_duration_s(-0.4, v, w_cap, alpha_cap)
-    t = np.linspace(0.0, D, 2001)
-    plan = np.array([handover(-0.4, tt, D, v) for tt in t])
-    assert plan[0, 0] == pytest.approx(-0.4) and abs(plan[-1, 0]) < 1e-9
-    assert np.all(np.diff(plan[:, 0]) >= -1e-12)  # moves monotonically onto the new line
-    assert np.all(plan[:, 1] >= 0.0)  # heads left (towards it) all the way
-    # its heading is consistent with its lateral motion: de_y/dt = v sin(e_psi)
-    np.testing.assert_allclose(np.gradient(plan[:, 0], t), v * np.sin(plan[:, 1]), atol=2e-3)
-    # and its yaw rate and yaw acceleration stay within the caps (small-angle design)
-    assert np.max(np.abs(plan[:, 2])) <= w_cap * 1.001
-    assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= alpha_cap * 1.02
-    # the same offset at a smaller share of the limits takes longer
-    assert handover_duration_s(-0.4, v, 0.5 * w_cap, 0.5 * alpha_cap) > D
-    assert handover(-0.4, D + 0.1, D, v) == (0.0, 0.0, 0.0)
-
-
 def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
     # the scheduler's own dynamics, in the whole band (the default certificate leaves the
     # default gains no room: gain_certificate.py)
@@ -166,28 +146,6 @@ def test_observer_dead_zone_ignores_noise_sized_estimates_and_still_compensates_
             for n in ("adaptive", "fixed")}
     # a drift well beyond the noise's wander is still compensated, in part (the zone is subtracted)
     assert abs(runs["adaptive"]["e_y"][-1]) < 0.8 * abs(runs["fixed"]["e_y"][-1])
-
-
-def test_heading_return_turns_from_offset_to_zero_within_the_limits():
-    from workbench.core.control.tracker import handover, handover_duration_s, heading_return, heading_return_duration_s
-
-    w_cap, alpha_cap, v, h = 1.05, 2.1, 0.6, -0.4
-    D = heading_return_duration_s(h, w_cap, alpha_cap)
-    t = np.linspace(0.0, D, 2001)
-    plan = np.array([heading_return(h, tt, D, v) for tt in t])
-    assert plan[0, 1] == pytest.approx(h) and abs(plan[-1, 1]) < 1e-9 and abs(plan[-1, 0]) < 1e-9
-    assert np.all(np.diff(plan[:, 1]) >= -1e-12)  # turns monotonically back onto the reference heading
-    # its e_y is the sideways drift that heading still causes (small-angle): de_y/dt = v e_psi
-    np.testing.assert_allclose(np.gradient(plan[:, 0], t), v * plan[:, 1], atol=2e-3)
-    # the turn's yaw rate and yaw acceleration stay within the caps
-    assert np.max(np.abs(plan[:, 2])) <= w_cap * 1.001
-    assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= alpha_cap * 1.001
-    # beside the lane change of that drift the whole plan ends on the line
-    o = -plan[0, 0]
-    D_y = handover_duration_s(o, v, w_cap, alpha_cap)
-    end = max(D, D_y)
-    assert heading_return(h, end, D, v)[0] + handover(o, end, D_y, v)[0] == 0.0
-    assert plan[0, 0] + handover(o, 0.0, D_y, v)[0] == pytest.approx(0.0)
 
 
 def _kink_window(member, run):

@@ -28,10 +28,11 @@ Reference jumps (a replacement Trajectory, or a residual no physical motion expl
 a lateral one above ``jump_threshold_m``, a sideways step of the path, or a heading one
 above ``heading_jump_threshold_rad``, a kink) are *absorbed* ("a part of the sudden
 changes can be interpreted as compensable terms", section 3.1): the jump's error
-becomes a planned hand-over (``Handover``) as fast as ``jump_limit_fraction`` of the
-robot's yaw-rate and yaw-acceleration limits allow. Its heading part returns along a
-time-optimal turn (``heading_return``); its lateral part, plus the sideways drift that
-turn causes, along a lane change from the old line onto the new one (``handover``).
+becomes a planned hand-over (``handover.py``) within ``jump_limit_fraction`` of the
+robot's yaw-rate and yaw-acceleration limits. Its heading part returns along a
+time-optimal turn; its lateral part, plus the sideways drift that turn causes, along a
+lane change from the old line onto the new one, laid along the reference's arc length
+and sized for the highest speed of the stretch it runs over.
 The plan's heading and yaw rate are fed forward, and the feedback acts only on the
 deviation from it, so the steering does not spike, the pressure on the feedback is
 released in advance, and neither the observer nor the scheduler sees the jump as a
@@ -45,14 +46,13 @@ is a sigma-modification: without it the gains would ratchet up on sensor noise, 
 keeps K_tilde = K - K_nom (eq. 7) bounded.
 
 ``AdaptiveTracker(cfg, adaptive=False)`` is the fixed-gain law: same feedforward,
-feedback and command shaping, scheduler and observer off.
+feedback and command shaping; no jump detection, hand-over, scheduler or observer.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -60,124 +60,14 @@ from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
 from workbench.core.control.error_model import lyapunov_p, speed_lag_factor
 from workbench.core.control.gain_certificate import certified_box
+from workbench.core.control.handover import MIN_V_FOR_LATERAL_MPS, NO_HANDOVER, Handover, plan_handover
 from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 
 _NAN = float("nan")
-_MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
 _MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offset the lateral observer asks for
-_MAX_HANDOVER_HEADING_RAD = 0.6  # steepest approach angle a jump hand-over plans
-
-
-def handover_duration_s(offset_m: float, v_mps: float, w_cap: float, alpha_cap: float) -> float:
-    """Shortest duration D of the hand-over of a lateral ``offset_m`` (see :func:`handover`).
-
-    The heading profile is two yaw-rate triangles (bang-bang yaw acceleration), so with
-    D its peaks are: yaw acceleration 32|o|/(D^3 v), yaw rate 8|o|/(D^2 v), heading
-    2|o|/(D v) (small-angle). D is the least that keeps all three within their caps.
-
-    >>> round(handover_duration_s(0.4, 1.0, 1.05, 2.1), 3)
-    1.827
-    """
-    o = abs(offset_m)
-    v = max(v_mps, _MIN_V_FOR_LATERAL_MPS)
-    return max((32.0 * o / (v * alpha_cap)) ** (1.0 / 3.0), math.sqrt(8.0 * o / (v * w_cap)),
-               2.0 * o / (v * _MAX_HANDOVER_HEADING_RAD))
-
-
-def handover(offset_m: float, tau_s: float, duration_s: float, v_mps: float) -> tuple[float, float, float]:
-    """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` into the hand-over of a lateral offset.
-
-    e_y runs from ``offset_m`` to 0 in ``duration_s`` as o (1 - G(u)), u = tau/D, where
-    G(u) = 2 int_0^u g and g is the unit heading bump made of four parabola pieces
-    (yaw acceleration +-, -+: the time-optimal shape under a yaw-acceleration limit).
-    e_psi = asin(de_y/dt / v) is the heading that produces that lateral motion.
-
-    >>> handover(0.4, 0.0, 1.8, 1.0)
-    (0.4, -0.0, -0.0)
-    """
-    if duration_s <= 0.0 or tau_s >= duration_s:
-        return 0.0, 0.0, 0.0
-    u = max(tau_s, 0.0) / duration_s
-    if u < 0.25:
-        g, dg, big_g = 8.0 * u * u, 16.0 * u, 16.0 / 3.0 * u**3
-    elif u < 0.5:
-        d = 0.5 - u
-        g, dg, big_g = 1.0 - 8.0 * d * d, 16.0 * d, 0.5 - 2.0 * d + 16.0 / 3.0 * d**3
-    elif u < 0.75:
-        d = u - 0.5
-        g, dg, big_g = 1.0 - 8.0 * d * d, -16.0 * d, 0.5 + 2.0 * d - 16.0 / 3.0 * d**3
-    else:
-        d = 1.0 - u
-        g, dg, big_g = 8.0 * d * d, -16.0 * d, 1.0 - 16.0 / 3.0 * d**3
-    v = max(v_mps, _MIN_V_FOR_LATERAL_MPS)
-    e_y = offset_m * (1.0 - big_g)
-    lateral_rate = -offset_m * 2.0 * g / duration_s
-    e_psi = math.asin(clip(lateral_rate / v, -0.99, 0.99))
-    rate = -offset_m * 2.0 * dg / (duration_s * duration_s * v)
-    return e_y, e_psi, rate
-
-
-def heading_return_duration_s(heading_rad: float, w_cap: float, alpha_cap: float) -> float:
-    """Shortest duration D of the return of a heading offset (see :func:`heading_return`).
-
-    The yaw rate is one triangle (bang-bang yaw acceleration): with D its peaks are yaw
-    rate 2|h|/D and yaw acceleration 4|h|/D^2; D is the least that keeps both within their caps.
-
-    >>> round(heading_return_duration_s(0.3, 1.05, 2.1), 3)
-    0.756
-    """
-    h = abs(heading_rad)
-    return max(2.0 * h / w_cap, 2.0 * math.sqrt(h / alpha_cap))
-
-
-def heading_return(heading_rad: float, tau_s: float, duration_s: float, v_mps: float) -> tuple[float, float, float]:
-    """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` into the return of a heading offset h to 0.
-
-    e_psi runs from h to 0 in ``duration_s`` as h (1 - S(u)), u = tau/D, S the smooth step
-    whose slope is a triangle (the time-optimal turn under a yaw-acceleration limit).
-    While the heading returns the robot still drifts sideways, v h D R(u) with
-    R(u) = int_u^1 (1 - S); e_y is minus that drift still to come, so the plan ends on
-    the line when a lateral hand-over of v h D / 2 runs beside it (small-angle).
-
-    >>> heading_return(0.3, 0.0, 0.8, 1.0)
-    (-0.12, 0.3, -0.0)
-    """
-    if duration_s <= 0.0 or tau_s >= duration_s:
-        return 0.0, 0.0, 0.0
-    u = max(tau_s, 0.0) / duration_s
-    h = heading_rad
-    if u < 0.5:
-        e_psi, rate, rest = h * (1.0 - 2.0 * u * u), -4.0 * h * u / duration_s, 0.5 - u + 2.0 / 3.0 * u**3
-    else:
-        e_psi, rate, rest = 2.0 * h * (1.0 - u) ** 2, -4.0 * h * (1.0 - u) / duration_s, 2.0 / 3.0 * (1.0 - u) ** 3
-    return -v_mps * h * duration_s * rest, e_psi, rate
-
-
-class Handover(NamedTuple):
-    """An absorbed jump's plan: a lateral lane change and a heading return, started together."""
-
-    offset_m: float = 0.0  # lateral offset the lane change hands over (the jump's and the turn's drift)
-    heading_rad: float = 0.0  # heading offset the turn hands back
-    elapsed_s: float = 0.0
-    duration_y_s: float = 0.0
-    duration_psi_s: float = 0.0
-
-    @property
-    def running(self) -> bool:
-        return self.elapsed_s < max(self.duration_y_s, self.duration_psi_s)
-
-    def plan(self, tau_s: float, v_mps: float) -> tuple[float, float, float]:
-        """(e_y, e_psi, d e_psi/dt) planned ``tau_s`` after the current time: lane change plus turn."""
-        t = self.elapsed_s + tau_s
-        a = handover(self.offset_m, t, self.duration_y_s, v_mps)
-        b = heading_return(self.heading_rad, t, self.duration_psi_s, v_mps)
-        return a[0] + b[0], a[1] + b[1], a[2] + b[2]
-
-
-NO_HANDOVER = Handover()
 
 
 @dataclass(frozen=True)
@@ -357,7 +247,7 @@ class AdaptiveTracker:
             )
             r = (e[0] - pred[0], wrap_angle(e[1] - pred[1]), e[2] - pred[2])
             if ho.running:
-                ho = ho._replace(elapsed_s=ho.elapsed_s + T)
+                ho = ho.advanced(T, v_r)
                 y_now, y_next = ho.plan(0.0, v_r)[0], ho.plan(T, v_r)[0]
                 # the robot is past the new line already while the plan closes on it: following
                 # the rest would carry it further beyond, so the plain feedback takes over
@@ -369,11 +259,7 @@ class AdaptiveTracker:
                 # over afresh: the heading returns along a planned turn, the lateral part and
                 # the drift that turn adds along a planned lane change
                 if self.handover_on:
-                    y_left, psi_left, _ = ho.plan(0.0, v_r)
-                    h = psi_left + r[1]
-                    d_psi = heading_return_duration_s(h, self.handover_w_cap, self.handover_alpha_cap)
-                    o = y_left + r[0] + 0.5 * v_r * h * d_psi  # heading_return's drift still to come at its start
-                    ho = Handover(o, h, 0.0, handover_duration_s(o, v_r, self.handover_w_cap, self.handover_alpha_cap), d_psi)
+                    ho = plan_handover(ho, r[0], r[1], reference, err.index, v_r, self.handover_w_cap, self.handover_alpha_cap)
                 jumps += 1
             else:
                 w_hat = tuple(
@@ -394,7 +280,7 @@ class AdaptiveTracker:
         v_ff = err.v_ahead
         d_y, d_psi, d_v = (math.copysign(max(abs(w) - z, 0.0), w) for w, z in zip(w_hat, self.obs_deadzone))
         head_shift = 0.0
-        if v_r > _MIN_V_FOR_LATERAL_MPS:
+        if v_r > MIN_V_FOR_LATERAL_MPS:
             head_shift = clip(d_y / (T * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
         fb_w = -k_y * e_fb[0] - k_psi * (e_fb[1] + head_shift) - d_psi / T
         fb_v = -k_v * e_fb[2] - (d_v / (1.0 - self.a_v))
