@@ -2,7 +2,6 @@ import numpy as np
 import pytest
 
 from workbench.core.control.handover import (
-    NO_HANDOVER,
     Handover,
     heading_return,
     heading_return_duration_s,
@@ -68,20 +67,19 @@ def test_heading_return_turns_from_offset_to_zero_within_the_limits():
     assert np.max(np.abs(np.gradient(plan[:, 2], t))) <= ALPHA_CAP * 1.001
 
 
-def test_a_planned_hand_over_ends_on_the_line_with_the_heading_of_the_reference():
+def test_a_planned_hand_over_starts_at_the_error_and_ends_on_the_line_with_the_reference_heading():
     ref = _line()
-    ho = plan_handover(NO_HANDOVER, 0.25, -0.3, ref, 0, 1.0, W_CAP, ALPHA_CAP)
-    assert ho.plan(0.0, 1.0)[:2] == pytest.approx((0.25, -0.3))  # it starts where the jump left the robot
+    ho = plan_handover(0.25, -0.3, ref, 0, 1.0, W_CAP, ALPHA_CAP)
+    assert ho.plan(0.0, 1.0)[:2] == pytest.approx((0.25, -0.3))  # the feedback sees no error at the start
     T = 0.01
     while ho.running:
         ho = ho.advanced(T, 1.0)
     assert ho.plan(0.0, 1.0) == (0.0, 0.0, 0.0)
-    # what is left of a running plan is handed over afresh with the next jump's residual
-    half = plan_handover(NO_HANDOVER, 0.4, 0.0, ref, 0, 1.0, W_CAP, ALPHA_CAP)
-    for _ in range(20):
-        half = half.advanced(T, 1.0)
-    again = plan_handover(half, 0.1, 0.0, ref, 20, 1.0, W_CAP, ALPHA_CAP)
-    assert again.plan(0.0, 1.0)[0] == pytest.approx(half.plan(0.0, 1.0)[0] + 0.1)
+    # a heading towards the line shortens the lane change: the turn's drift takes part of the offset
+    towards = plan_handover(0.25, -0.3, ref, 0, 1.0, W_CAP, ALPHA_CAP)
+    away = plan_handover(0.25, 0.3, ref, 0, 1.0, W_CAP, ALPHA_CAP)
+    assert abs(towards.offset_m) < 0.25 < abs(away.offset_m)
+    assert towards.length_m < away.length_m
 
 
 def test_a_jump_at_a_stop_is_sized_for_the_speed_the_reference_picks_up_on_the_way():
@@ -91,5 +89,5 @@ def test_a_jump_at_a_stop_is_sized_for_the_speed_the_reference_picks_up_on_the_w
     v = np.clip(0.2 + 0.8 * s, 0.2, 1.0)
     t = np.concatenate([[0.0], np.cumsum(np.diff(s) / v[1:])])
     ref = Trajectory(t, s, np.zeros_like(s), np.zeros_like(s), v, np.zeros_like(s))
-    ho = plan_handover(NO_HANDOVER, 0.4, 0.0, ref, 0, 0.2, W_CAP, ALPHA_CAP)
+    ho = plan_handover(0.4, 0.0, ref, 0, 0.2, W_CAP, ALPHA_CAP)
     assert ho.length_m == pytest.approx(lane_change_length_m(0.4, 1.0, W_CAP, ALPHA_CAP))

@@ -16,7 +16,7 @@ plan forward (``tracker.py``). The plan has two parts, started together:
 The lane change is sized for the highest reference speed of the stretch it runs over
 (``plan_handover``), where its yaw rate and yaw acceleration peak.
 
-    ho = plan_handover(NO_HANDOVER, r_y, r_psi, reference, index, v_ref, w_cap, alpha_cap)
+    ho = plan_handover(e_y, e_psi, reference, index, v_ref, w_cap, alpha_cap)
     ho = ho.advanced(T, v_ref)              # once per control period
     e_y, e_psi, psi_rate = ho.plan(0.0, v_ref)
 """
@@ -31,7 +31,7 @@ import numpy as np
 from workbench.core.trajectory import Trajectory
 
 MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
-MAX_HANDOVER_HEADING_RAD = 0.6  # steepest approach angle a lane change plans
+MAX_HANDOVER_HEADING_RAD = 0.9  # steepest approach angle a lane change plans
 
 
 def lane_change_length_m(offset_m: float, v_mps: float, w_cap: float, alpha_cap: float) -> float:
@@ -148,9 +148,13 @@ class Handover(NamedTuple):
 NO_HANDOVER = Handover()
 
 
-def plan_handover(running: Handover, residual_y: float, residual_psi: float, reference: Trajectory, index: int,
-                  v_ref: float, w_cap: float, alpha_cap: float) -> Handover:
-    """The hand-over of a jump's residual plus what is left of the ``running`` plan, from ``index`` on.
+def plan_handover(e_y: float, e_psi: float, reference: Trajectory, index: int, v_ref: float, w_cap: float,
+                  alpha_cap: float) -> Handover:
+    """The hand-over of the error (``e_y``, ``e_psi``) a jump leaves, from sample ``index`` on.
+
+    The plan starts from the whole error, not from the jump's part of it: a heading the
+    robot already had towards the new line is used, not fought by the feedback; a
+    running plan's rest is planned again with it.
 
     ``w_cap``/``alpha_cap`` bound the plan's own yaw rate and yaw acceleration (its share
     of the robot's limits). The lane change's yaw rate grows with the speed it is driven
@@ -159,15 +163,13 @@ def plan_handover(running: Handover, residual_y: float, residual_psi: float, ref
     the reference has sped up. The stretch is the one a sizing at the present speed gives,
     or the heading return's if that is longer, lengthened to the new sizing once.
     """
-    y_left, psi_left, _ = running.plan(0.0, v_ref)
-    h = psi_left + residual_psi
-    duration = heading_return_duration_s(h, w_cap, alpha_cap)
-    offset = y_left + residual_y + 0.5 * v_ref * h * duration  # the turn's drift still to come
+    duration = heading_return_duration_s(e_psi, w_cap, alpha_cap)
+    offset = e_y + 0.5 * v_ref * e_psi * duration  # the turn's drift still to come
     length = lane_change_length_m(offset, v_ref, w_cap, alpha_cap)
     for _ in range(2):
         v_peak = max(v_ref, peak_speed(reference, index, max(length, v_ref * duration)))
         length = lane_change_length_m(offset, v_peak, w_cap, alpha_cap)
-    return Handover(offset, h, 0.0, 0.0, length, duration)
+    return Handover(offset, e_psi, 0.0, 0.0, length, duration)
 
 
 def peak_speed(reference: Trajectory, index: int, length_m: float) -> float:

@@ -248,18 +248,13 @@ class AdaptiveTracker:
             r = (e[0] - pred[0], wrap_angle(e[1] - pred[1]), e[2] - pred[2])
             if ho.running:
                 ho = ho.advanced(T, v_r)
-                y_now, y_next = ho.plan(0.0, v_r)[0], ho.plan(T, v_r)[0]
-                # the robot is past the new line already while the plan closes on it: following
-                # the rest would carry it further beyond, so the plain feedback takes over
-                if e[0] * y_now < 0.0 and abs(y_next) < abs(y_now):
-                    ho = NO_HANDOVER
             if replaced or abs(r[0]) > self.jump_threshold_m or abs(r[1]) > self.heading_jump_threshold_rad:
                 # a reference jump (a sideways step or a kink): absorb it instead of treating
-                # it as a disturbance. What is left of a running plan plus the jump is handed
-                # over afresh: the heading returns along a planned turn, the lateral part and
-                # the drift that turn adds along a planned lane change
+                # it as a disturbance. The error it leaves is handed over: the heading returns
+                # along a planned turn, the lateral part and the drift that turn adds along a
+                # planned lane change
                 if self.handover_on:
-                    ho = plan_handover(ho, r[0], r[1], reference, err.index, v_r, self.handover_w_cap, self.handover_alpha_cap)
+                    ho = plan_handover(e[0], e[1], reference, err.index, v_r, self.handover_w_cap, self.handover_alpha_cap)
                 jumps += 1
             else:
                 w_hat = tuple(
