@@ -71,3 +71,17 @@ def test_tune_on_family_members_names_them_in_the_file(tmp_path):
                  "--references", "straight,family:2", "--out", str(out)]) == 0
     text = out.read_text()
     assert "--references straight,family:2" in text and "references straight, family:2" in text
+
+
+def test_tuning_the_adaptive_law_holds_the_gains_of_its_config_and_writes_them_beside_its_own(tmp_path):
+    base = tmp_path / "fixed.toml"
+    base.write_text("[tracker]\nk_y = 3.0\nk_psi = 2.5\nk_v = 0.8\ndu_weight = 0.5\n")
+    out = tmp_path / "adaptive.toml"
+    assert _run(["tune", "--controller", "adaptive", "--particles", "2", "--iterations", "1",
+                 "--references", "straight", "--config", str(base), "--out", str(out)]) == 0
+    tuned = tomllib.loads(out.read_text())
+    # K_nom as the config had it, untouched by the swarm
+    assert {k: tuned["tracker"][k] for k in ("k_y", "k_psi", "k_v", "du_weight")} == {
+        "k_y": 3.0, "k_psi": 2.5, "k_v": 0.8, "du_weight": 0.5}
+    assert {"jump_limit_fraction", "observer_gain", "observer_gain_y"} <= set(tuned["tracker"])
+    assert {"e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v"} == set(tuned["fuzzy"])

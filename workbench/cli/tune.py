@@ -72,8 +72,9 @@ def checkpoint_path(out: Path) -> Path:
 def main(args) -> int:
     from workbench.bench.executors import backend_from_args
     from workbench.bench.tuning import tune_controller, tuned_toml
-    from workbench.config import load_config
+    from workbench.config import get_value, load_config
     from workbench.core.control.reference_family import parse_reference_list
+    from workbench.core.control.registry import controller_entry
     from workbench.errors import InputError
     from workbench.fileio import write_bytes_atomic, write_text_atomic
 
@@ -106,7 +107,9 @@ def main(args) -> int:
         + (f" --config {args.config}" if args.config else "") + "\n"
         f"# J (eq. 4, references {', '.join(references)}): {res.default_cost:.6g} (configured) -> {res.best_cost:.6g} (tuned)\n"
     )
-    write_text_atomic(out, tuned_toml(res.parameters, res.best_position, header))
+    held = controller_entry(args.controller).held_parameters
+    write_text_atomic(out, tuned_toml(res.parameters + held, [*res.best_position, *(get_value(cfg, p) for p in held)],
+                                      header))
     stem = out.with_suffix("")
     csv_path = Path(f"{stem}_history.csv")
     png_path = Path(f"{stem}_history.png")

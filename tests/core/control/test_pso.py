@@ -74,9 +74,10 @@ def test_every_controller_has_a_tuning_space_inside_its_ranges():
     cfg = Config()
     assert set(tunable_controller_names()) == {"adaptive", "fixed", "pid", "mpc"}
     space = {name: entry.parameter_space for name, entry in CONTROLLERS.items()}
-    # the adaptive law tunes the fixed law's four gains plus its own scheduler/observer parameters
-    assert space["adaptive"][:4] == space["fixed"]
-    own = {p for p, _ in space["adaptive"][4:]}
+    # the adaptive law holds the fixed law's four gains (its K_nom) and tunes its own parameters
+    assert CONTROLLERS["adaptive"].held_parameters == tuple(p for p, _ in space["fixed"])
+    own = {p for p, _ in space["adaptive"]}
+    assert not own & set(CONTROLLERS["adaptive"].held_parameters)
     assert {"fuzzy.e_scale", "fuzzy.ec_scale", "fuzzy.lambda_y", "tracker.jump_limit_fraction"} <= own
     assert [p for p, _ in space["mpc"]][:2] == ["mpc.q_y", "mpc.q_psi"]
     for name in tunable_controller_names():

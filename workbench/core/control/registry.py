@@ -29,6 +29,9 @@ class ControllerEntry:
     tuned_file: str  # where `workbench tune` keeps its PSO-tuned parameters, under tuned/
     parameter_space: tuple[tuple[str, str], ...] = ()  # (parameter, its range) the PSO tunes; () untunable
     description: str = ""
+    # parameters the PSO does not search but takes as the config it runs on has them, and
+    # writes beside its result, so that the tuned file is whole
+    held_parameters: tuple[str, ...] = ()
 
 
 def _ranged(section: str, *keys: str) -> tuple[tuple[str, str], ...]:
@@ -36,18 +39,23 @@ def _ranged(section: str, *keys: str) -> tuple[tuple[str, str], ...]:
     return tuple((f"{section}.{k}", f"{section}.{k}_range") for k in keys)
 
 
-# The four gains of the paper's law (eq. 3 and its control-effort weight). The
-# adaptive law tunes the same four plus its own parameters (the scheduler's input
-# scales and Lambda of eq. 6, the observer gains, the share of the robot's limits the
-# jump hand-over uses): the same swarm and iterations, it simply has more to set.
+# The four gains of the paper's law (eq. 3 and its control-effort weight). The fixed
+# law tunes them. The adaptive law holds them as the config gives them, its K_nom, and
+# tunes its own parameters (the scheduler's input scales and Lambda of eq. 6, the
+# observer gains, the share of the robot's limits the jump hand-over uses): its
+# scheduler corrects near the offline optimum of the fixed loop (section 3.1), so it is
+# tuned on a config that holds the fixed law's tuned gains. Searched together, the
+# gains fitted the training references: the hand-over absorbs their jumps, and gains
+# that low cost nothing there and a lot elsewhere (tuned/README.md).
 _LAW_GAINS = _ranged("tracker", "k_y", "k_psi", "k_v", "du_weight")
 
 _ENTRIES = (
     ControllerEntry(
         "adaptive", lambda config: AdaptiveTracker(config, adaptive=True), ("tracker", "fuzzy"), "adaptive.toml",
-        _LAW_GAINS + _ranged("tracker", "jump_limit_fraction", "observer_gain", "observer_gain_y")
+        _ranged("tracker", "jump_limit_fraction", "observer_gain", "observer_gain_y")
         + _ranged("fuzzy", "e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v"),
-        "the adaptive tracker of eq. 1-7 (fuzzy gain scheduling, disturbance observer, jump hand-over)"),
+        "the adaptive tracker of eq. 1-7 (fuzzy gain scheduling, disturbance observer, jump hand-over)",
+        held_parameters=tuple(p for p, _ in _LAW_GAINS)),
     ControllerEntry(
         "fixed", lambda config: AdaptiveTracker(config, adaptive=False), ("tracker", "fuzzy"), "fixed.toml",
         _LAW_GAINS, "the same law with the scheduler and the observer off"),
