@@ -30,7 +30,6 @@ import numpy as np
 
 from workbench.core.trajectory import Trajectory
 
-MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
 MAX_HANDOVER_HEADING_RAD = 0.9  # steepest approach angle a lane change plans
 
 
@@ -160,8 +159,9 @@ def plan_handover(e_y: float, e_psi: float, reference: Trajectory, index: int, v
     of the robot's limits). The lane change's yaw rate grows with the speed it is driven
     at, so it is sized at the highest reference speed over the stretch it runs: a jump at
     a stop, sized at the crawl of that moment, would ask for several times its caps once
-    the reference has sped up. The stretch is the one a sizing at the present speed gives,
-    or the heading return's if that is longer, lengthened to the new sizing once.
+    the reference has sped up. The stretch is read twice: over the length a sizing at the
+    present speed gives (or the heading return's run, if longer), then over the length
+    that re-sizing gives.
     """
     duration = heading_return_duration_s(e_psi, w_cap, alpha_cap)
     offset = e_y + 0.5 * v_ref * e_psi * duration  # the turn's drift still to come

@@ -60,13 +60,14 @@ from workbench.core.control import fuzzy
 from workbench.core.control.base import clip, tracking_error
 from workbench.core.control.error_model import lyapunov_p, speed_lag_factor
 from workbench.core.control.gain_certificate import certified_box
-from workbench.core.control.handover import MIN_V_FOR_LATERAL_MPS, NO_HANDOVER, Handover, plan_handover
+from workbench.core.control.handover import NO_HANDOVER, Handover, plan_handover
 from workbench.core.geometry import wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.types import Command, RobotState
 from workbench.errors import InputError
 
 _NAN = float("nan")
+_MIN_V_FOR_LATERAL_MPS = 0.1  # below this speed the lateral channel cannot be steered via heading
 _MAX_HEADING_SHIFT_RAD = 0.35  # cap on the heading offset the lateral observer asks for
 
 
@@ -275,7 +276,7 @@ class AdaptiveTracker:
         v_ff = err.v_ahead
         d_y, d_psi, d_v = (math.copysign(max(abs(w) - z, 0.0), w) for w, z in zip(w_hat, self.obs_deadzone))
         head_shift = 0.0
-        if v_r > MIN_V_FOR_LATERAL_MPS:
+        if v_r > _MIN_V_FOR_LATERAL_MPS:
             head_shift = clip(d_y / (T * v_r), -_MAX_HEADING_SHIFT_RAD, _MAX_HEADING_SHIFT_RAD)
         fb_w = -k_y * e_fb[0] - k_psi * (e_fb[1] + head_shift) - d_psi / T
         fb_v = -k_v * e_fb[2] - (d_v / (1.0 - self.a_v))
