@@ -166,14 +166,14 @@ def plan_handover(e_y: float, e_psi: float, reference: Trajectory, index: int, v
     duration = heading_return_duration_s(e_psi, w_cap, alpha_cap)
     offset = e_y + 0.5 * v_ref * e_psi * duration  # the turn's drift still to come
     length = lane_change_length_m(offset, v_ref, w_cap, alpha_cap)
+    arc = reference.arc_m  # a cumulative sum over the whole reference: once, not per reading
     for _ in range(2):
-        v_peak = max(v_ref, peak_speed(reference, index, max(length, v_ref * duration)))
+        v_peak = max(v_ref, peak_speed(reference.v_mps, arc, index, max(length, v_ref * duration)))
         length = lane_change_length_m(offset, v_peak, w_cap, alpha_cap)
     return Handover(offset, e_psi, 0.0, 0.0, length, duration)
 
 
-def peak_speed(reference: Trajectory, index: int, length_m: float) -> float:
-    """The highest reference speed over ``length_m`` of arc from sample ``index`` on."""
-    arc = reference.arc_m
-    end = int(np.searchsorted(arc, arc[index] + length_m, side="right"))
-    return float(reference.v_mps[index:max(end, index + 1)].max())
+def peak_speed(v_mps: np.ndarray, arc_m: np.ndarray, index: int, length_m: float) -> float:
+    """The highest of the speeds ``v_mps`` over ``length_m`` of the arc ``arc_m`` from sample ``index`` on."""
+    end = int(np.searchsorted(arc_m, arc_m[index] + length_m, side="right"))
+    return float(v_mps[index:max(end, index + 1)].max())
