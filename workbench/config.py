@@ -165,6 +165,7 @@ class TrackerConfig:
 class FuzzyConfig:
     """Table 2 scheduler: input normalisation and the per-channel scale Lambda of eq. 6."""
 
+    scheduling: bool = bounded(False, doc="adaptive law: correct the gains online by eq. 6. Off by default, as the evidence has it (tuned/README.md): the correction changed the mean tracking error by under 0.2 % on the held-out reference family and on `jump`, by under 1 % in the closed-loop halls, and made it 4 % worse on random-nav; the hand-over and the observer do not need it")
     e_scale: float = bounded(0.3, 1e-6, 100.0, "error magnitude mapped to e_n = 1")
     ec_scale: float = bounded(1.0, 1e-6, 100.0, "error rate mapped to ec_n = 1")
     lambda_y: float = bounded(0.05, 0.0, 10.0)

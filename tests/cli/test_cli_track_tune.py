@@ -84,4 +84,9 @@ def test_tuning_the_adaptive_law_holds_the_gains_of_its_config_and_writes_them_b
     assert {k: tuned["tracker"][k] for k in ("k_y", "k_psi", "k_v", "du_weight")} == {
         "k_y": 3.0, "k_psi": 2.5, "k_v": 0.8, "du_weight": 0.5}
     assert {"jump_limit_fraction", "observer_gain", "observer_gain_y"} <= set(tuned["tracker"])
-    assert {"e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v"} == set(tuned["fuzzy"])
+    # the scheduler is off in that config: its parameters are neither tuned nor written
+    assert "fuzzy" not in tuned
+    base.write_text(base.read_text() + "[fuzzy]\nscheduling = true\n")
+    assert _run(["tune", "--controller", "adaptive", "--particles", "2", "--iterations", "1",
+                 "--references", "straight", "--config", str(base), "--out", str(out)]) == 0
+    assert {"e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v"} <= set(tomllib.loads(out.read_text())["fuzzy"])

@@ -92,12 +92,12 @@ def test_a_paint_reaches_every_episode_in_the_same_tick_and_both_replan(hall):
 
 def test_a_parameter_goes_to_all_and_only_the_methods_that_read_it_change(hall):
     run = LockstepEpisodes(hall, ("ipc", "ipc-no-adapt"), Config(), seed=0, display=False)
-    run.submit(SetParam("fuzzy.lambda_y", 0.5))
+    run.submit(SetParam("fuzzy.scheduling", True))
     run.tick()
-    assert all(ep.config.fuzzy.lambda_y == 0.5 for ep in run.episodes)
-    # ipc-no-adapt holds eq. 6's Lambda at 0 whatever the slider says.
-    assert run.episodes[1].navigator.config.fuzzy.lambda_y == 0.0
-    assert run.episodes[0].navigator.config.fuzzy.lambda_y == 0.5
+    assert all(ep.config.fuzzy.scheduling for ep in run.episodes)
+    # ipc-no-adapt holds eq. 6 off whatever the switch says.
+    assert run.episodes[1].navigator.config.fuzzy.scheduling is False
+    assert run.episodes[0].navigator.config.fuzzy.scheduling is True
 
 
 def test_a_refused_edit_is_reported_once_and_changes_nothing(hall):

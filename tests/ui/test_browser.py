@@ -120,6 +120,22 @@ def test_slider_text_box_changes_config_and_replans(app, page):
     page.screenshot(path=str(ARTIFACTS / "browser-slider.png"))
 
 
+def test_the_scheduler_switch_turns_eq6_on_in_the_running_episode_and_off_again(app, page):
+    session = app.session
+    if not page.get_by_text("Fuzzy scheduler (Table 2)", exact=True).first.is_visible():
+        _open_folder(page, "Parameters")
+    _open_folder(page, "Fuzzy scheduler (Table 2)")
+    box = _control_for(page, "scheduling")
+    box.wait_for(timeout=10_000)
+    assert not box.is_checked() and not session.config.fuzzy.scheduling  # off by default
+    box.click()
+    assert _wait(lambda: session.config.fuzzy.scheduling and session.episode.config.fuzzy.scheduling)
+    page.screenshot(path=str(ARTIFACTS / "browser-switch.png"))
+    box.click()
+    assert _wait(lambda: not session.config.fuzzy.scheduling and not session.episode.config.fuzzy.scheduling)
+    _open_folder(page, "Fuzzy scheduler (Table 2)")  # closed again, for the tests after this one
+
+
 def test_click_on_the_map_paints_there(app, page):
     _control_for(page, "Click mode").click()
     page.get_by_role("option", name="paint", exact=True).click()

@@ -10,7 +10,7 @@ Every controller gets the same effort: the same swarm settings, the same referen
 members of ``workbench.core.control.reference_family``), the same sim seeds, the same cost J (eq. 4, from the TRUE robot
 state). The swarm's first particle is the configured (default) gains, so the tuned J is
 never worse than the default's on these runs. What a controller tunes is its
-registration's ``parameter_space`` (``workbench.core.control.registry``).
+registration's ``space_for(config)`` (``workbench.core.control.registry``).
 """
 
 from __future__ import annotations
@@ -94,14 +94,14 @@ def evaluation_task(task: dict) -> float:
 
 
 def apply_position(cfg: Config, controller: str, position) -> Config:
-    for (name, _), value in zip(controller_entry(controller).parameter_space, position):
+    for (name, _), value in zip(controller_entry(controller).space_for(cfg), position):
         cfg = with_value(cfg, name, float(value))
     return cfg
 
 
 def parameter_box(cfg: Config, controller: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lower, upper, current) of the tuned parameters; InputError if a current value is outside."""
-    space = controller_entry(controller).parameter_space
+    space = controller_entry(controller).space_for(cfg)
     lo = np.array([get_value(cfg, r)[0] for _, r in space], dtype=float)
     hi = np.array([get_value(cfg, r)[1] for _, r in space], dtype=float)
     cur = np.array([get_value(cfg, p) for p, _ in space], dtype=float)
@@ -229,7 +229,7 @@ def tune_controller(
     tuned = apply_position(cfg, controller, res.best_position)
     return TuneResult(
         controller=controller,
-        parameters=tuple(p for p, _ in controller_entry(controller).parameter_space),
+        parameters=tuple(p for p, _ in controller_entry(controller).space_for(cfg)),
         best_position=res.best_position,
         best_cost=res.best_cost,
         default_cost=first_costs[0],

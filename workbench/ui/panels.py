@@ -52,6 +52,8 @@ SLIDER_GROUPS: dict[str, tuple[str, ...]] = {
     "PSO (eq. 5)": ("pso.particles", "pso.iterations", "pso.inertia", "pso.c1", "pso.c2"),
 }
 SLIDER_PATHS = tuple(p for group in SLIDER_GROUPS.values() for p in group)
+# On/off parameters, as checkboxes at the head of their slider group.
+SWITCH_GROUPS: dict[str, tuple[str, ...]] = {"Fuzzy scheduler (Table 2)": ("fuzzy.scheduling",)}
 
 PLOT_WINDOW_S = 30.0
 PLOT_SERIES = {
@@ -268,9 +270,12 @@ class Panels:
         self.events = EventsPanel(gui)
 
         self.sliders = {}
+        self.switches = {}
         with gui.add_folder("Parameters", expand_by_default=False):
             for group, paths in SLIDER_GROUPS.items():
                 with gui.add_folder(group, expand_by_default=False):
+                    for path in SWITCH_GROUPS.get(group, ()):
+                        self.switches[path] = self._add_param_switch(gui, path, session.config)
                     for path in paths:
                         self.sliders[path] = self._add_param_slider(gui, path, session.config)
 
@@ -293,6 +298,29 @@ class Panels:
         slider = gui.add_slider(path.split(".")[-1], lo, hi, slider_step(path), value, hint=f"{path}: {doc}" if doc else path)
         slider.on_update(guarded(self.server, lambda e, p=path, s=slider: self._on_slider(p, s)))
         return slider
+
+    def _add_param_switch(self, gui, path: str, cfg: Config):
+        _, _, doc = field_bounds(path)
+        box = gui.add_checkbox(path.split(".")[-1], initial_value=bool(get_value(cfg, path)),
+                               hint=f"{path}: {doc}" if doc else path)
+        box.on_update(guarded(self.server, lambda e, p=path, b=box: self._on_switch(p, b)))
+        return box
+
+    def _on_switch(self, path: str, box) -> None:
+        if self._syncing or bool(box.value) == get_value(self.session.config, path):
+            return
+        try:
+            self.session.set_param(path, bool(box.value))
+        except WorkbenchError:
+            self._show_switch(box, get_value(self.session.config, path))
+            raise
+
+    def _show_switch(self, box, value: bool) -> None:
+        self._syncing = True
+        try:
+            box.value = bool(value)
+        finally:
+            self._syncing = False
 
     def _on_slider(self, path: str, slider) -> None:
         if self._syncing:
@@ -323,6 +351,8 @@ class Panels:
         """Show ``cfg`` in the sliders without sending the values back as edits."""
         for path, slider in self.sliders.items():
             self._show(slider, get_value(cfg, path))
+        for path, box in self.switches.items():
+            self._show_switch(box, get_value(cfg, path))
 
     # --- layers ---------------------------------------------------------------------------
     def _on_field_choice(self, event) -> None:

@@ -11,7 +11,9 @@ from workbench.core.control.tracker import AdaptiveTracker
 def _tracker(**values):
     cfg = Config()
     # gains like the PSO's (the defaults are too weak for P to certify any band around them)
-    for key, value in {"tracker.k_y": 1.64, "tracker.k_psi": 2.2, "tracker.k_v": 1.36, **values}.items():
+    # and the scheduler on (fuzzy.scheduling), whose band the certificate bounds
+    for key, value in {"fuzzy.scheduling": True, "tracker.k_y": 1.64, "tracker.k_psi": 2.2, "tracker.k_v": 1.36,
+                       **values}.items():
         cfg = with_value(cfg, key, value)
     return AdaptiveTracker(cfg)
 

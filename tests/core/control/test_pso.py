@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from workbench.config import Config
+from workbench.config import Config, with_value
 from workbench.core.control.pso import pso_minimize, tracking_cost
 
 
@@ -71,20 +71,24 @@ def test_every_controller_has_a_tuning_space_inside_its_ranges():
     from workbench.bench.tuning import apply_position, parameter_box
     from workbench.core.control.registry import CONTROLLERS, tunable_controller_names
 
-    cfg = Config()
+    scheduled = with_value(Config(), "fuzzy.scheduling", True)
     assert set(tunable_controller_names()) == {"adaptive", "fixed", "pid", "mpc"}
-    space = {name: entry.parameter_space for name, entry in CONTROLLERS.items()}
+    space = {name: entry.space_for(scheduled) for name, entry in CONTROLLERS.items()}
     # the adaptive law holds the fixed law's four gains (its K_nom) and tunes its own parameters
     assert CONTROLLERS["adaptive"].held_parameters == tuple(p for p, _ in space["fixed"])
     own = {p for p, _ in space["adaptive"]}
     assert not own & set(CONTROLLERS["adaptive"].held_parameters)
     assert {"fuzzy.e_scale", "fuzzy.ec_scale", "fuzzy.lambda_y", "tracker.jump_limit_fraction"} <= own
+    # with the scheduler off (the default) its parameters have nothing to tune
+    unscheduled = {p for p, _ in CONTROLLERS["adaptive"].space_for(Config())}
+    assert unscheduled == {p for p in own if not p.startswith("fuzzy.")} and "tracker.jump_limit_fraction" in unscheduled
     assert [p for p, _ in space["mpc"]][:2] == ["mpc.q_y", "mpc.q_psi"]
-    for name in tunable_controller_names():
-        lo, hi, cur = parameter_box(cfg, name)
-        assert np.all(lo <= cur) and np.all(cur <= hi) and np.all(lo < hi)
-        tuned = apply_position(cfg, name, hi)
-        assert parameter_box(tuned, name)[2] == pytest.approx(hi)
+    for cfg in (Config(), scheduled):
+        for name in tunable_controller_names():
+            lo, hi, cur = parameter_box(cfg, name)
+            assert np.all(lo <= cur) and np.all(cur <= hi) and np.all(lo < hi)
+            tuned = apply_position(cfg, name, hi)
+            assert parameter_box(tuned, name)[2] == pytest.approx(hi)
 
 
 def test_tuned_toml_is_partial_and_loads():

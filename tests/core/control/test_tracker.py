@@ -30,7 +30,7 @@ def test_error_model_matches_linearised_unicycle():
 
 
 def test_projection_keeps_gains_inside_omega():
-    cfg = with_value(Config(), "fuzzy.lambda_y", 5.0)
+    cfg = with_value(with_value(Config(), "fuzzy.scheduling", True), "fuzzy.lambda_y", 5.0)
     cfg = with_value(cfg, "fuzzy.lambda_psi", 5.0)
     cfg = with_value(cfg, "fuzzy.lambda_v", 5.0)
     ctrl = AdaptiveTracker(cfg)
@@ -108,6 +108,7 @@ def test_relaxing_scheduler_settles_below_nominal_and_v_vanishes():
     # the scheduler's own dynamics, in the whole band (the default certificate leaves the
     # default gains no room: gain_certificate.py)
     cfg = with_value(with_value(Config(), "fuzzy.relax_in_steady_state", True), "fuzzy.certified_band", False)
+    cfg = with_value(cfg, "fuzzy.scheduling", True)
     ctrl = make_controller("adaptive", cfg)
     run = simulate(ctrl, constant_speed_line(), cfg, 20.0, start=(0.0, 0.2, 0.0), v0=0.8)
     k_nom, k_lo = cfg.tracker.k_y, cfg.tracker.k_y_range[0]

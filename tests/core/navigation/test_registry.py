@@ -2,7 +2,7 @@
 
 import pytest
 
-from workbench.config import Config
+from workbench.config import Config, with_value
 from workbench.core.control.registry import CONTROLLERS
 from workbench.core.navigation.registry import METHODS, ablations_of, method_names, method_spec
 from workbench.core.planning.planners import PLANNERS
@@ -14,7 +14,9 @@ def test_no_adapt_ablation_is_the_adaptive_tracker_with_eq6_switched_off():
     cfg = spec.config_for(Config())
     full = method_spec("ipc").config_for(Config())
     assert spec.controller == method_spec("ipc").controller == "adaptive"
-    assert (cfg.fuzzy.lambda_y, cfg.fuzzy.lambda_psi, cfg.fuzzy.lambda_v) == (0.0, 0.0, 0.0)
+    assert cfg.fuzzy.scheduling is False
+    # even where ipc's config turns the scheduler on
+    assert spec.config_for(with_value(Config(), "fuzzy.scheduling", True)).fuzzy.scheduling is False
     # everything else, the PSO-tuned gains and the observer included, is ipc's
     assert cfg.tracker == full.tracker
     assert cfg.risk == full.risk

@@ -3,7 +3,7 @@
     ctrl = make_controller("adaptive", Config())
     entry = CONTROLLERS["pid"]
     entry.sections          # ("pid",): the config it reads; a change there rebuilds it
-    entry.parameter_space   # (("pid.kp_y", "pid.kp_y_range"), ...): what the PSO tunes
+    entry.space_for(config) # (("pid.kp_y", "pid.kp_y_range"), ...): what the PSO tunes on config
     entry.tuned_file        # "pid.toml" under tuned/
 
 Adding a controller is its module plus one registration below (and its config section
@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from workbench.config import get_value
 from workbench.core.control.base import Controller
 from workbench.core.control.baselines import MpcController, PidController
 from workbench.core.control.tracker import AdaptiveTracker
@@ -32,6 +33,14 @@ class ControllerEntry:
     # parameters the PSO does not search but takes as the config it runs on has them, and
     # writes beside its result, so that the tuned file is whole
     held_parameters: tuple[str, ...] = ()
+    # (a switch of the config, the parameters it tunes only while that switch is on): a
+    # part of the law that is off has nothing to tune
+    switched_space: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = ()
+
+    def space_for(self, config) -> tuple[tuple[str, str], ...]:
+        """What the PSO tunes on ``config``: ``parameter_space`` and the spaces whose switch is on."""
+        return self.parameter_space + tuple(
+            pair for switch, space in self.switched_space if get_value(config, switch) for pair in space)
 
 
 def _ranged(section: str, *keys: str) -> tuple[tuple[str, str], ...]:
@@ -52,10 +61,10 @@ _LAW_GAINS = _ranged("tracker", "k_y", "k_psi", "k_v", "du_weight")
 _ENTRIES = (
     ControllerEntry(
         "adaptive", lambda config: AdaptiveTracker(config, adaptive=True), ("tracker", "fuzzy"), "adaptive.toml",
-        _ranged("tracker", "jump_limit_fraction", "observer_gain", "observer_gain_y")
-        + _ranged("fuzzy", "e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v"),
-        "the adaptive tracker of eq. 1-7 (fuzzy gain scheduling, disturbance observer, jump hand-over)",
-        held_parameters=tuple(p for p, _ in _LAW_GAINS)),
+        _ranged("tracker", "jump_limit_fraction", "observer_gain", "observer_gain_y"),
+        "the adaptive tracker of eq. 1-7 (jump hand-over, disturbance observer; fuzzy gain scheduling with fuzzy.scheduling)",
+        held_parameters=tuple(p for p, _ in _LAW_GAINS),
+        switched_space=(("fuzzy.scheduling", _ranged("fuzzy", "e_scale", "ec_scale", "lambda_y", "lambda_psi", "lambda_v")),)),
     ControllerEntry(
         "fixed", lambda config: AdaptiveTracker(config, adaptive=False), ("tracker", "fuzzy"), "fixed.toml",
         _LAW_GAINS, "the same law with the scheduler and the observer off"),

@@ -38,7 +38,8 @@ deviation from it, so the steering does not spike, the pressure on the feedback 
 released in advance, and neither the observer nor the scheduler sees the jump as a
 disturbance.
 
-Gain scheduling (eq. 6): K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k -
+Gain scheduling (eq. 6), with ``fuzzy.scheduling`` (off by default: it did not pay for
+itself, see its doc in ``workbench/config.py``; off, the gains stay K_nom): K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k -
 K_nom)), Omega' = Omega cut to K_nom*(1 -+ fuzzy.band), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
 or one per channel with fuzzy.per_channel; see fuzzy.py for the sign convention), Omega
 the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
@@ -141,6 +142,7 @@ class AdaptiveTracker:
     def __init__(self, config, adaptive: bool = True):
         self.name = "adaptive" if adaptive else "fixed"
         self.adaptive = adaptive
+        self.scheduling = adaptive and config.fuzzy.scheduling  # eq. 6 on (fuzzy.scheduling)
         self.cfg = config
         tr, fz, rb = config.tracker, config.fuzzy, config.robot
         self.T = 1.0 / config.sim.control_hz
@@ -173,7 +175,7 @@ class AdaptiveTracker:
         self.lookahead_s = tr.lookahead_s
         self.P = lyapunov_p(self.k_nom, 0.5 * rb.v_max_mps, self.T, self.tau)
         self.scheduled_v = (0.0, math.inf)  # reference speeds at which the scheduler may move the gains
-        if adaptive and fz.certified_band:
+        if self.scheduling and fz.certified_band:
             box = certified_box(self.k_nom, self.k_lo, self.k_hi, self.P, self.T, self.tau, 0.5 * rb.v_max_mps, rb.v_max_mps)
             self.k_lo, self.k_hi, self.scheduled_v = box.k_lo, box.k_hi, (box.v_lo, box.v_hi)
         self.handover_on = tr.jump_handover
@@ -183,8 +185,8 @@ class AdaptiveTracker:
         # error: K_nom itself, or (relax_in_steady_state) the relaxed fixed point below it
         e0, ec0 = fuzzy.gain_scheduler_inputs(np.zeros(1), np.zeros(1), self.e_scale, self.ec_scale, self.centred)
         dl_rest = float(fuzzy.infer(e0, ec0)[0])
-        if not adaptive:
-            self.k_ideal = self.k_nom  # the fixed-gain law keeps K_nom
+        if not self.scheduling:
+            self.k_ideal = self.k_nom  # without eq. 6 the gains stay K_nom
         elif self.leak > 0:
             self.k_ideal = tuple(clip(self.k_nom[i] + self.lam[i] * dl_rest / self.leak, self.k_lo[i], self.k_hi[i]) for i in range(3))
         else:
@@ -292,7 +294,7 @@ class AdaptiveTracker:
         dl = (0.0, 0.0, 0.0)
         abs_fb = (abs(e_fb[0]), abs(e_fb[1]), abs(e_fb[2]))
         rate = state.rate
-        if self.adaptive:
+        if self.scheduling:
             if state.started:
                 a = self.rate_alpha
                 rate = tuple(rate[i] + a * ((abs_fb[i] - state.abs_e_fb[i]) / T - rate[i]) for i in range(3))

@@ -24,9 +24,11 @@ differ only in the stack below::
 - ``dwa-fixed``: move_base's classic pairing: a grid A* global path (replanned on
   blockage) followed by the DWA local planner every 50 ms, whose chosen rollout the
   fixed-gain tracker follows (workbench.core.navigation.dwa_navigator).
-- ``ipc-no-adapt``: ipc with the online gain adjustment of eq. 6 off: the adaptive
-  tracker with Lambda = 0, so its gains stay at their PSO values; feedforward,
-  disturbance observer and jump hand-over stay on (the paper's "without adaptation").
+- ``ipc-no-adapt``: ipc with the online gain adjustment of eq. 6 off (``fuzzy.scheduling``
+  false), so the tracker's gains stay at their PSO values; feedforward, disturbance
+  observer and jump hand-over stay on (the paper's "without adaptation"). The scheduler
+  is off by default too (it did not pay for itself), so the two differ only on a config
+  that turns it on.
 - ``ipc-no-risk``: ipc without the risk term: lambda2 = lambda3 = 0 and beta = 0, and its
   references are not moved away from walls (``keep_margins``: the occupancy risk acting
   on the reference).
@@ -54,7 +56,7 @@ _ENTRIES = (
                description="A* global path + DWA local planner + fixed-gain tracking of its rollout"),
     MethodSpec("ipc-no-adapt", TrackingNavigator, "ipc", "adaptive", local_reconstruction=True,
                mover_block_horizon_s=1.0, keep_margins=True, ablation_of="ipc",
-               switches=(("fuzzy.lambda_y", 0.0), ("fuzzy.lambda_psi", 0.0), ("fuzzy.lambda_v", 0.0)),
+               switches=(("fuzzy.scheduling", False),),
                description="ipc with online gain adjustment off"),
     MethodSpec("ipc-no-risk", TrackingNavigator, "ipc", "adaptive", local_reconstruction=True,
                mover_block_horizon_s=1.0, ablation_of="ipc",
