@@ -113,3 +113,20 @@ def test_the_stage_table_gives_each_stage_its_median_and_counts_a_stage_a_plan_s
     assert "| density % | planner | plans | guide ms | tree ms | reroute ms | planner ms | smoothing ms | whole pipeline ms |" in table
     assert "| 25.000 | ipc | 3 | 70.000 | 200.000 | 0.000 |  |  | 400.000 |" in table
     assert "| 25.000 | ompl-bitstar | 1 |  |  |  | 100.000 | 100.000 | 200.000 |" in table
+
+
+def test_an_ompl_planner_without_ompl_is_bad_input_before_the_sweep(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "ompl", None)  # as if the bindings were not installed
+    out = tmp_path / "b"
+    assert main(["bench", "planning", "--densities", "15", "--trials", "1", "--planners", "ipc,ompl-bitstar",
+                 "--out", str(out)]) == 2
+    assert "OMPL is not installed" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_trial_that_raised_is_counted_as_failed_in_the_tables():
+    from workbench.bench.planning import failed_plan_rows, summarize
+
+    spec = {"planners": ["ipc", "rrtstar"], "density": 25, "map_seed": 7}
+    text = summarize(failed_plan_rows(spec, "RuntimeError: boom"), ["ipc", "rrtstar"], [25])
+    assert "density 25% (1 maps, 0 solvable)" in text and "| ipc | 0.000 |" in text

@@ -156,8 +156,10 @@ def map_file_specs(names: str, config, base: dict) -> list[dict]:
 
 def failed_plan_rows(spec: dict, error: str) -> list[dict]:
     """The rows of a map whose trial raised: every planner failed, with the error as the reason."""
-    return [{"planner": name, "density_pct": spec["density"], "map_seed": spec["map_seed"], "success": False,
-             "reason": error} for name in spec["planners"]]
+    nan = float("nan")
+    return [{"planner": name, "map": spec.get("map", ""), "density_pct": spec["density"], "map_seed": spec["map_seed"],
+             "solvable": False, "success": False, "planning_time_s": nan, "path_length_m": nan, "length_ratio": nan,
+             "min_clearance_m": nan, "curvature_change_rate": nan, "reason": error} for name in spec["planners"]]
 
 
 def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> str:
@@ -281,6 +283,10 @@ def main(args) -> int:
         raise InputError(f"unknown planner(s) {', '.join(unknown)}; valid: {', '.join(known)}")
     if args.trials < 1:
         raise InputError("--trials must be at least 1")
+    if any(p.startswith("ompl-") for p in planners):
+        from workbench.core.planning.planners.ompl_peers import require_ompl
+
+        require_ompl()  # before the sweep: every trial would fail on it
     from workbench.config import config_to_dict
 
     base = {"seed": args.seed, "planners": planners, "config": config_to_dict(config)}

@@ -20,6 +20,11 @@ from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 
+def require_ompl() -> None:
+    """InputError naming the install command if OMPL's bindings are missing (checked before a sweep starts)."""
+    _ompl()
+
+
 def _ompl():
     try:
         from ompl import base as ob
