@@ -87,7 +87,7 @@ class GlobalPlannerConfig:
     guide_cell_m: float = bounded(0.3, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
     corridor_half_width_m: float = bounded(1.5, 0.1, 100.0, "when the coarse guide finds no passage, the full-resolution guide is searched this far around the pooled coarse path (a band costs a fraction of a whole-map search)")
     max_iterations: int = bounded(30_000, 1, 10_000_000, "sampling iterations of one tree search at most (with max_nodes and converge_iterations, counts bound the work, so a seed gives the same plan on any machine)")
-    reroute_attempts: int = bounded(2, 0, 20, "plans again, this many times at most, around the spot where no smoothed curve of the last plan's path was valid (blocked for planning only), or through it again where it is the only way on")
+    reroute_attempts: int = bounded(2, 0, 20, "plans again, this many times at most, around the spot where no smoothed curve of the last plan's path was valid (blocked for planning only), or through it again where it is the only way on; a randomized planner also searches the same map once more before the first block (0: no second plan at all)")
     safety_time_limit_s: float = bounded(30.0, 0.1, 3600.0, "wall-clock safety net of one plan, far above what the count bounds allow; reaching it is reported as a failure of its own, never the normal end of a search")
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
     margin_penalty: float = bounded(8.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m (a trade of path length against clearance)")

@@ -132,8 +132,9 @@ def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again_b
     result = pipeline.solve(problem, planner, CFG, np.random.default_rng(0))
     assert not result.success and result.reason == "stuck at the start"
     assert all(attempt is problem for attempt in seen)  # the start stays free
-    # A* would give the same path, and the same failure, again: it is not asked twice.
-    searches = 1 + CFG.global_planner.reroute_attempts if registry.planner_entry(planner).randomized else 1
+    # A* would give the same path, and the same failure, again: it is not asked twice. ipc
+    # is, once more than it has reroute attempts (the first failure's own search again).
+    searches = 2 + CFG.global_planner.reroute_attempts if registry.planner_entry(planner).randomized else 1
     assert len(seen) == searches and result.stats["reroutes"] == searches - 1
 
 
@@ -158,3 +159,33 @@ def test_a_spot_in_the_only_passage_is_searched_through_again_not_blocked(monkey
     assert result.success, result.reason
     assert result.stats["reroutes"] == 1 and calls[1] is problem  # blocking the gap would cut the goal off
     assert validate(result.trajectory, problem, CFG) == ""
+
+
+def test_a_randomized_planner_searches_the_same_map_again_before_it_blocks_the_first_spot(monkeypatch):
+    import workbench.core.planning.pipeline as pipeline
+
+    grid = random_density_map(0.15, 4, size_m=(15.0, 15.0), start_xy=START, goal_xy=GOAL)
+    problem = PlanProblem(static_fields(grid, CFG), START, GOAL)
+    real = pipeline.smoothed
+    spots = [np.array([6.0, 7.0]), np.array([9.0, 5.0])]
+    for failures in (1, 2):
+        calls = []
+
+        def fails_first(path_xy, attempt, config, clock, failures=failures, calls=calls):
+            calls.append(attempt)
+            traj, reason, curve, where = real(path_xy, attempt, config, clock)
+            k = len(calls) - 1
+            return (traj, "no curve passes here", "none", spots[k]) if k < failures else (traj, reason, curve, where)
+
+        monkeypatch.setattr(pipeline, "smoothed", fails_first)
+        result = pipeline.solve(problem, "ipc", CFG, np.random.default_rng(0))
+        assert result.success, result.reason
+        assert result.stats["reroutes"] == failures
+        assert calls[1] is problem  # the first failure costs a second search of the same map, no block
+        if failures == 2:
+            # that one failed too: the FIRST failure's spot is blocked, as without the second search
+            (c, r), = calls[2].fields.grid.world_to_cell(spots[0][None])
+            (c2, r2), = calls[2].fields.grid.world_to_cell(spots[1][None])
+            assert calls[2].fields.grid.occupied[r, c] and not calls[2].fields.grid.occupied[r2, c2]
+            assert not problem.fields.grid.occupied[r, c]
+        assert validate(result.trajectory, problem, CFG) == ""

@@ -108,7 +108,17 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
     progress = progress if progress is not None else _TREE_PROGRESS.get()
     clock = StageClock()
     attempt, reason = problem, ""
-    for reroutes in range(config.global_planner.reroute_attempts + 1):
+    gp = config.global_planner
+    # A randomized planner's first failure may be its path's, not the spot's (a kink the
+    # tree happened to put beside a corner, where another path through the same passage
+    # clears): before the first spot is blocked it searches the same map once more, and
+    # its draws (the generator has moved on) give another path. If that one fails too, the
+    # first failure's spot is blocked as it would have been. The work stays bounded by
+    # counts: ``reroute_attempts`` blocked spots plus this one search.
+    redraw = entry.randomized and gp.reroute_attempts > 0
+    first_spot = None
+    blocked = 0
+    for reroutes in range(gp.reroute_attempts + 1 + int(redraw)):
         if progress is not None and _reports_progress(planner):
             raw = planner(attempt, config, rng, progress=progress)
         else:
@@ -123,13 +133,19 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
             return dataclasses.replace(raw, success=False, planning_time_s=time.perf_counter() - t0, stats=stats,
                                        reason=f"{reason}; no route around it: {why}" if reroutes else why)
         traj, reason, stats["smoothing"], where = smoothed(raw.path_xy, attempt, config, clock)
-        if not reason or where is None or reroutes == config.global_planner.reroute_attempts:
+        if not reason or where is None or blocked == gp.reroute_attempts:
             break
+        if redraw:
+            redraw, first_spot = False, where
+            clock.lap("reroute")
+            continue
+        if first_spot is not None:
+            where, first_spot = first_spot, None
+        blocked += 1
         around = rerouted(attempt, problem, where, config)
         # Where the spot is the only way on (or next to start or goal), blocking it would
-        # lose the route: a randomized planner searches the same map again instead, and
-        # its draws (the generator has moved on) give another path through the spot; a
-        # deterministic one would give the same path, so the failure stands.
+        # lose the route: a randomized planner searches the same map again instead; for a
+        # deterministic one, which would give the same path, the failure stands.
         if around is not None and reachable(around.fields, problem.start_xy, problem.goal_xy):
             attempt = around
         elif not entry.randomized:
