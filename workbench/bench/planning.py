@@ -284,9 +284,9 @@ def main(args) -> int:
     if args.trials < 1:
         raise InputError("--trials must be at least 1")
     if any(p.startswith("ompl-") for p in planners):
-        from workbench.core.planning.planners.ompl_peers import require_ompl
+        from workbench.core.planning.planners.ompl_peers import ompl_modules
 
-        require_ompl()  # before the sweep: every trial would fail on it
+        ompl_modules()  # before the sweep: every trial would fail on it
     from workbench.config import config_to_dict
 
     base = {"seed": args.seed, "planners": planners, "config": config_to_dict(config)}

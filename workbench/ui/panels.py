@@ -296,37 +296,25 @@ class Panels:
         value = min(max(value, lo), hi) if not (lo <= value <= hi) else value
         _, _, doc = field_bounds(path)
         slider = gui.add_slider(path.split(".")[-1], lo, hi, slider_step(path), value, hint=f"{path}: {doc}" if doc else path)
-        slider.on_update(guarded(self.server, lambda e, p=path, s=slider: self._on_slider(p, s)))
+        slider.on_update(guarded(self.server, lambda e, p=path, s=slider: self._on_param(p, s)))
         return slider
 
     def _add_param_switch(self, gui, path: str, cfg: Config):
         _, _, doc = field_bounds(path)
         box = gui.add_checkbox(path.split(".")[-1], initial_value=bool(get_value(cfg, path)),
                                hint=f"{path}: {doc}" if doc else path)
-        box.on_update(guarded(self.server, lambda e, p=path, b=box: self._on_switch(p, b)))
+        box.on_update(guarded(self.server, lambda e, p=path, b=box: self._on_param(p, b)))
         return box
 
-    def _on_switch(self, path: str, box) -> None:
-        if self._syncing or bool(box.value) == get_value(self.session.config, path):
-            return
-        try:
-            self.session.set_param(path, bool(box.value))
-        except WorkbenchError:
-            self._show_switch(box, get_value(self.session.config, path))
-            raise
-
-    def _show_switch(self, box, value: bool) -> None:
-        self._syncing = True
-        try:
-            box.value = bool(value)
-        finally:
-            self._syncing = False
-
-    def _on_slider(self, path: str, slider) -> None:
+    def _on_param(self, path: str, control) -> None:
+        """A slider's or a checkbox's new value, as an edit of ``path``."""
         if self._syncing:
             return
-        value = slider.value
-        if isinstance(get_value(Config(), path), int):
+        value = control.value
+        default = get_value(Config(), path)
+        if isinstance(default, bool):
+            value = bool(value)
+        elif isinstance(default, int):
             value = int(round(value))
         if value == get_value(self.session.config, path):
             return  # the value in force (also the echo of showing it again below): no edit, no replan
@@ -335,24 +323,23 @@ class Panels:
         except WorkbenchError:
             # Refused: nothing changed, so the box and the slider show the value in force again
             # (left alone, the page keeps the typed value and later sends its own clamped one).
-            self._show(slider, get_value(self.session.config, path))
+            self._show(control, get_value(self.session.config, path))
             raise
         if path.startswith("pso."):
             self.pso.show_size()
 
-    def _show(self, slider, value) -> None:
+    def _show(self, control, value) -> None:
+        """Show ``value`` in a checkbox, or in a slider clamped to its range, without sending it as an edit."""
         self._syncing = True
         try:
-            slider.value = min(max(value, slider.min), slider.max)
+            control.value = value if isinstance(value, bool) else min(max(value, control.min), control.max)
         finally:
             self._syncing = False
 
     def sync_sliders(self, cfg: Config) -> None:
-        """Show ``cfg`` in the sliders without sending the values back as edits."""
-        for path, slider in self.sliders.items():
-            self._show(slider, get_value(cfg, path))
-        for path, box in self.switches.items():
-            self._show_switch(box, get_value(cfg, path))
+        """Show ``cfg`` in the sliders and checkboxes without sending the values back as edits."""
+        for path, control in {**self.sliders, **self.switches}.items():
+            self._show(control, get_value(cfg, path))
 
     # --- layers ---------------------------------------------------------------------------
     def _on_field_choice(self, event) -> None:

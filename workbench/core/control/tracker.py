@@ -39,12 +39,15 @@ released in advance, and neither the observer nor the scheduler sees the jump as
 disturbance.
 
 Gain scheduling (eq. 6), with ``fuzzy.scheduling`` (off by default: it did not pay for
-itself, see its doc in ``workbench/config.py``; off, the gains stay K_nom): K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k -
-K_nom)), Omega' = Omega cut to K_nom*(1 -+ fuzzy.band), Delta lambda from the Table 2 scheduler (one factor from e_y scaled by Lambda,
-or one per channel with fuzzy.per_channel; see fuzzy.py for the sign convention), Omega
-the PSO ranges, K_nom the configured (PSO-tuned) gains. The small leak
-is a sigma-modification: without it the gains would ratchet up on sensor noise, and it
-keeps K_tilde = K - K_nom (eq. 7) bounded.
+itself, see its doc in ``workbench/config.py``; off, the gains stay K_nom):
+
+    K_{k+1} = Proj_Omega'(K_k + Lambda*Delta lambda_k - leak*(K_k - K_nom))
+
+Omega' = Omega cut to K_nom*(1 -+ fuzzy.band), Delta lambda from the Table 2 scheduler
+(one factor from e_y scaled by Lambda, or one per channel with fuzzy.per_channel; see
+fuzzy.py for the sign convention), Omega the PSO ranges, K_nom the configured
+(PSO-tuned) gains. The small leak is a sigma-modification: without it the gains would
+ratchet up on sensor noise, and it keeps K_tilde = K - K_nom (eq. 7) bounded.
 
 ``AdaptiveTracker(cfg, adaptive=False)`` is the fixed-gain law: same feedforward,
 feedback and command shaping; no jump detection, hand-over, scheduler or observer.

@@ -20,12 +20,8 @@ from workbench.core.validity import validity_checker
 from workbench.errors import InputError
 
 
-def require_ompl() -> None:
-    """InputError naming the install command if OMPL's bindings are missing (checked before a sweep starts)."""
-    _ompl()
-
-
-def _ompl():
+def ompl_modules():
+    """OMPL's (base, geometric, util) modules; InputError naming the install command where they are missing."""
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -51,14 +47,14 @@ def _seed_once(ou, rng: np.random.Generator) -> None:
 
 def available() -> bool:
     try:
-        _ompl()
+        ompl_modules()
     except InputError:
         return False
     return True
 
 
 def _plan(problem: PlanProblem, config, rng: np.random.Generator, planner_name: str) -> PlanResult:
-    ob, og, ou = _ompl()
+    ob, og, ou = ompl_modules()
     t0 = time.perf_counter()
     _seed_once(ou, rng)
     grid = problem.fields.grid
