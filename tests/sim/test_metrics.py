@@ -93,3 +93,28 @@ def test_projection_matches_a_dense_resampling(seed):
     assert np.all(proj.distance_m <= d_dense + 1e-12)
     assert np.all(proj.distance_m >= d_dense - spacing)
     assert np.all(np.abs(proj.lateral_m) <= proj.distance_m + 1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_projection_on_a_long_path_picks_the_segment_a_search_of_every_segment_picks(seed):
+    # Long references take the k-d tree's shortcut: dense samples, a few long links
+    # (sideways jumps), a stretch that folds back beside itself, points near and far.
+    from workbench.sim.metrics import _closest_segments_everywhere
+
+    rng = np.random.default_rng(seed)
+    heading = np.cumsum(rng.normal(0.0, 0.15, size=rng.integers(100, 500)))
+    steps = 0.05 * np.column_stack([np.cos(heading), np.sin(heading)])
+    for k in rng.integers(1, len(steps), size=rng.integers(0, 4)):
+        steps[k] += rng.uniform(-1.0, 1.0, size=2)  # a link several times the spacing
+    poly = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
+    fold = poly[::-1][: rng.integers(20, 100)] + rng.normal(0.0, 0.1, size=2)
+    poly = np.vstack([poly, fold])
+    near = poly[rng.integers(0, len(poly), size=200)] + rng.normal(0.0, rng.uniform(0.01, 0.5), size=(200, 2))
+    far = rng.uniform(poly.min(axis=0) - 2.0, poly.max(axis=0) + 2.0, size=(100, 2))
+    pts = np.vstack([near, far])
+    proj = project_on_polyline(pts, poly)
+    a, d = poly[:-1], np.diff(poly, axis=0)
+    length2 = np.einsum("ij,ij->i", d, d)
+    every = _closest_segments_everywhere(pts, a, d, np.where(length2 > 0, length2, 1.0))
+    assert np.array_equal(proj.segment, every)

@@ -33,6 +33,10 @@ from workbench.core.trajectory import Trajectory
 SETTLE_THRESHOLD_M = 0.05
 # Points x segments handled at once by the nearest-point search (bounds the memory).
 _CHUNK_ELEMENTS = 1_000_000
+# Vertices the nearest-point search reads around each point, and how much longer than
+# the median a segment must be to be tried for every point (see _closest_segments).
+_NEAR_VERTICES = 16
+_LONG_SEGMENT_FACTOR = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +48,7 @@ class PolylineProjection:
 
 
 def project_on_polyline(points_xy: np.ndarray, polyline_xy: np.ndarray) -> PolylineProjection:
-    """Closest points of a polyline (M, 2) to points (N, 2), exact, in chunks of points.
+    """Closest points of a polyline (M, 2) to points (N, 2), exact.
 
     >>> p = project_on_polyline(np.array([[1.0, 0.5]]), np.array([[0.0, 0.0], [2.0, 0.0]]))
     >>> float(p.distance_m[0]), float(p.lateral_m[0])
@@ -56,29 +60,69 @@ def project_on_polyline(points_xy: np.ndarray, polyline_xy: np.ndarray) -> Polyl
     d = poly[1:] - a
     length2 = np.einsum("ij,ij->i", d, d)
     safe2 = np.where(length2 > 0, length2, 1.0)  # repeated samples: a zero-length segment
-    n = len(pts)
-    dist = np.empty(n)
-    lateral = np.empty(n)
-    seg = np.empty(n, dtype=np.int64)
-    frac = np.empty(n)
+    seg = _closest_segments(pts, poly, d, length2, safe2)
+    rel = pts - a[seg]
+    dj = d[seg]
+    t = np.clip(np.einsum("nk,nk->n", rel, dj) / safe2[seg], 0.0, 1.0)
+    diff = rel - t[:, None] * dj
+    dist = np.sqrt(np.einsum("nk,nk->n", diff, diff))
+    cross = dj[:, 0] * rel[:, 1] - dj[:, 1] * rel[:, 0]
+    norm = np.sqrt(length2[seg])
+    # On a zero-length segment the perpendicular is undefined: use the distance.
+    lateral = np.where(norm > 0, cross / np.where(norm > 0, norm, 1.0), dist)
+    return PolylineProjection(distance_m=dist, lateral_m=lateral, segment=seg, fraction=t)
+
+
+def _segment_d2(pts: np.ndarray, a: np.ndarray, d: np.ndarray, safe2: np.ndarray, cand: np.ndarray) -> np.ndarray:
+    """(N, C) squared distances of points (N, 2) to their candidate segments ``cand`` (N, C)."""
+    rel = pts[:, None, :] - a[cand]
+    dc = d[cand]
+    t = np.clip(np.einsum("nck,nck->nc", rel, dc) / safe2[cand], 0.0, 1.0)
+    diff = rel - t[:, :, None] * dc
+    return np.einsum("nck,nck->nc", diff, diff)
+
+
+def _closest_segments(pts, poly, d, length2, safe2) -> np.ndarray:
+    """(N,) the index of each point's closest segment, the lowest one among equals.
+
+    Exact without trying every segment: a point of segment j within the distance r of
+    the nearest vertex lies within L_j / 2 of one of j's ends, so only the segments next
+    to the vertices within r + L_max / 2 can hold the closest point, with L_max over the
+    ordinary segments; the few long ones (a jump's link, a sparse stretch) are tried for
+    every point. The ``_NEAR_VERTICES`` nearest vertices come from a k-d tree; a point
+    with more vertices inside that radius (a path that folds back close to itself) is
+    searched over every segment.
+    """
+    from scipy.spatial import cKDTree
+
+    a = poly[:-1]
+    m = len(a)
+    k = min(_NEAR_VERTICES, len(poly))
+    if m <= 2 * _NEAR_VERTICES or len(pts) == 0:
+        return _closest_segments_everywhere(pts, a, d, safe2)
+    length = np.sqrt(length2)
+    long_cut = _LONG_SEGMENT_FACTOR * float(np.median(length))
+    long_segments = np.flatnonzero(length > long_cut)
+    short_max = float(length[length <= long_cut].max())
+    dist_k, vertex_k = cKDTree(poly).query(pts, k=k)
+    cand = np.concatenate([vertex_k - 1, vertex_k, np.broadcast_to(long_segments, (len(pts), len(long_segments)))], axis=1)
+    cand = np.sort(np.clip(cand, 0, m - 1), axis=1)  # ascending: argmin keeps the lowest of equals
+    seg = cand[np.arange(len(pts)), np.argmin(_segment_d2(pts, a, d, safe2, cand), axis=1)]
+    crowded = np.flatnonzero(dist_k[:, -1] <= dist_k[:, 0] + 0.5 * short_max)
+    if len(crowded):
+        seg[crowded] = _closest_segments_everywhere(pts[crowded], a, d, safe2)
+    return seg
+
+
+def _closest_segments_everywhere(pts, a, d, safe2) -> np.ndarray:
+    """(N,) each point's closest segment, every segment tried, in chunks of points."""
+    seg = np.empty(len(pts), dtype=np.int64)
+    every = np.arange(len(a))
     step = max(1, _CHUNK_ELEMENTS // max(len(a), 1))
-    for i0 in range(0, n, step):
+    for i0 in range(0, len(pts), step):
         p = pts[i0 : i0 + step]
-        rel = p[:, None, :] - a[None, :, :]  # (n, m, 2)
-        t = np.clip(np.einsum("nmk,mk->nm", rel, d) / safe2, 0.0, 1.0)
-        diff = rel - t[:, :, None] * d[None, :, :]
-        d2 = np.einsum("nmk,nmk->nm", diff, diff)
-        j = np.argmin(d2, axis=1)
-        rows = np.arange(len(p))
-        dist[i0 : i0 + step] = np.sqrt(d2[rows, j])
-        seg[i0 : i0 + step] = j
-        frac[i0 : i0 + step] = t[rows, j]
-        dj = d[j]
-        cross = dj[:, 0] * rel[rows, j, 1] - dj[:, 1] * rel[rows, j, 0]
-        norm = np.sqrt(length2[j])
-        # On a zero-length segment the perpendicular is undefined: use the distance.
-        lateral[i0 : i0 + step] = np.where(norm > 0, cross / np.where(norm > 0, norm, 1.0), dist[i0 : i0 + step])
-    return PolylineProjection(distance_m=dist, lateral_m=lateral, segment=seg, fraction=frac)
+        seg[i0 : i0 + step] = np.argmin(_segment_d2(p, a, d, safe2, np.broadcast_to(every, (len(p), len(a)))), axis=1)
+    return seg
 
 
 def heading_errors_rad(psi_rad: np.ndarray, reference: Trajectory, proj: PolylineProjection) -> np.ndarray:
