@@ -129,6 +129,9 @@ def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again_b
         return real(path_xy, attempt, config, clock)[0], "stuck at the start", "none", np.array(START)
 
     monkeypatch.setattr(pipeline, "smoothed", stuck)
+    # the searches only: the footprint lattice after them has tests of its own (test_lattice.py)
+    monkeypatch.setattr(pipeline, "footprint_lattice_fallback", lambda problem, config, traj, path, reason, curve:
+                        (traj, path, reason, curve))
     result = pipeline.solve(problem, planner, CFG, np.random.default_rng(0))
     assert not result.success and result.reason == "stuck at the start"
     assert all(attempt is problem for attempt in seen)  # the start stays free

@@ -12,7 +12,9 @@ trajectory starts at the start, ends at the goal, stays off the inflated grid, t
 robot's oriented footprint (python-fcl) touches no real obstacle along it. Counts bound
 every stage's work (nodes, iterations, repair rounds), so success never depends on how
 busy the machine is; ``global_planner.safety_time_limit_s`` is a wall-clock net far above
-them that the planners check.
+them that the planners check. A planner registered with ``footprint_lattice`` (ipc) whose
+every route fails the smoothing stage gets the robot's own pose-lattice route
+(:mod:`workbench.core.planning.lattice`) before its failure stands.
 
 Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
 gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
@@ -37,11 +39,12 @@ import numpy as np
 from workbench.core.footprint import spot_cells
 from workbench.core.geometry import path_length_m
 from workbench.core.planning.braking import brake_safe
+from workbench.core.planning.lattice import lattice_route
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import planner_entry
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
 from workbench.core.planning.reachability import reachable
-from workbench.core.planning.smoothing_stage import smoothed
+from workbench.core.planning.smoothing_stage import filleted, smoothed
 from workbench.core.planning.stages import StageClock
 from workbench.core.trajectory import Trajectory
 
@@ -79,6 +82,20 @@ def rerouted(problem: PlanProblem, original: PlanProblem, where: np.ndarray, con
     grid = problem.fields.grid
     blocked = grid.with_cells(rows, cols, True)
     return dataclasses.replace(problem, fields=problem.fields.updated(blocked, rows, cols, config))
+
+
+def footprint_lattice_fallback(problem: PlanProblem, config, traj: Trajectory, path_xy: np.ndarray, reason: str,
+                               curve: str) -> tuple[Trajectory, np.ndarray, str, str]:
+    """(trajectory, waypoints, reason, curve) after the robot's own lattice search, where no
+    curve of the planner's routes passed: its route with arc-rounded corners when the lattice
+    has one and that validates, else the failure as it was, saying the lattice has none."""
+    route = lattice_route(problem.fields, problem.start_xy, problem.goal_xy, config.robot)
+    if route is None:
+        return traj, path_xy, f"{reason}; the footprint lattice has no route either", curve
+    arcs, why_not = filleted(route, problem, config)
+    if arcs is None:
+        return traj, path_xy, f"{reason}; the footprint lattice's route fails too: {why_not}", curve
+    return arcs, route, "", "arc fillets (footprint lattice)"
 
 
 def measure(traj: Trajectory, problem: PlanProblem) -> dict:
@@ -151,13 +168,18 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         elif not entry.randomized:
             break
         clock.lap("reroute")
+    path_xy = np.asarray(raw.path_xy, dtype=float)
+    if reason and entry.footprint_lattice:
+        traj, path_xy, reason, stats["smoothing"] = footprint_lattice_fallback(problem, config, traj, path_xy, reason,
+                                                                                stats["smoothing"])
+        clock.lap("lattice")
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")
     elapsed = time.perf_counter() - t0
     stats.update(measure(traj, problem))
     return PlanResult(
         success=not reason,
-        path_xy=np.asarray(raw.path_xy, dtype=float),
+        path_xy=path_xy,
         planning_time_s=elapsed,
         reason=reason,
         tree_edges=raw.tree_edges,

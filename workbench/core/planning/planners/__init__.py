@@ -36,11 +36,14 @@ class PlannerEntry:
     # Draws from the rng: a search of the same problem again may give another path (the
     # others give the same path, and the same failure, every time).
     randomized: bool = True
+    # Where no curve of any route it found passes, the pipeline searches the robot's own
+    # pose lattice (workbench.core.planning.lattice) before it gives up.
+    footprint_lattice: bool = False
 
 
 _ENTRIES = (
     PlannerEntry("ipc", plan_guided_rrtstar, ("global_planner", "risk"),
-                 "RRT* with guided sampling on the risk field (eq. 8-10)"),
+                 "RRT* with guided sampling on the risk field (eq. 8-10)", footprint_lattice=True),
     PlannerEntry("rrtstar", plan_rrtstar, ("global_planner", "rrtstar"), "RRT*, uniform sampling, length cost"),
     PlannerEntry("hybrid-astar", plan_hybrid_astar, ("global_planner", "hybrid_astar"),
                  "Hybrid A* with Dubins expansion", randomized=False),
