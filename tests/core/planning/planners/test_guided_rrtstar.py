@@ -210,3 +210,25 @@ def test_a_gap_the_footprint_cannot_drive_does_not_replace_the_cheapest_route():
     assert guides.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
     bounded, which = guides.length_bounded_guide(*args, None, wide_robot)
     assert which == "cost" and bounded is guide
+
+
+def test_a_spot_on_every_route_is_no_reason_to_keep_the_far_longer_one(monkeypatch):
+    # The start sits in a room whose one door every route leaves by. Say the shorter
+    # route's curve cannot pass the door: blocking the door leaves no route at all, the
+    # guide's round the wall included, so the door cannot decide between them.
+    from workbench.core.geometry import path_length_m
+
+    occ = _wall_with_gap(0.9).fields.grid.occupied.copy()
+    room = np.zeros_like(occ)
+    room[77:124, 0:44] = True
+    room[80:121, 0:41] = False  # the room's inside, 4 x 4 m round the start
+    room[94:107, 41:44] = False  # its door, 1.2 m at y = 10 on the east wall
+    problem = PlanProblem(static_fields(OccupancyGrid(occ | room, 0.1), CFG), (2.0, 10.0), (18.0, 10.0))
+    density, edge_cost, guide = _first_guide(problem)
+    door = np.array([4.25, 10.0])
+    monkeypatch.setattr(guides, "undrivable_poses", lambda path, fields, robot: door[None, :])
+    monkeypatch.setattr(guides, "smoothed", lambda path, prob, cfg, clock: (None, "no curve passes the door", "none", door))
+    args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, CFG.global_planner)
+    assert path_length_m(guide) > 1.3 * 16.3  # the cost alone goes round the wall
+    bounded, which = guides.length_bounded_guide(*args, None, CFG)
+    assert which == "length" and path_length_m(bounded) < 1.15 * 16.3

@@ -203,7 +203,9 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     choose among routes of similar length. With ``config``, the shorter route is taken
     only if the robot's footprint can drive it, as a polyline turning in place at its
     corners or (the shortest route) along the curve the smoothing stage makes of it; where it cannot, that
-    spot is blocked and the next shortest route is tried, ``reroute_attempts`` times at most.
+    spot is blocked and the next shortest route is tried, ``reroute_attempts`` times at most;
+    where the blocked spots leave no route at all, every route passes them (the guide's
+    too) and the shortest is taken.
     ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
@@ -226,11 +228,16 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     # robot cannot turn in) is blocked at the spot where it cannot, for this search only,
     # and the next shortest route is tried: at most ``reroute_attempts`` more times.
     attempts = 1 + (gp.reroute_attempts if config is not None else 0)
+    shortest = None
     for attempt in range(attempts):
         alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
                                        length_graphs if attempt == 0 else None)
         if alt is None:
-            return guide, "cost"
+            # With the spots blocked no route is left: every route, the guide's too, passes
+            # them, so they cannot be the reason to keep a longer one; the smoothing stage
+            # meets them on either
+            return (shortest, "length") if shortest is not None else (guide, "cost")
+        shortest = alt if shortest is None else shortest
         cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
         taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
