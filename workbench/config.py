@@ -95,6 +95,7 @@ class GlobalPlannerConfig:
     converge_iterations: int = bounded(60, 1, 1_000_000, "stop after this many iterations without improving the best cost")
     converge_tolerance: float = bounded(0.005, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
     shortcut_window: int = bounded(16, 2, 10_000, "waypoints ahead tried by each shortcut step of the final pass")
+    length_bound_routes: int = bounded(6, 1, 50, "routes the length bound tries at most: the shortest free route, then, each time the footprint cannot drive the last one, the next shortest with that spot blocked (counts, not time: each try is one corridor search)")
     detour_budget: float = bounded(1.08, 1.0, 100.0, "the first guide takes the cheapest route (eq. 10) unless it is longer than this times the cheapest route in the shortest route's corridor; then it takes that one (a length bound on the cost's trade of length for clearance)")
 
 

@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.config import Config, with_value
+from workbench.core.geometry import densify
 from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
@@ -232,3 +233,32 @@ def test_a_spot_on_every_route_is_no_reason_to_keep_the_far_longer_one(monkeypat
     assert path_length_m(guide) > 1.3 * 16.3  # the cost alone goes round the wall
     bounded, which = guides.length_bounded_guide(*args, None, CFG)
     assert which == "length" and path_length_m(bounded) < 1.15 * 16.3
+
+
+def test_the_length_bound_tries_as_many_routes_as_it_is_given(monkeypatch):
+    # Two narrow gaps in the wall; say the footprint cannot pass the nearer one. With one
+    # route allowed the length bound keeps the cost's way round the wall; with two it
+    # blocks that gap and takes the other.
+    from workbench.core.geometry import path_length_m
+
+    occ = _wall_with_gap(0.9).fields.grid.occupied.copy()
+    occ[56:64, 95:105] = False  # a second 0.8 m gap at y = 6
+    problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (2.0, 10.0), (18.0, 10.0))
+    density, edge_cost, guide = _first_guide(problem)
+    blocked_gap = np.array([10.0, 11.5])
+
+    def fails_in_the_gap(path):
+        near = np.hypot(*(densify(np.asarray(path), 0.05) - blocked_gap).T) < 0.5
+        return blocked_gap[None, :] if near.any() else np.zeros((0, 2))
+
+    monkeypatch.setattr(guides, "undrivable_poses", lambda path, fields, robot: fails_in_the_gap(path))
+    monkeypatch.setattr(guides, "smoothed", lambda path, prob, cfg, clock: (
+        None, "no curve passes the gap" if len(fails_in_the_gap(path)) else "", "none",
+        blocked_gap if len(fails_in_the_gap(path)) else None))
+    args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost)
+    one = with_value(CFG, "global_planner.length_bound_routes", 1)
+    assert guides.length_bounded_guide(*args, one.global_planner, None, one)[1] == "cost"
+    two = with_value(CFG, "global_planner.length_bound_routes", 2)
+    bounded, which = guides.length_bounded_guide(*args, two.global_planner, None, two)
+    assert which == "length" and len(fails_in_the_gap(bounded)) == 0
+    assert path_length_m(bounded) < 1.2 * 16.3

@@ -93,7 +93,7 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     gp = CFG.global_planner
     # As if no curve of the smoothing stage passed where turning in place fails either.
     monkeypatch.setattr(guides, "smoothed", lambda path, problem, config, clock: (None, "no curve", "none", None))
-    no_retry = with_value(CFG, "global_planner.reroute_attempts", 0)
+    no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     once = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, no_retry.global_planner, None, no_retry)
     assert once[1] == "cost"
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
@@ -106,7 +106,7 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
 
 def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corners_cannot_be_turned_in_place():
     fields, density, edge_cost, guide, start, goal = _gap_map()
-    no_retry = with_value(CFG, "global_planner.reroute_attempts", 0)
+    no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     gp = no_retry.global_planner
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
     assert which == "length"

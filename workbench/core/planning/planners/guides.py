@@ -203,7 +203,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     choose among routes of similar length. With ``config``, the shorter route is taken
     only if the robot's footprint can drive it, as a polyline turning in place at its
     corners or (the shortest route) along the curve the smoothing stage makes of it; where it cannot, that
-    spot is blocked and the next shortest route is tried, ``reroute_attempts`` times at most;
+    spot is blocked and the next shortest route is tried, ``length_bound_routes`` routes at most;
     where the blocked spots leave no route at all, every route passes them (the guide's
     too) and the shortest is taken.
     ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
@@ -226,8 +226,8 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
             length_graphs["density"] = length_only
     # A shorter route the footprint cannot drive (a gap the centre fits through but the
     # robot cannot turn in) is blocked at the spot where it cannot, for this search only,
-    # and the next shortest route is tried: at most ``reroute_attempts`` more times.
-    attempts = 1 + (gp.reroute_attempts if config is not None else 0)
+    # and the next shortest route is tried: ``length_bound_routes`` routes at most.
+    attempts = gp.length_bound_routes if config is not None else 1
     shortest = None
     for attempt in range(attempts):
         alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
