@@ -21,7 +21,7 @@ def test_held_out_rows_and_report_cover_every_controller():
 
 
 @pytest.mark.parametrize("args", [["--family-seeds", "5-1"], ["--family-seeds", "x"], ["--family-seeds", "1", "--seeds", "0"],
-                                  ["--family-seeds", "1", "--tuned", "/no/such/dir"]])
+                                  ["--family-seeds", "1", "--tuned", "/no/such/dir"], ["--references", "jump", "--tuned", "/no/such/dir"]])
 def test_bad_options_exit_2_with_one_line(args):
     p = subprocess.run([sys.executable, "-m", "workbench.bench.controller_compare", *args], capture_output=True, text=True)
     assert p.returncode == 2
