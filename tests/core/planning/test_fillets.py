@@ -1,6 +1,8 @@
 """The smoothing stage may improve a path, never lose it: every raw path the robot can
 drive (segments heading along them, corners turned in place) becomes a valid trajectory."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
@@ -130,8 +132,7 @@ def test_a_spot_at_the_start_is_not_blocked_and_the_same_map_is_searched_again_b
 
     monkeypatch.setattr(pipeline, "smoothed", stuck)
     # the searches only: the footprint lattice after them has tests of its own (test_lattice.py)
-    monkeypatch.setattr(pipeline, "footprint_lattice_fallback", lambda problem, config, traj, path, reason, curve:
-                        (traj, path, reason, curve))
+    monkeypatch.setitem(registry.PLANNERS, planner, dataclasses.replace(registry.PLANNERS[planner], footprint_lattice=False))
     result = pipeline.solve(problem, planner, CFG, np.random.default_rng(0))
     assert not result.success and result.reason == "stuck at the start"
     assert all(attempt is problem for attempt in seen)  # the start stays free

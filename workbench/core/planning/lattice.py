@@ -123,7 +123,6 @@ class PoseLattice:
                                 shape=(len(flat), len(flat)))
         self.node = node
         self.flat = flat
-        self.shape = shape
         self.grid = grid
 
     @staticmethod
@@ -149,8 +148,7 @@ class PoseLattice:
             chain.append(int(pred[chain[-1]]))
         heading, rows, cols = np.unravel_index(self.flat[np.array(chain[::-1])], self.node.shape)
         # keep the cells where the heading changes: the corners, turned in place
-        keep = np.flatnonzero(np.diff(heading) != 0)
-        corners = np.unique(keep)
+        corners = np.flatnonzero(np.diff(heading) != 0)
         ox, oy = self.grid.origin_xy
         res = self.grid.resolution_m
         pts = np.column_stack([ox + (cols[corners] + 0.5) * res, oy + (rows[corners] + 0.5) * res])

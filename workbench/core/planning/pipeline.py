@@ -84,18 +84,16 @@ def rerouted(problem: PlanProblem, original: PlanProblem, where: np.ndarray, con
     return dataclasses.replace(problem, fields=problem.fields.updated(blocked, rows, cols, config))
 
 
-def footprint_lattice_fallback(problem: PlanProblem, config, traj: Trajectory, path_xy: np.ndarray, reason: str,
-                               curve: str) -> tuple[Trajectory, np.ndarray, str, str]:
-    """(trajectory, waypoints, reason, curve) after the robot's own lattice search, where no
-    curve of the planner's routes passed: its route with arc-rounded corners when the lattice
-    has one and that validates, else the failure as it was, saying the lattice has none."""
+def footprint_lattice_curve(problem: PlanProblem, config) -> tuple[Trajectory | None, np.ndarray | None, str]:
+    """(trajectory, route, '') of the robot's own lattice route with arc-rounded corners,
+    or (None, None, why not) when the lattice has no route or its curve does not validate."""
     route = lattice_route(problem.fields, problem.start_xy, problem.goal_xy, config.robot)
     if route is None:
-        return traj, path_xy, f"{reason}; the footprint lattice has no route either", curve
+        return None, None, "the footprint lattice has no route either"
     arcs, why_not = filleted(route, problem, config)
     if arcs is None:
-        return traj, path_xy, f"{reason}; the footprint lattice's route fails too: {why_not}", curve
-    return arcs, route, "", "arc fillets (footprint lattice)"
+        return None, None, f"the footprint lattice's route fails too: {why_not}"
+    return arcs, route, ""
 
 
 def measure(traj: Trajectory, problem: PlanProblem) -> dict:
@@ -170,8 +168,11 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         clock.lap("reroute")
     path_xy = np.asarray(raw.path_xy, dtype=float)
     if reason and entry.footprint_lattice:
-        traj, path_xy, reason, stats["smoothing"] = footprint_lattice_fallback(problem, config, traj, path_xy, reason,
-                                                                                stats["smoothing"])
+        arcs, route, why_not = footprint_lattice_curve(problem, config)
+        if arcs is None:
+            reason = f"{reason}; {why_not}"
+        else:
+            traj, path_xy, reason, stats["smoothing"] = arcs, route, "", "arc fillets (footprint lattice)"
         clock.lap("lattice")
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")

@@ -228,7 +228,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     # robot cannot turn in) is blocked at the spot where it cannot, for this search only,
     # and the next shortest route is tried: ``length_bound_routes`` routes at most.
     attempts = gp.length_bound_routes if config is not None else 1
-    shortest = None
+    shortest = None  # the first route found, the shortest
     for attempt in range(attempts):
         alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
                                        length_graphs if attempt == 0 else None)
@@ -237,7 +237,8 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
             # them, so they cannot be the reason to keep a longer one; the smoothing stage
             # meets them on either
             return (shortest, "length") if shortest is not None else (guide, "cost")
-        shortest = alt if shortest is None else shortest
+        if shortest is None:
+            shortest = alt
         cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
         taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
