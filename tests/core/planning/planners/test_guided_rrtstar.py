@@ -262,3 +262,32 @@ def test_the_length_bound_tries_as_many_routes_as_it_is_given(monkeypatch):
     bounded, which = guides.length_bounded_guide(*args, two.global_planner, None, two)
     assert which == "length" and len(fails_in_the_gap(bounded)) == 0
     assert path_length_m(bounded) < 1.2 * 16.3
+
+
+def test_a_later_route_whose_corners_cannot_be_turned_in_place_is_taken_where_its_curve_clears(monkeypatch):
+    # Both gaps fail the polyline test (turning in place); the smoothing stage's curve
+    # clears the farther gap only. The second route is judged by the same two tests as
+    # the first, so it is taken.
+    from workbench.core.geometry import path_length_m
+
+    occ = _wall_with_gap(0.9).fields.grid.occupied.copy()
+    occ[56:64, 95:105] = False  # a second 0.8 m gap at y = 6
+    problem = PlanProblem(static_fields(OccupancyGrid(occ, 0.1), CFG), (2.0, 10.0), (18.0, 10.0))
+    density, edge_cost, guide = _first_guide(problem)
+    near_gap, far_gap = np.array([10.0, 11.5]), np.array([10.0, 6.0])
+
+    def through(path, gap):
+        return bool((np.hypot(*(densify(np.asarray(path), 0.05) - gap).T) < 0.5).any())
+
+    def polyline_fails(path, fields, robot):
+        spots = [g for g in (near_gap, far_gap) if through(path, g)]
+        return np.array(spots) if spots else np.zeros((0, 2))
+
+    monkeypatch.setattr(guides, "undrivable_poses", polyline_fails)
+    monkeypatch.setattr(guides, "smoothed", lambda path, prob, cfg, clock: (
+        (None, "no curve passes the gap", "none", near_gap) if through(path, near_gap) else (None, "", "b-spline", None)))
+    two = with_value(CFG, "global_planner.length_bound_routes", 2)
+    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide,
+                                                 edge_cost, two.global_planner, None, two)
+    assert which == "length" and through(bounded, far_gap) and not through(bounded, near_gap)
+    assert path_length_m(bounded) < 1.2 * 16.3

@@ -202,7 +202,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     compared. Inside the budget the cost decides as before, so risk and clearance still
     choose among routes of similar length. With ``config``, the shorter route is taken
     only if the robot's footprint can drive it, as a polyline turning in place at its
-    corners or (the shortest route) along the curve the smoothing stage makes of it; where it cannot, that
+    corners or along the curve the smoothing stage makes of it; where it cannot, that
     spot is blocked and the next shortest route is tried, ``length_bound_routes`` routes at most;
     where the blocked spots leave no route at all, every route passes them (the guide's
     too) and the shortest is taken.
@@ -248,16 +248,16 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
         bad = undrivable_poses(made_drivable(taut_alt, fields, config), fields, config.robot)
         if len(bad) == 0:
             return alt, "length"
-        spot = bad[0]
-        if attempt == 0:
-            # Turning in place at every corner is stricter than the smoothing stage: a
-            # curve through the corners may clear where the footprint turning on the spot
-            # does not. The stage costs about what a plan does, so only the shortest
-            # route is put through it; the next ones must be drivable as polylines.
-            _, why, _, where = smoothed(taut_alt, PlanProblem(fields, start, goal), config, StageClock())
-            if not why:
-                return alt, "length"
-            spot = where if where is not None else spot
+        # Turning in place at every corner is stricter than the smoothing stage: a curve
+        # through the corners may clear where the footprint turning on the spot does not,
+        # so a route the polyline test rejects is put through the stage itself (about
+        # what a plan costs, paid only on maps whose shorter routes fail the first test).
+        _, why, _, where = smoothed(taut_alt, PlanProblem(fields, start, goal), config, StageClock())
+        if not why:
+            return alt, "length"
+        # The shortest route is blocked where its curve fails, the next ones where their
+        # polylines do: blocking both spots cut drivable routes off on development maps.
+        spot = where if where is not None and attempt == 0 else bad[0]
         cells = spot_cells(fields, spot, [start, goal], config)
         if cells is None:
             break
