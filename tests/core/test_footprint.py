@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.config import RobotConfig
-from workbench.core.footprint import FootprintChecker, checker_for
+from workbench.core.footprint import FootprintChecker, checker_for, rectangle_box_gap
 from workbench.core.maps.grid import OccupancyGrid
 
 
@@ -64,3 +64,18 @@ def test_the_disc_cover_pre_filter_never_hides_a_contact(seed):
         exact[i] = data.result.is_collision
     assert np.array_equal(checker.collides(xy, psi), exact)
     assert 0 < exact.sum() < 200  # both outcomes occur
+
+
+def test_the_separating_axis_gap_of_a_rectangle_and_a_box():
+    # A 0.82 x 0.58 rectangle at the origin and a 0.2 m square: along x at heading 0 the
+    # gap is the distance between their faces; turned by 90 degrees the rectangle's long
+    # axis lies along y, so the same box is nearer by the difference of the half sizes.
+    a, b = 0.41, 0.29
+    assert rectangle_box_gap(1.0, 0.0, 0.1, 0.1, 1.0, 0.0, a, b) == pytest.approx(1.0 - 0.1 - a)
+    assert rectangle_box_gap(1.0, 0.0, 0.1, 0.1, 0.0, 1.0, a, b) == pytest.approx(1.0 - 0.1 - b)
+    # At 45 degrees a box off the rectangle's corner is separated along the rectangle's
+    # own length axis, not the world's: its projection there is (x + y) / sqrt(2).
+    c = s = np.sqrt(0.5)
+    gap = rectangle_box_gap(0.7, 0.7, 0.05, 0.05, c, s, a, b)
+    assert gap == pytest.approx(max(0.7 * np.sqrt(2) - a - 0.1 * c, 0.7 - 0.05 - (a + b) * c))
+    assert rectangle_box_gap(0.0, 0.0, 0.05, 0.05, c, s, a, b) < 0  # overlapping

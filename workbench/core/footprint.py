@@ -42,6 +42,25 @@ def disc_cover(length_m: float, width_m: float, discs: int = 3) -> tuple[np.ndar
     return offsets, float(np.hypot(0.5 * piece, 0.5 * width_m))
 
 
+def rectangle_box_gap(dx, dy, box_half_x, box_half_y, cos_psi, sin_psi, half_length_m: float, half_width_m: float):
+    """The separating-axis gap of an oriented rectangle and axis-aligned boxes (arrays
+    broadcast together): the largest separation along the world's two axes and the
+    rectangle's two; negative where they overlap, by how deep along the shallowest axis.
+
+    The rectangle is centred on the origin at heading psi with the given half sizes;
+    each box is centred at (dx, dy) with half sizes (box_half_x, box_half_y).
+    """
+    ac, as_ = np.abs(cos_psi), np.abs(sin_psi)
+    ex = half_length_m * ac + half_width_m * as_  # the rectangle's axis-aligned half extents
+    ey = half_length_m * as_ + half_width_m * ac
+    return np.maximum.reduce([
+        np.abs(dx) - box_half_x - ex,                                                # the world x axis
+        np.abs(dy) - box_half_y - ey,                                                # the world y axis
+        np.abs(dx * cos_psi + dy * sin_psi) - half_length_m - (box_half_x * ac + box_half_y * as_),  # the length axis
+        np.abs(dy * cos_psi - dx * sin_psi) - half_width_m - (box_half_x * as_ + box_half_y * ac),   # the width axis
+    ])
+
+
 # Poses whose rectangle is within this of touching a box, either side, are left to fcl.
 SAT_BAND_M = 1e-6
 
@@ -144,13 +163,7 @@ class FootprintChecker:
         ddx, ddy = centres[box, 0] - xy[pose, 0], centres[box, 1] - xy[pose, 1]
         meet = (np.abs(ddx) <= ex[pose] + hx + SAT_BAND_M) & (np.abs(ddy) <= ey[pose] + hy + SAT_BAND_M)
         pose, box, hx, hy, ddx, ddy = pose[meet], box[meet], hx[meet], hy[meet], ddx[meet], ddy[meet]
-        cp, sp, acp, asp = c[pose], s[pose], ac[pose], as_[pose]
-        gap = np.maximum.reduce([
-            np.abs(ddx) - hx - ex[pose],                              # the world x axis
-            np.abs(ddy) - hy - ey[pose],                              # the world y axis
-            np.abs(ddx * cp + ddy * sp) - a - (hx * acp + hy * asp),  # the rectangle's length axis
-            np.abs(ddy * cp - ddx * sp) - b - (hx * asp + hy * acp),  # its width axis
-        ])
+        gap = rectangle_box_gap(ddx, ddy, hx, hy, c[pose], s[pose], a, b)
         nearest = np.full(len(xy), np.inf)
         np.minimum.at(nearest, pose, gap)
         verdict = np.where(nearest < -SAT_BAND_M, 1, np.where(nearest <= SAT_BAND_M, 0, -1)).astype(np.int8)

@@ -37,6 +37,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from workbench.core.footprint import rectangle_box_gap
+
 # The 16 headings: grid vectors (columns, rows) in counter-clockwise order.
 STEPS = ((1, 0), (2, 1), (1, 1), (1, 2), (0, 1), (-1, 2), (-1, 1), (-2, 1),
          (-1, 0), (-2, -1), (-1, -1), (-1, -2), (0, -1), (1, -2), (1, -1), (2, -1))
@@ -56,14 +58,7 @@ def _cells_met(angles, half_length_m: float, half_width_m: float, res: float, re
     x, y, h = cols * res, rows * res, 0.5 * res
     met = np.zeros(rows.shape, dtype=bool)
     for psi in angles:
-        c, s = abs(math.cos(psi)), abs(math.sin(psi))
-        cs, sn = math.cos(psi), math.sin(psi)
-        gap = np.maximum.reduce([
-            np.abs(x) - h - (half_length_m * c + half_width_m * s),
-            np.abs(y) - h - (half_length_m * s + half_width_m * c),
-            np.abs(x * cs + y * sn) - half_length_m - h * (c + s),
-            np.abs(y * cs - x * sn) - half_width_m - h * (c + s),
-        ])
+        gap = rectangle_box_gap(x, y, h, h, math.cos(psi), math.sin(psi), half_length_m, half_width_m)
         met |= gap < 1e-9  # touching counts as meeting
     return rows[met], cols[met]
 
