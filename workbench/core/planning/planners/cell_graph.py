@@ -50,24 +50,24 @@ def cell_graph(value: np.ndarray, cell_m: float, corner_cutting: bool = False) -
     coarse grid, whose blocks may connect diagonally through cells of their own).
     """
     h, w = value.shape
-    rows, cols = np.nonzero(np.isfinite(value))
+    rows, cols = np.divmod(np.flatnonzero(np.isfinite(value)), w)
     n = len(rows)
     stride = w + 2
     ids = np.full((h + 2) * stride, -1, dtype=np.int32)  # a ring of -1: no nodes off the grid
     at = (rows + 1) * stride + cols + 1
     ids[at] = np.arange(n, dtype=np.int32)
-    # Step-major (8, n) arrays: each step's row is contiguous for the side-cell tests, and
-    # indexing their transposes reads them node by node, the order the CSR rows need.
-    nbr = ids[at[None, :] + np.array([dy * stride + dx for dy, dx in _STEPS])[:, None]]
+    # Node-major (n, 8) arrays: row k lists node k's neighbours in step order, the order
+    # of its CSR row, so the masked arrays come out in CSR order without a transpose.
+    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in _STEPS])[None, :]]
     has = nbr >= 0
     if not corner_cutting:
         for k, (a, b) in _SIDES.items():
-            has[k] &= has[a] & has[b]
+            has[:, k] &= has[:, a] & has[:, b]
     v = value[rows, cols]
-    weight = 0.5 * (v[None, :] + v[np.where(has, nbr, 0)]) * cell_m * _STEP_LENGTH[:, None]
+    weight = 0.5 * (v[:, None] + v[np.where(has, nbr, 0)]) * cell_m * _STEP_LENGTH[None, :]
     indptr = np.zeros(n + 1, dtype=np.int32)
-    np.cumsum(has.sum(axis=0), out=indptr[1:])
-    graph = csr_matrix((weight.T[has.T], nbr.T[has.T], indptr), shape=(n, n))
+    np.cumsum(has.sum(axis=1), out=indptr[1:])
+    graph = csr_matrix((weight[has], nbr[has], indptr), shape=(n, n))
     node_of = ids.reshape(h + 2, stride)[1:-1, 1:-1]
     return CellGraph(graph, rows, cols, node_of)
 
