@@ -91,3 +91,33 @@ def test_where_the_lattice_has_no_route_the_failure_says_so(monkeypatch):
     result = solve(PlanProblem(fields, START, GOAL), "ipc", CFG, np.random.default_rng(0))
     assert not result.success
     assert result.reason.endswith("the footprint lattice has no route either")
+
+
+def _with_guide_route(path_xy, guide_route):
+    """A planner that finds ``path_xy`` and reports how its guide chose the route."""
+    def plan(problem, config, rng):
+        return PlanResult(True, np.asarray(path_xy, dtype=float), 0.0, stats={"guide_route": guide_route})
+    return plan
+
+
+def test_a_far_longer_plan_kept_because_the_shorter_routes_failed_the_guides_tests_gives_way_to_the_lattice(monkeypatch):
+    # An open room: the planner's route round two sides is valid but 1.4 times the
+    # diagonal. Where the guide says it kept that route only because the shorter ones
+    # failed its footprint tests, the lattice's route replaces it; where the cost chose
+    # it, it stands.
+    from workbench.core.geometry import path_length_m
+    from workbench.core.planning.planners.guides import SHORTER_UNDRIVABLE
+
+    fields = static_fields(_carved(SIZE, (0.0, 8.0, 0.0, 8.0)), CFG)
+    problem = PlanProblem(fields, (1.0, 1.0), (7.0, 7.0))
+    round_two_sides = [(1.0, 1.0), (1.0, 7.0), (7.0, 7.0)]
+    entry = registry.PLANNERS["ipc"]
+    monkeypatch.setitem(registry.PLANNERS, "ipc", dataclasses.replace(entry, plan=_with_guide_route(round_two_sides, SHORTER_UNDRIVABLE)))
+    kept_undrivable = solve(problem, "ipc", CFG, np.random.default_rng(0))
+    assert kept_undrivable.success, kept_undrivable.reason
+    assert kept_undrivable.stats["smoothing"] == "arc fillets (footprint lattice)"
+    assert kept_undrivable.stats["path_length_m"] < 0.8 * path_length_m(np.array(round_two_sides))
+    monkeypatch.setitem(registry.PLANNERS, "ipc", dataclasses.replace(entry, plan=_with_guide_route(round_two_sides, "cost")))
+    chosen = solve(problem, "ipc", CFG, np.random.default_rng(0))
+    assert chosen.success and chosen.stats["smoothing"] == "b-spline"
+    assert "lattice" not in chosen.stats["stage_times_s"]

@@ -14,7 +14,9 @@ every stage's work (nodes, iterations, repair rounds), so success never depends 
 busy the machine is; ``global_planner.safety_time_limit_s`` is a wall-clock net far above
 them that the planners check. A planner registered with ``footprint_lattice`` (ipc) whose
 every route fails the smoothing stage gets the robot's own pose-lattice route
-(:mod:`workbench.core.planning.lattice`) before its failure stands.
+(:mod:`workbench.core.planning.lattice`) before its failure stands; and where its guide
+kept a longer route because the shortest failed the footprint tests, the lattice's route
+replaces the plan when it is shorter by more than ``global_planner.detour_budget``.
 
 Planners that grow a tree (ipc, rrtstar) report it while they search: ``progress(edges)``
 gets the (E, 2, 2) tree so far about every 20 ms of search. A caller that reaches
@@ -43,10 +45,14 @@ from workbench.core.planning.lattice import lattice_route
 from workbench.core.planning.metrics import curvature_change_rate, min_clearance_m
 from workbench.core.planning.planners import planner_entry
 from workbench.core.planning.planners.base import PlanProblem, PlanResult
+from workbench.core.planning.planners.guides import SHORTER_UNDRIVABLE
 from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing_stage import filleted, smoothed
 from workbench.core.planning.stages import StageClock
 from workbench.core.trajectory import Trajectory
+
+# ``stats.smoothing`` of a trajectory that is the footprint lattice's route, arc-rounded.
+LATTICE_CURVE = "arc fillets (footprint lattice)"
 
 # The progress callback of the plans solved in this context (a thread has its own).
 _TREE_PROGRESS: ContextVar = ContextVar("tree_progress", default=None)
@@ -172,7 +178,15 @@ def solve(problem: PlanProblem, planner_name: str, config, rng: np.random.Genera
         if arcs is None:
             reason = f"{reason}; {why_not}"
         else:
-            traj, path_xy, reason, stats["smoothing"] = arcs, route, "", "arc fillets (footprint lattice)"
+            traj, path_xy, reason, stats["smoothing"] = arcs, route, "", LATTICE_CURVE
+        clock.lap("lattice")
+    elif entry.footprint_lattice and stats.get("guide_route") == SHORTER_UNDRIVABLE:
+        # The guide's footprint tests judge one route at a time, each curve or polyline
+        # whole; a route shorter by more than the detour budget that both rejected may
+        # still be drivable, and the rectangle's own search says whether it is.
+        arcs, route, _ = footprint_lattice_curve(problem, config)
+        if arcs is not None and gp.detour_budget * path_length_m(arcs.xy) < path_length_m(traj.xy):
+            traj, path_xy, stats["smoothing"] = arcs, route, LATTICE_CURVE
         clock.lap("lattice")
     traj = brake_safe(traj, problem.fields, config)
     clock.lap("braking")

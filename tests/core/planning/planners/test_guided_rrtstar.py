@@ -210,7 +210,7 @@ def test_a_gap_the_footprint_cannot_drive_does_not_replace_the_cheapest_route():
     args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, wide_robot.global_planner)
     assert guides.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
     bounded, which = guides.length_bounded_guide(*args, None, wide_robot)
-    assert which == "cost" and bounded is guide
+    assert which == guides.SHORTER_UNDRIVABLE and bounded is guide
 
 
 def test_a_spot_on_every_route_is_no_reason_to_keep_the_far_longer_one(monkeypatch):
@@ -257,7 +257,7 @@ def test_the_length_bound_tries_as_many_routes_as_it_is_given(monkeypatch):
         blocked_gap if len(fails_in_the_gap(path)) else None))
     args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost)
     one = with_value(CFG, "global_planner.length_bound_routes", 1)
-    assert guides.length_bounded_guide(*args, one.global_planner, None, one)[1] == "cost"
+    assert guides.length_bounded_guide(*args, one.global_planner, None, one)[1] == guides.SHORTER_UNDRIVABLE
     two = with_value(CFG, "global_planner.length_bound_routes", 2)
     bounded, which = guides.length_bounded_guide(*args, two.global_planner, None, two)
     assert which == "length" and len(fails_in_the_gap(bounded)) == 0

@@ -95,7 +95,7 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     monkeypatch.setattr(guides, "smoothed", lambda path, problem, config, clock: (None, "no curve", "none", None))
     no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     once = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, no_retry.global_planner, None, no_retry)
-    assert once[1] == "cost"
+    assert once[1] == guides.SHORTER_UNDRIVABLE
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
     assert which == "length"
     taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)

@@ -33,6 +33,10 @@ from workbench.core.planning.smoothing_stage import smoothed
 from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
 
+# ``length_bounded_guide``'s answer when it keeps the cost's guide although a route shorter
+# by more than the detour budget exists, because the footprint tests rejected that one.
+SHORTER_UNDRIVABLE = "cost, shorter undrivable"
+
 
 def _block_min(values: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
     """The smallest value of each f x f block (blocks past the edge see +inf): one
@@ -191,7 +195,9 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
                          start_heading: float | None = None, config=None,
                          graphs: dict | None = None) -> tuple[np.ndarray, str]:
     """The first guide, or the cheapest route of the shortest route's corridor when the
-    guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length").
+    guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length",
+    or ``SHORTER_UNDRIVABLE`` where the guide is kept because the shortest route failed the
+    footprint tests: the pipeline then asks the robot's own pose lattice for a shorter one).
 
     The eq. 10 cost trades length for clearance without a bound: a passage barely wider
     than the margin can cost more than a long way round it, so the cheapest route may be
@@ -229,6 +235,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     # and the next shortest route is tried: ``length_bound_routes`` routes at most.
     attempts = gp.length_bound_routes if config is not None else 1
     shortest = None  # the first route found, the shortest
+    kept = "cost"  # what keeping the guide means: SHORTER_UNDRIVABLE once the shortest is rejected
     for attempt in range(attempts):
         alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
                                        length_graphs if attempt == 0 else None)
@@ -236,13 +243,13 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
             # With the spots blocked no route is left: every route, the guide's too, passes
             # them, so they cannot be the reason to keep a longer one; the smoothing stage
             # meets them on either
-            return (shortest, "length") if shortest is not None else (guide, "cost")
+            return (shortest, "length") if shortest is not None else (guide, kept)
         if shortest is None:
             shortest = alt
         cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
         taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
-            return guide, "cost"
+            return guide, kept
         if config is None:
             return alt, "length"
         bad = undrivable_poses(made_drivable(taut_alt, fields, config), fields, config.robot)
@@ -258,13 +265,14 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
         # The shortest route is blocked where its curve fails, the next ones where their
         # polylines do: blocking both spots cut drivable routes off on development maps.
         spot = where if where is not None and attempt == 0 else bad[0]
+        kept = SHORTER_UNDRIVABLE
         cells = spot_cells(fields, spot, [start, goal], config)
         if cells is None:
             break
         density, length_only = density.copy(), length_only.copy()
         density[cells] = np.inf
         length_only[cells] = np.inf
-    return guide, "cost"
+    return guide, kept
 
 
 def _shortest_route_corridor(fields, density, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
