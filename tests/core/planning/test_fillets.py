@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from workbench.config import Config, with_value
@@ -48,6 +48,8 @@ def _raw_path(seed: int, density: float, planner: str, detours: int, rng_seed: i
 @given(st.integers(0, 10_000), st.sampled_from([0.1, 0.2, 0.3]), st.sampled_from(["astar", "theta-star", "rrtstar"]),
        st.integers(0, 4), st.integers(0, 1000))
 @settings(max_examples=25, deadline=None)
+# an arc whose footprint touches a cell corner between two of its densely checked poses
+@example(seed=437, density=0.2, planner="rrtstar", detours=0, rng_seed=903)
 def test_every_drivable_raw_path_becomes_a_valid_trajectory(seed, density, planner, detours, rng_seed):
     grid, path = _raw_path(seed, density, planner, detours, rng_seed)
     fields = static_fields(grid, CFG)

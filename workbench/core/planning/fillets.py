@@ -197,11 +197,20 @@ def fillet_curve(path_xy, fields, config) -> FilletCurve | None:
     radii = r_hi.copy()
     todo = np.arange(k)
     for round_ in range(SHRINK_ROUNDS + 1):
-        if len(todo) == 0:
-            break
-        xy, psi, corner = _turn_poses(p, radii, todo)
-        hit = ~validity.points_free(xy) | ~validity.poses_free_exact(xy, psi)
-        failed = np.unique(corner[hit])
+        # Each arc is checked densely in length and heading, and the curve as it will be
+        # sampled is checked whole: the footprint may touch between two poses checked
+        # free, and the sampled poses are the ones the pipeline validates.
+        corner = np.zeros(0, dtype=int)
+        if len(todo):
+            xy, psi, corner = _turn_poses(p, radii, todo)
+            corner = corner[~validity.points_free(xy) | ~validity.poses_free_exact(xy, psi)]
+        curve, piece = _sampled(p, radii, sm.sample_spacing_m)
+        sample_hit = ~validity.points_free(curve.xy) | ~validity.poses_free_exact(curve.xy, curve.psi_rad)
+        if np.any(sample_hit & (piece % 2 == 0)):
+            return None  # a line touches between the polyline's checked poses: no radius mends it
+        failed = np.union1d(corner, (piece[sample_hit] - 1) // 2)
+        if len(failed) == 0:
+            return curve
         if np.any(radii[failed] <= r_lo[failed]) or round_ == SHRINK_ROUNDS:
             return None  # no radius between the bounds clears this corner
         # Shrink toward the lower bound; the last round tries it exactly (a turn in place
@@ -209,13 +218,19 @@ def fillet_curve(path_xy, fields, config) -> FilletCurve | None:
         shrunk = np.where(radii[failed] * SHRINK < MIN_RADIUS_M, 0.0, radii[failed] * SHRINK)
         radii[failed] = r_lo[failed] if round_ == SHRINK_ROUNDS - 1 else np.maximum(shrunk, r_lo[failed])
         todo = failed
+    return None
+
+
+def _sampled(p: np.ndarray, radii: np.ndarray, spacing_m: float) -> tuple[FilletCurve, np.ndarray]:
+    """The filleted polyline sampled at ``spacing_m`` of arc length, both ends exact, and
+    the piece of each sample (even: a line, odd: corner (piece - 1) / 2's arc)."""
     start, h0, curv, length, _ = _pieces(p, radii)
     total = float(length.sum())
-    n = max(int(np.ceil(total / sm.sample_spacing_m)), 1) + 1
+    n = max(int(np.ceil(total / spacing_m)), 1) + 1
     s = np.linspace(0.0, total, n)
     ends = np.cumsum(length)
     piece = np.minimum(np.searchsorted(ends, s, side="right"), len(length) - 1)
     sigma = np.clip(s - (ends[piece] - length[piece]), 0.0, length[piece])
     xy, psi = _poses_along(start, h0, curv, length, piece, sigma)
     xy[0], xy[-1] = p[0], p[-1]
-    return FilletCurve(s_m=s, xy=xy, psi_rad=psi, radii_m=radii)
+    return FilletCurve(s_m=s, xy=xy, psi_rad=psi, radii_m=radii.copy()), piece
