@@ -25,8 +25,8 @@ smoothing stage's arc fillets (``fillets.py``) are valid on it by construction; 
 pipeline validates the result as any other. On a 600 x 600-cell map the graph has about
 3 million poses and 9 million moves, takes about a second to build and search and some
 350 MB while it does; it is not kept, as the search runs only where a plan has failed
-otherwise or kept a far longer route for want of a drivable shorter one. The lattice is coarser than the continuum: where it has no route, one between
-its poses may still exist.
+otherwise or kept a far longer route for want of a drivable shorter one. The lattice is
+coarser than the continuum: where it has no route, one between its poses may still exist.
 """
 
 from __future__ import annotations
