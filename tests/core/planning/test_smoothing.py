@@ -20,13 +20,13 @@ def _fields_with_a_post(col: int, row: int):
 
 def _counting_rounds(monkeypatch) -> list[int]:
     calls = []
-    real = smoothing._sample_curve
+    real = smoothing._RepairSamples.hit_params
 
     def counted(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(smoothing, "_sample_curve", counted)
+    monkeypatch.setattr(smoothing._RepairSamples, "hit_params", counted)
     return calls
 
 

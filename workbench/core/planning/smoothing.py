@@ -68,25 +68,29 @@ def _clamped_knots(n_ctrl: int) -> np.ndarray:
     return np.concatenate([np.zeros(4), inner, np.ones(4)])
 
 
-def _dense_params(ctrl: np.ndarray, knots: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Curve parameters dense enough for arc length: per knot span, by its control length."""
-    spans = len(ctrl) - 3
-    seg = np.hypot(*np.diff(ctrl, axis=0).T)
-    # The control polygon of span i is ctrl[i:i+4]; its length bounds the curve's length.
-    span_len = np.convolve(seg, np.ones(3), mode="valid")[:spans]
-    n = np.ceil(span_len / spacing_m).astype(int) + 4
-    lo, hi = knots[3 : 3 + spans], knots[4 : 4 + spans]
-    idx = np.repeat(np.arange(spans), n)
+def _span_params(spline: BSpline, spacing_m: float, spans: np.ndarray | None = None):
+    """Curve parameters about ``spacing_m`` of curve apart within each knot span (all, or
+    those listed in ``spans``), each span's left end included, and the span of each.
+
+    A span's length is taken from chords over its quarters: its control polygon, which
+    bounds it, is about three times as long on a straight (each control segment shapes
+    three spans), and the chords fall short of the curve only by their sagitta."""
+    knots = spline.t
+    spans = np.arange(len(spline.c) - 3) if spans is None else spans
+    lo, hi = knots[3 + spans], knots[4 + spans]
+    quarters = spline(lo[:, None] + np.linspace(0.0, 1.0, 5)[None, :] * (hi - lo)[:, None])
+    length = np.hypot(*np.diff(quarters, axis=1).transpose(2, 0, 1)).sum(axis=1)
+    n = np.ceil(length / spacing_m).astype(int) + 1
+    owner = np.repeat(np.arange(len(spans)), n)
     local = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
-    u = lo[idx] + local * (hi - lo)[idx]
-    return np.append(u, 1.0)
+    return lo[owner] + local * (hi - lo)[owner], spans[owner]
 
 
 def _sample_curve(spline: BSpline, spacing_m: float) -> tuple[np.ndarray, ...]:
     """(u, s, xy, psi, kappa) at fixed arc-length spacing, both ends included exactly."""
     # Arc length from chords a quarter of the spacing long: the chord error at the
-    # curvatures allowed here (|kappa| < 2 /m) is below 1e-5 of the spacing.
-    u_dense = _dense_params(spline.c, spline.t, 0.25 * spacing_m)
+    # curvatures allowed here (|kappa| < 2 /m) is below 1e-4 of the spacing.
+    u_dense = np.append(_span_params(spline, 0.25 * spacing_m)[0], 1.0)
     xy_dense = spline(u_dense)
     s_dense = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy_dense, axis=0).T))])
     total = s_dense[-1]
@@ -176,6 +180,60 @@ def _times(s_m: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(ds / mean_v)])
 
 
+class _RepairSamples:
+    """Where the curve under repair touches, from samples kept per knot span between rounds.
+
+    A round shrinks a few corners' offsets, which moves the control points of those corners
+    only, so only the knot spans those points shape are sampled and tested again (a span
+    is shaped by four consecutive control points). The tests: ``touching(xy)``, and where
+    nothing touches, the footprint checker's ``collides(xy, psi)``, as the repair asks them.
+    """
+
+    def __init__(self, touching, footprint, spacing_m: float):
+        self.touching, self.footprint, self.spacing_m = touching, footprint, spacing_m
+        self.ctrl = None
+        self.u = np.zeros(0)
+        self.xy = np.zeros((0, 2))
+        self.psi = np.zeros(0)
+        self.span = np.zeros(0, dtype=int)
+        self.touch = np.zeros(0, dtype=bool)
+        self.collides = np.zeros(0, dtype=np.int8)  # -1 not asked yet
+
+    def hit_params(self, spline: BSpline) -> np.ndarray:
+        """Parameters of the samples that fail a test, on the curve of ``spline``."""
+        ctrl = spline.c
+        if self.ctrl is None or len(self.ctrl) != len(ctrl):
+            changed = np.ones(len(ctrl) - 3, dtype=bool)
+        else:
+            moved = np.any(ctrl != self.ctrl, axis=1).astype(int)
+            changed = np.convolve(moved, np.ones(4, dtype=int), mode="valid") > 0
+        self.ctrl = ctrl.copy()
+        if changed.any():
+            u, span = _span_params(spline, self.spacing_m, np.flatnonzero(changed))
+            xy = spline(u)
+            d1 = spline(u, 1)
+            keep = ~changed[self.span]
+            self.u = np.concatenate([self.u[keep], u])
+            self.xy = np.vstack([self.xy[keep], xy])
+            self.psi = np.concatenate([self.psi[keep], np.arctan2(d1[:, 1], d1[:, 0])])
+            self.span = np.concatenate([self.span[keep], span])
+            self.touch = np.concatenate([self.touch[keep], self.touching(xy)])
+            self.collides = np.concatenate([self.collides[keep], np.full(len(u), -1, dtype=np.int8)])
+        if self.touch.any() or self.footprint is None:
+            return self.u[self.touch]
+        ask = self.collides < 0
+        if ask.any():
+            self.collides[ask] = self.footprint.collides(self.xy[ask], self.psi[ask])
+        return self.u[self.collides > 0]
+
+    def final_hits(self, xy: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """The same tests on the curve's final samples."""
+        hit = self.touching(xy)
+        if self.footprint is not None and not hit.any():
+            hit = self.footprint.collides(xy, psi)
+        return hit
+
+
 # A corner offset this many cells or less keeps the curve within a hundredth of a cell
 # of the polyline: shrinking it further cannot move the curve off an obstacle.
 _SPENT_OFFSET_CELLS = 0.01
@@ -211,22 +269,28 @@ def _fit_curve(p: np.ndarray, fields, config, footprint, known: dict | None = No
     dense = densify(p, 2 * grid.resolution_m)
     poly_clear = np.minimum(grid.lookup(fields.clearance_m, dense, outside=0.0) - grid.resolution_m, sm.keep_clearance_m)
     poly_tree = cKDTree(dense)
+
+    def touching(xy):
+        """The cheap tests: off the inflated grid, and no closer than the polyline keeps."""
+        _, nearest = poly_tree.query(xy)
+        return ~free.points_free(xy) | (grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest])
+
+    checks = _RepairSamples(touching, footprint, sm.sample_spacing_m)
     for round_ in range(sm.max_repair_rounds + 1):
         ctrl, corner_idx = _control_points(p, r)
         knots = _clamped_knots(len(ctrl))
         spline = BSpline(knots, ctrl, 3, extrapolate=False)
-        u, s, xy, psi, kappa = _sample_curve(spline, sm.sample_spacing_m)
-        hit = ~free.points_free(xy)
-        if len(r):
-            _, nearest = poly_tree.query(xy)
-            hit |= grid.lookup(fields.clearance_m, xy, outside=0.0) < poly_clear[nearest]
-            if footprint is not None and not hit.any():
-                hit = footprint.collides(xy, psi)
-        if not hit.any() or len(r) == 0 or round_ == sm.max_repair_rounds:
+        u_hit = checks.hit_params(spline) if len(r) else np.zeros(0)
+        final = None
+        if len(u_hit) == 0:
+            # The samples the trajectory will have: the repair's own lie elsewhere on the curve.
+            final = _sample_curve(spline, sm.sample_spacing_m)
+            if len(r):
+                u_hit = final[0][checks.final_hits(final[2], final[3])]
+        if len(u_hit) == 0 or round_ == sm.max_repair_rounds:
             break
         # Corner k's control points A, P, B are ctrl[j-1..j+1]; together they influence
         # the parameter range [t[j-1], t[j+5]] of the clamped cubic.
-        u_hit = u[hit]
         lo, hi = knots[corner_idx - 1], knots[corner_idx + 5]
         touched = np.any((u_hit[None, :] >= lo[:, None]) & (u_hit[None, :] <= hi[:, None]), axis=1)
         if not touched.any():
@@ -235,6 +299,7 @@ def _fit_curve(p: np.ndarray, fields, config, footprint, known: dict | None = No
             break  # those corners are the polyline already: shrinking them changes nothing
         factor = sm.repair_shrink if round_ < sm.max_repair_rounds - 1 else 0.02
         r = np.where(touched, r * factor, r)
+    _, s, xy, psi, kappa = final if final is not None else _sample_curve(spline, sm.sample_spacing_m)
     if known is not None:
         known.update((key, rk) for key, rk in zip(keys, r.tolist()) if rk <= spent_m)
     return s, xy, psi, kappa
