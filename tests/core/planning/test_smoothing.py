@@ -62,3 +62,29 @@ def test_a_corner_that_shrinking_clears_is_not_remembered(monkeypatch):
     assert 1 < len(rounds) <= CFG.smoothing.max_repair_rounds
     assert validity_checker(fields).points_free(xy).all()
     assert known == {}  # a refit shrinks it from the full offset again, as a fresh fit does
+
+
+def test_the_first_drivable_corner_is_the_one_testing_each_candidate_whole_finds():
+    # A corridor 0.8 m wide (y 1.0-1.8) into a room (x 3-6, y 0.5-4.5): candidate corners
+    # in the room turn freely, but those off the corridor's axis make the segment from the
+    # corridor slant into its walls; others cannot turn so near the room's walls.
+    occ = np.ones((60, 70), dtype=bool)
+    occ[10:18, 2:30] = False
+    occ[5:45, 30:60] = False
+    fields = static_fields(OccupancyGrid(occ, 0.1), CFG)
+    footprint = validity_checker(fields, CFG.robot).exact
+    a, b = np.array([0.8, 1.4]), np.array([4.5, 4.0])
+    rng = np.random.default_rng(3)
+    segment_only = 0
+    for centre in ([3.6, 1.4], [4.0, 1.4], [3.2, 1.4]):
+        cands = np.array(centre) + rng.uniform(-0.5, 0.5, (60, 2))
+        xy, psi, owner = smoothing._polyline_poses(np.broadcast_to(a, cands.shape), cands,
+                                                   np.broadcast_to(b, cands.shape), 0.05)
+        bad = np.bincount(owner[footprint.collides(xy, psi)], minlength=len(cands)) > 0
+        first = int(np.argmin(bad))
+        at = np.hypot(*(xy - cands[owner]).T) < 1e-9
+        turn_bad = np.bincount(owner[at][footprint.collides(xy[at], psi[at])], minlength=len(cands)) > 0
+        segment_only += int((bad & ~turn_bad)[:first].sum())
+        np.testing.assert_array_equal(smoothing._first_drivable_corner(a, cands, b, footprint), cands[first])
+        assert smoothing._first_drivable_corner(a, cands[bad], b, footprint) is None
+    assert segment_only > 0  # some candidates before the answer turn but fail on a segment

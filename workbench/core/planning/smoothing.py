@@ -434,17 +434,38 @@ def relocate_corners_exact(p: np.ndarray, touch_xy: np.ndarray, fields, footprin
         cands = cands[ok]
         added = np.hypot(*(cands - a).T) + np.hypot(*(b - cands).T)
         cands = cands[np.argsort(added, kind="stable")]
-        for lo in range(0, len(cands), 24):
-            batch = cands[lo : lo + 24]
-            n = len(batch)
-            xy, psi, owner = _polyline_poses(np.broadcast_to(a, batch.shape), batch, np.broadcast_to(b, batch.shape), 0.05)
-            bad = np.bincount(owner[footprint.collides(xy, psi)], minlength=n) > 0
-            if not bad.all():
-                best = batch[int(np.argmin(bad))]
-                moved |= bool(np.any(best != out[i]))
-                out[i] = best
-                break
+        best = _first_drivable_corner(a, cands, b, footprint)
+        if best is not None:
+            moved |= bool(np.any(best != out[i]))
+            out[i] = best
     return out if moved else None
+
+
+def _first_drivable_corner(a: np.ndarray, cands: np.ndarray, b: np.ndarray, footprint) -> np.ndarray | None:
+    """The first of the candidate corners ``cands`` (in order) for which driving a -> corner,
+    turning in place, then corner -> b keeps the footprint off every obstacle; None if none.
+
+    The turns in place of all candidates are tested first, in one batch: in a passage too
+    narrow to turn in, most candidates fail there, before their segments' poses are
+    tested. The segments of the candidates still in follow, in order, 24 candidates at a
+    time, until one passes. The poses are those of testing each candidate whole, so the
+    answer is the same."""
+    if len(cands) == 0:
+        return None
+    xy, psi, owner = _polyline_poses(np.broadcast_to(a, cands.shape), cands, np.broadcast_to(b, cands.shape), 0.05)
+    at_corner = np.hypot(*(xy - cands[owner]).T) < 1e-9
+    bad = np.zeros(len(cands), dtype=bool)
+    bad[owner[at_corner][footprint.collides(xy[at_corner], psi[at_corner])]] = True
+    for lo in range(0, len(cands), 24):
+        batch = np.flatnonzero(~bad[lo : lo + 24]) + lo
+        if len(batch) == 0:
+            continue
+        test = ~at_corner & np.isin(owner, batch)
+        bad[owner[test][footprint.collides(xy[test], psi[test])]] = True
+        passed = batch[~bad[batch]]
+        if len(passed):
+            return cands[passed[0]]
+    return None
 
 
 def smooth_path(path_xy, fields, config, v_start_mps: float = 0.0, footprint=None) -> Trajectory:
