@@ -104,6 +104,24 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
 
 
+def test_the_length_bound_answers_a_second_plan_on_the_same_density_from_its_graphs(monkeypatch):
+    fields, density, edge_cost, guide, start, goal = _gap_map()
+    gp = CFG.global_planner
+    graphs: dict = {}
+    first = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG, graphs)
+    searches = []
+    real = guides._shortest_route_corridor
+    monkeypatch.setattr(guides, "_shortest_route_corridor", lambda *a: searches.append(1) or real(*a))
+    again = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG, graphs)
+    assert searches == [] and again[1] == first[1]
+    np.testing.assert_array_equal(again[0], first[0])
+    # another config (a slider moved) or another start is a new question
+    wider = with_value(CFG, "global_planner.detour_budget", 1.5)
+    guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, wider.global_planner, None, wider, graphs)
+    guides.length_bounded_guide(fields, density, (2.5, 2.0), goal, guide, edge_cost, gp, None, CFG, graphs)
+    assert len(searches) >= 1
+
+
 def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corners_cannot_be_turned_in_place():
     fields, density, edge_cost, guide, start, goal = _gap_map()
     no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)

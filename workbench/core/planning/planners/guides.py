@@ -212,10 +212,24 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     spot is blocked and the next shortest route is tried, ``length_bound_routes`` routes at most;
     where the blocked spots leave no route at all, every route passes them (the guide's
     too) and the shortest is taken.
-    ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs::
+    ``graphs`` (see ``coarse_guide``) also keeps the length-only density and its graphs,
+    and the answer itself: it depends on nothing else than the arguments, and a replan on
+    the same map (the pipeline's search again after a failed curve) asks the same::
 
         guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
     """
+    key = ("length bound", tuple(map(float, start)), tuple(map(float, goal)), start_heading, guide.tobytes(), gp, config)
+    if graphs is not None and key in graphs:
+        return graphs[key]
+    answer = _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs)
+    answer[0].setflags(write=False)  # shared by the plans that ask again
+    if graphs is not None:
+        graphs[key] = answer
+    return answer
+
+
+def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs):
+    """``length_bounded_guide`` computed afresh."""
     taut_guide = shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
     length_cost = path_length_m(taut_guide)
     # No route is shorter than the straight line: a guide within the budget of it is kept
