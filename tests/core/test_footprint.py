@@ -79,3 +79,24 @@ def test_the_separating_axis_gap_of_a_rectangle_and_a_box():
     gap = rectangle_box_gap(0.7, 0.7, 0.05, 0.05, c, s, a, b)
     assert gap == pytest.approx(max(0.7 * np.sqrt(2) - a - 0.1 * c, 0.7 - 0.05 - (a + b) * c))
     assert rectangle_box_gap(0.0, 0.0, 0.05, 0.05, c, s, a, b) < 0  # overlapping
+
+
+def test_the_broad_phase_lists_every_box_a_pose_can_meet():
+    # Boxes of every size on a random grid, poses on and off the map: each box whose extent
+    # overlaps the pose's reach must be among its pairs (the walls too), as brute force finds.
+    from workbench.core.footprint import _obstacles
+    from workbench.core.maps.mapgen import random_density_map
+
+    grid = random_density_map(0.3, 11, size_m=(12.0, 9.0), start_xy=(1.0, 1.0), goal_xy=(11.0, 8.0))
+    obstacles = _obstacles(grid)
+    centres, sizes = obstacles.centres_sizes
+    rng = np.random.default_rng(2)
+    xy = rng.uniform([-1.0, -1.0], [13.0, 10.0], (300, 2))
+    reach_x, reach_y = rng.uniform(0.0, 1.5, 300), rng.uniform(0.0, 1.5, 300)
+    pose, box = obstacles.pairs_near(xy, reach_x, reach_y)
+    listed = set(zip(pose.tolist(), box.tolist()))
+    meets = ((np.abs(centres[None, :, 0] - xy[:, None, 0]) <= reach_x[:, None] + 0.5 * sizes[None, :, 0])
+             & (np.abs(centres[None, :, 1] - xy[:, None, 1]) <= reach_y[:, None] + 0.5 * sizes[None, :, 1]))
+    expected = set(zip(*map(np.ndarray.tolist, np.nonzero(meets))))
+    assert expected <= listed
+    assert len(expected) > 300  # poses among boxes, not only beside the walls

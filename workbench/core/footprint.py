@@ -63,6 +63,9 @@ def rectangle_box_gap(dx, dy, box_half_x, box_half_y, cos_psi, sin_psi, half_len
 
 # Poses whose rectangle is within this of touching a box, either side, are left to fcl.
 SAT_BAND_M = 1e-6
+# Side of the squares the broad phase files the obstacle boxes in: about the footprint's
+# reach, so a pose looks in a few squares and meets few boxes beyond those it touches.
+BUCKET_M = 1.0
 
 
 def _transform(x: float, y: float, psi: float) -> fcl.Transform:
@@ -158,7 +161,7 @@ class FootprintChecker:
         c, s = np.cos(psi), np.sin(psi)
         ac, as_ = np.abs(c), np.abs(s)
         ex, ey = a * ac + b * as_, a * as_ + b * ac  # the rectangle's axis-aligned half extents
-        pose, box = obstacles.pairs_near(xy, ex + SAT_BAND_M)
+        pose, box = obstacles.pairs_near(xy, ex + SAT_BAND_M, ey + SAT_BAND_M)
         hx, hy = half[box, 0], half[box, 1]
         ddx, ddy = centres[box, 0] - xy[pose, 0], centres[box, 1] - xy[pose, 1]
         meet = (np.abs(ddx) <= ex[pose] + hx + SAT_BAND_M) & (np.abs(ddy) <= ey[pose] + hy + SAT_BAND_M)
@@ -240,24 +243,51 @@ class _Obstacles:
         return np.vstack(centres), np.vstack(sizes)
 
     @functools.cached_property
-    def _by_x(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """The boxes (walls apart) sorted by centre x: order, sorted centre x, widest half width."""
+    def _buckets(self) -> tuple[np.ndarray, np.ndarray, int, int]:
+        """The boxes (walls apart) filed by the ``BUCKET_M`` squares of the map their extent
+        overlaps: (box of each entry, in bucket order; first entry of each bucket and one
+        past the last; buckets along x; along y). A box spanning several buckets is in each."""
         centres, sizes = self.centres_sizes
         inner = len(centres) - 4
-        order = np.argsort(centres[:inner, 0], kind="stable")
-        return order, centres[order, 0], float(0.5 * sizes[:inner, 0].max()) if inner else 0.0
+        nx, ny = self._bucket_counts
+        first = self._bucket_of(centres[:inner] - 0.5 * sizes[:inner])
+        last = self._bucket_of(centres[:inner] + 0.5 * sizes[:inner])
+        span = last - first + 1
+        count = span[:, 0] * span[:, 1]
+        box = np.repeat(np.arange(inner), count)
+        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        bucket = (first[box, 1] + k // span[box, 0]) * nx + first[box, 0] + k % span[box, 0]
+        order = np.argsort(bucket, kind="stable")
+        return box[order], np.searchsorted(bucket[order], np.arange(nx * ny + 1)), nx, ny
 
-    def pairs_near(self, xy: np.ndarray, reach_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(pose, box) index pairs of every box whose x extent comes within ``reach_x`` (per
-        pose) of the pose's x, plus the four walls for every pose: a superset of the boxes
-        a footprint reaching that far sideways can meet."""
-        order, sorted_x, widest = self._by_x
-        lo = np.searchsorted(sorted_x, xy[:, 0] - reach_x - widest, side="left")
-        hi = np.searchsorted(sorted_x, xy[:, 0] + reach_x + widest, side="right")
-        counts = hi - lo
-        pose = np.repeat(np.arange(len(xy)), counts)
+    @functools.cached_property
+    def _bucket_counts(self) -> tuple[int, int]:
+        xmin, ymin, xmax, ymax = self.grid.bounds_m
+        return max(int(math.ceil((xmax - xmin) / BUCKET_M)), 1), max(int(math.ceil((ymax - ymin) / BUCKET_M)), 1)
+
+    def _bucket_of(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 2) bucket column and row of points, clipped to the map's buckets."""
+        nx, ny = self._bucket_counts
+        xmin, ymin, _, _ = self.grid.bounds_m
+        ij = np.floor((xy - np.array([xmin, ymin])) / BUCKET_M).astype(np.int64)
+        return np.clip(ij, 0, np.array([nx - 1, ny - 1]))
+
+    def pairs_near(self, xy: np.ndarray, reach_x: np.ndarray, reach_y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pose, box) index pairs of every box filed in a bucket that the pose's box of half
+        sides ``reach_x``, ``reach_y`` overlaps, plus the four walls for every pose: a superset
+        of the boxes a footprint reaching that far can meet (a pair may repeat)."""
+        entries, start, nx, _ = self._buckets
+        reach = np.column_stack([reach_x, reach_y]) + 1e-9  # never lose a box that only touches
+        first, last = self._bucket_of(xy - reach), self._bucket_of(xy + reach)
+        span = last - first + 1
+        n_buckets = span[:, 0] * span[:, 1]
+        pose_b = np.repeat(np.arange(len(xy)), n_buckets)
+        k = np.arange(int(n_buckets.sum())) - np.repeat(np.cumsum(n_buckets) - n_buckets, n_buckets)
+        bucket = (first[pose_b, 1] + k // span[pose_b, 0]) * nx + first[pose_b, 0] + k % span[pose_b, 0]
+        counts = start[bucket + 1] - start[bucket]
+        pose = np.repeat(pose_b, counts)
         within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-        box = order[np.repeat(lo, counts) + within]
+        box = entries[np.repeat(start[bucket], counts) + within]
         walls = len(self.centres_sizes[0]) - 4 + np.arange(4)
         return np.concatenate([pose, np.repeat(np.arange(len(xy)), 4)]), np.concatenate([box, np.tile(walls, len(xy))])
 
