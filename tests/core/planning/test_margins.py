@@ -6,7 +6,13 @@ import pytest
 from workbench.config import Config
 from workbench.core.maps.fields import static_fields
 from workbench.core.maps.grid import OccupancyGrid
-from workbench.core.planning.margins import centred_waypoints, clearance_deficit, footprint_gap, surface_distance
+from workbench.core.planning.margins import (
+    centred_waypoints,
+    clearance_deficit,
+    footprint_gap,
+    footprint_gap_below,
+    surface_distance,
+)
 from workbench.core.planning.smoothing import smooth_path
 from workbench.core.trajectory import Trajectory
 
@@ -91,3 +97,22 @@ def test_movers_discs_count_as_obstacles():
     gap = footprint_gap(f, pts[k], np.float64(0.0), CFG, np.array([[6.0, 3.2, 0.3]]))
     assert gap > footprint_gap(f, ref.xy[110], np.float64(0.0), CFG, np.array([[6.0, 3.2, 0.3]]))
 
+
+
+@pytest.mark.parametrize("density", [0.15, 0.35])
+def test_the_bounded_gap_test_answers_as_the_exact_gap(density):
+    # Poses on, beside and off a random map, floors from well below to well above their
+    # gaps: the clearance bounds must never decide otherwise than the exact distances.
+    from workbench.core.maps.mapgen import random_density_map
+
+    grid = random_density_map(density, 8, size_m=(12.0, 9.0), start_xy=(1.0, 1.0), goal_xy=(11.0, 8.0))
+    fields = static_fields(grid, CFG)
+    rng = np.random.default_rng(4)
+    xy = rng.uniform([-0.5, -0.5], [12.5, 9.5], (4000, 2))
+    psi = rng.uniform(-np.pi, np.pi, 4000)
+    gap = footprint_gap(fields, xy, psi, CFG)
+    floor = gap + rng.normal(0.0, 0.1, 4000)
+    floor[::7] = gap[::7]  # exactly at the gap: strictly below is False
+    below = footprint_gap_below(fields, xy, psi, CFG, floor)
+    np.testing.assert_array_equal(below, gap < floor)
+    assert 0 < below.sum() < len(below)

@@ -19,7 +19,7 @@ import numpy as np
 from workbench.config import Config
 from workbench.core.footprint import robot_radius_m
 from workbench.core.maps.fields import StaticFields
-from workbench.core.planning.margins import footprint_gap
+from workbench.core.planning.margins import footprint_gap, footprint_gap_below
 from workbench.core.planning.smoothing import retimed
 from workbench.core.safety import command_hold_s, wall_margin_m
 from workbench.core.trajectory import Trajectory
@@ -64,7 +64,7 @@ def brake_speed_cap(traj: Trajectory, fields: StaticFields, config: Config) -> n
     check = slack < floor[:, None]
     rows, cols = np.nonzero(check)
     blocked = np.zeros(check.shape, bool)
-    blocked[rows, cols] = footprint_gap(fields, ahead[rows, cols], psi[rows], config) < floor[rows]
+    blocked[rows, cols] = footprint_gap_below(fields, ahead[rows, cols], psi[rows], config, floor[rows])
     hit = blocked.any(axis=1)
     free_m = steps[np.argmax(blocked[hit], axis=1)] - _PROBE_STEP_M
     # v t_r + v^2 / (2 a) <= free  ->  v <= a (sqrt(t_r^2 + 2 free / a) - t_r)

@@ -86,6 +86,35 @@ def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
     return np.maximum(best, 0.0).reshape(xy.shape[:-1])
 
 
+def footprint_gap_below(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config: Config,
+                        floor: np.ndarray) -> np.ndarray:
+    """``footprint_gap(fields, xy, psi, config) < floor`` for (N,) poses, the exact surface
+    distances computed only for the poses the clearance field cannot decide.
+
+    A disc centre's ``surface_distance`` lies within [c - sqrt(2) res, c + sqrt(2)/2 res] of
+    its cell's clearance c (the nearest occupied cell seen from the cell centre, measured
+    as a square from a point up to half a cell diagonal away), the map edge taken exactly;
+    the upper bound holds only below the clearance field's cap. A pose whose bounds fall on
+    one side of its floor, by more than rounding, is decided by them."""
+    third = config.robot.length_m / 3.0
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    heading = np.column_stack([np.cos(psi), np.sin(psi)])
+    centres = xy[None] + np.array([-1.0, 0.0, 1.0])[:, None, None] * third * heading[None]
+    g = fields.grid
+    res = g.resolution_m
+    xmin, ymin, xmax, ymax = g.bounds_m
+    edge = np.minimum.reduce([centres[..., 0] - xmin, xmax - centres[..., 0], centres[..., 1] - ymin, ymax - centres[..., 1]])
+    clearance = fields.clearance_at(centres)
+    uncapped = clearance < fields.clearance_m.max()
+    radius = _disc_radius(config.robot)
+    lower = np.minimum(edge, clearance - np.sqrt(2.0) * res).min(axis=0) - radius
+    upper = np.where(uncapped, np.maximum(np.minimum(edge, clearance + 0.5 * np.sqrt(2.0) * res), 0.0), np.inf).min(axis=0) - radius
+    below = upper < floor - 1e-9
+    unsure = ~below & (lower <= floor + 1e-9)
+    below[unsure] = footprint_gap(fields, xy[unsure], np.asarray(psi)[unsure], config) < floor[unsure]
+    return below
+
+
 def _disc_distance(points: np.ndarray, discs: np.ndarray) -> np.ndarray:
     """Distance from points (..., 2) to the nearest of the discs (K, 3: x, y, radius), negative inside."""
     d = np.hypot(points[..., 0, None] - discs[:, 0], points[..., 1, None] - discs[:, 1]) - discs[:, 2]
