@@ -24,6 +24,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.config import Config, RobotConfig
+from workbench.core.geometry import ranks_in_groups
 from workbench.core.maps.grid import OccupancyGrid, merged_boxes
 from workbench.core.maps.owned_cache import owned_cache
 
@@ -108,9 +109,7 @@ class FootprintChecker:
     def _centre_gap_m(self, xy: np.ndarray) -> np.ndarray:
         """Lower bound of the distance from each pose centre to any obstacle or the map edge."""
         edt = self.grid.lookup(self._clearance, xy, outside=0.0) - self._rounding_m
-        xmin, ymin, xmax, ymax = self.grid.bounds_m
-        edge = np.minimum.reduce([xy[:, 0] - xmin, xmax - xy[:, 0], xy[:, 1] - ymin, ymax - xy[:, 1]])
-        return np.minimum(edt, edge)
+        return np.minimum(edt, self.grid.edge_distance(xy))
 
     def _may_touch(self, xy: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """False where the pose certainly clears every obstacle (a conservative pre-filter).
@@ -243,27 +242,32 @@ class _Obstacles:
         return np.vstack(centres), np.vstack(sizes)
 
     @functools.cached_property
-    def _buckets(self) -> tuple[np.ndarray, np.ndarray, int, int]:
+    def _buckets(self) -> tuple[np.ndarray, np.ndarray]:
         """The boxes (walls apart) filed by the ``BUCKET_M`` squares of the map their extent
         overlaps: (box of each entry, in bucket order; first entry of each bucket and one
-        past the last; buckets along x; along y). A box spanning several buckets is in each."""
+        past the last). A box spanning several buckets is in each."""
         centres, sizes = self.centres_sizes
         inner = len(centres) - 4
         nx, ny = self._bucket_counts
-        first = self._bucket_of(centres[:inner] - 0.5 * sizes[:inner])
-        last = self._bucket_of(centres[:inner] + 0.5 * sizes[:inner])
-        span = last - first + 1
-        count = span[:, 0] * span[:, 1]
-        box = np.repeat(np.arange(inner), count)
-        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-        bucket = (first[box, 1] + k // span[box, 0]) * nx + first[box, 0] + k % span[box, 0]
+        box, bucket = self._buckets_spanned(centres[:inner] - 0.5 * sizes[:inner], centres[:inner] + 0.5 * sizes[:inner])
         order = np.argsort(bucket, kind="stable")
-        return box[order], np.searchsorted(bucket[order], np.arange(nx * ny + 1)), nx, ny
+        return box[order], np.searchsorted(bucket[order], np.arange(nx * ny + 1))
 
     @functools.cached_property
     def _bucket_counts(self) -> tuple[int, int]:
         xmin, ymin, xmax, ymax = self.grid.bounds_m
         return max(int(math.ceil((xmax - xmin) / BUCKET_M)), 1), max(int(math.ceil((ymax - ymin) / BUCKET_M)), 1)
+
+    def _buckets_spanned(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(owner, bucket) pairs: every bucket that the box from ``lo_xy[i]`` to ``hi_xy[i]``
+        overlaps, for each box i."""
+        nx, _ = self._bucket_counts
+        first, last = self._bucket_of(lo_xy), self._bucket_of(hi_xy)
+        span = last - first + 1
+        count = span[:, 0] * span[:, 1]
+        owner = np.repeat(np.arange(len(lo_xy)), count)
+        k = ranks_in_groups(count)
+        return owner, (first[owner, 1] + k // span[owner, 0]) * nx + first[owner, 0] + k % span[owner, 0]
 
     def _bucket_of(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) bucket column and row of points, clipped to the map's buckets."""
@@ -276,18 +280,12 @@ class _Obstacles:
         """(pose, box) index pairs of every box filed in a bucket that the pose's box of half
         sides ``reach_x``, ``reach_y`` overlaps, plus the four walls for every pose: a superset
         of the boxes a footprint reaching that far can meet (a pair may repeat)."""
-        entries, start, nx, _ = self._buckets
+        entries, start = self._buckets
         reach = np.column_stack([reach_x, reach_y]) + 1e-9  # never lose a box that only touches
-        first, last = self._bucket_of(xy - reach), self._bucket_of(xy + reach)
-        span = last - first + 1
-        n_buckets = span[:, 0] * span[:, 1]
-        pose_b = np.repeat(np.arange(len(xy)), n_buckets)
-        k = np.arange(int(n_buckets.sum())) - np.repeat(np.cumsum(n_buckets) - n_buckets, n_buckets)
-        bucket = (first[pose_b, 1] + k // span[pose_b, 0]) * nx + first[pose_b, 0] + k % span[pose_b, 0]
+        pose_b, bucket = self._buckets_spanned(xy - reach, xy + reach)
         counts = start[bucket + 1] - start[bucket]
         pose = np.repeat(pose_b, counts)
-        within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-        box = entries[np.repeat(start[bucket], counts) + within]
+        box = entries[np.repeat(start[bucket], counts) + ranks_in_groups(counts)]
         walls = len(self.centres_sizes[0]) - 4 + np.arange(4)
         return np.concatenate([pose, np.repeat(np.arange(len(xy)), 4)]), np.concatenate([box, np.tile(walls, len(xy))])
 

@@ -37,6 +37,14 @@ def path_length_m(path_xy) -> float:
     return float(np.hypot(*np.diff(p, axis=0).T).sum())
 
 
+def ranks_in_groups(counts: np.ndarray) -> np.ndarray:
+    """For groups of ``counts`` elements laid end to end, each element's index within its
+    group: ``ranks_in_groups([2, 3]) -> [0, 1, 0, 1, 2]`` (the ragged loops of sampling
+    and broad phases, without a Python loop)."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
 def densify(path_xy, spacing_m: float) -> np.ndarray:
     """The polyline resampled so that consecutive points are at most ``spacing_m`` apart.
 
@@ -50,7 +58,7 @@ def densify(path_xy, spacing_m: float) -> np.ndarray:
     seg = np.diff(p, axis=0)
     n = np.maximum(np.ceil(np.hypot(*seg.T) / spacing_m).astype(int), 1)
     idx = np.repeat(np.arange(len(seg)), n)
-    frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    frac = ranks_in_groups(n) / np.repeat(n, n)
     pts = p[idx] + frac[:, None] * seg[idx]
     return np.vstack([pts, p[-1:]])
 
@@ -71,8 +79,7 @@ def segment_samples(a_xy, b_xy, spacing_m: float):
     n = np.maximum(n, 2)
     offsets = np.cumsum(n) - n
     idx = np.repeat(np.arange(len(a)), n)
-    local = np.arange(int(n.sum())) - offsets[idx]
-    frac = local / (n[idx] - 1)
+    frac = ranks_in_groups(n) / (n[idx] - 1)
     pts = a[idx] + frac[:, None] * d[idx]
     return pts, idx, offsets, n
 

@@ -79,6 +79,12 @@ class OccupancyGrid:
         ij = np.floor((np.asarray(xy, dtype=float) - np.asarray(self.origin_xy)) / self.resolution_m)
         return (ij[..., 0] >= 0) & (ij[..., 0] < self.width) & (ij[..., 1] >= 0) & (ij[..., 1] < self.height)
 
+    def edge_distance(self, xy) -> np.ndarray:
+        """Distance from points (..., 2) to the map's edge, negative off the map."""
+        xy = np.asarray(xy, dtype=float)
+        xmin, ymin, xmax, ymax = self.bounds_m
+        return np.minimum.reduce([xy[..., 0] - xmin, xmax - xy[..., 0], xy[..., 1] - ymin, ymax - xy[..., 1]])
+
     def lookup(self, raster: np.ndarray, xy, outside=np.nan) -> np.ndarray:
         """Values of a raster of this grid's shape at world points; ``outside`` off the map."""
         ij = self.world_to_cell(xy)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.core.geometry import segment_samples
+from workbench.core.geometry import ranks_in_groups, segment_samples
 from workbench.core.planning.smoothing import clean_polyline, push_from_obstacles, relocate_corners_exact
 from workbench.core.validity import validity_checker
 
@@ -97,7 +97,7 @@ def _turn_poses(p, radii, corners: np.ndarray):
     n = np.maximum(np.ceil(np.maximum(length[2 * corners + 1] / CHECK_SPACING_M,
                                       np.abs(turn[corners]) / CHECK_SPACING_RAD)).astype(int), 1) + 1
     owner = np.repeat(corners, n)
-    frac = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n - 1, n)
+    frac = ranks_in_groups(n) / np.repeat(n - 1, n)
     piece = 2 * owner + 1
     sigma = frac * length[piece]
     xy, psi = _poses_along(start, h0, curv, length, piece, sigma)

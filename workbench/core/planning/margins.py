@@ -69,8 +69,7 @@ def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
     res = g.resolution_m
     xy = np.asarray(xy, dtype=float)
     flat = xy.reshape(-1, 2)
-    xmin, ymin, xmax, ymax = g.bounds_m
-    best = np.minimum.reduce([flat[:, 0] - xmin, xmax - flat[:, 0], flat[:, 1] - ymin, ymax - flat[:, 1]])
+    best = g.edge_distance(flat)
     feature = _nearest_occupied(fields)
     if feature is not None and len(flat):
         # All 9 neighbour cells at once, (N, 9); the minimum does not depend on their order.
@@ -84,35 +83,6 @@ def surface_distance(fields: StaticFields, xy: np.ndarray) -> np.ndarray:
         dy = np.maximum(np.abs(flat[:, 1, None] - cy) - 0.5 * res, 0.0)
         best = np.minimum(best, np.hypot(dx, dy).min(axis=1))
     return np.maximum(best, 0.0).reshape(xy.shape[:-1])
-
-
-def footprint_gap_below(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config: Config,
-                        floor: np.ndarray) -> np.ndarray:
-    """``footprint_gap(fields, xy, psi, config) < floor`` for (N,) poses, the exact surface
-    distances computed only for the poses the clearance field cannot decide.
-
-    A disc centre's ``surface_distance`` lies within [c - sqrt(2) res, c + sqrt(2)/2 res] of
-    its cell's clearance c (the nearest occupied cell seen from the cell centre, measured
-    as a square from a point up to half a cell diagonal away), the map edge taken exactly;
-    the upper bound holds only below the clearance field's cap. A pose whose bounds fall on
-    one side of its floor, by more than rounding, is decided by them."""
-    third = config.robot.length_m / 3.0
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    heading = np.column_stack([np.cos(psi), np.sin(psi)])
-    centres = xy[None] + np.array([-1.0, 0.0, 1.0])[:, None, None] * third * heading[None]
-    g = fields.grid
-    res = g.resolution_m
-    xmin, ymin, xmax, ymax = g.bounds_m
-    edge = np.minimum.reduce([centres[..., 0] - xmin, xmax - centres[..., 0], centres[..., 1] - ymin, ymax - centres[..., 1]])
-    clearance = fields.clearance_at(centres)
-    uncapped = clearance < fields.clearance_m.max()
-    radius = _disc_radius(config.robot)
-    lower = np.minimum(edge, clearance - np.sqrt(2.0) * res).min(axis=0) - radius
-    upper = np.where(uncapped, np.maximum(np.minimum(edge, clearance + 0.5 * np.sqrt(2.0) * res), 0.0), np.inf).min(axis=0) - radius
-    below = upper < floor - 1e-9
-    unsure = ~below & (lower <= floor + 1e-9)
-    below[unsure] = footprint_gap(fields, xy[unsure], np.asarray(psi)[unsure], config) < floor[unsure]
-    return below
 
 
 def _disc_distance(points: np.ndarray, discs: np.ndarray) -> np.ndarray:
@@ -141,15 +111,44 @@ def footprint_gap(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config:
     the front or rear is where it matters, which a centre clearance misses. ``discs``
     (K, 3) rows of x, y, radius are further obstacles (movers where they are predicted).
     """
-    third = config.robot.length_m / 3.0
-    xy = np.asarray(xy, dtype=float)
-    heading = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
-    # The three disc centres in one look-up: (3, ..., 2).
-    centres = xy[None] + np.array([-1.0, 0.0, 1.0]).reshape((3,) + (1,) * max(xy.ndim, heading.ndim)) * third * heading[None]
+    centres = _disc_centres(xy, psi, config)
     d = surface_distance(fields, centres)
     if discs is not None and len(discs):
         d = np.minimum(d, np.maximum(_disc_distance(centres, discs), 0.0))
     return d.min(axis=0) - _disc_radius(config.robot)
+
+
+def footprint_gap_below(fields: StaticFields, xy: np.ndarray, psi: np.ndarray, config: Config,
+                        floor: np.ndarray) -> np.ndarray:
+    """``footprint_gap(fields, xy, psi, config) < floor`` for (N,) poses, the exact surface
+    distances computed only for the poses the clearance field cannot decide.
+
+    A disc centre's ``surface_distance`` lies within [c - sqrt(2) res, c + sqrt(2)/2 res] of
+    its cell's clearance c (the nearest occupied cell seen from the cell centre, measured
+    as a square from a point up to half a cell diagonal away), the map edge taken exactly;
+    the upper bound holds only below the clearance field's cap. A pose whose bounds fall on
+    one side of its floor, by more than rounding, is decided by them."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    centres = _disc_centres(xy, psi, config)
+    res = fields.grid.resolution_m
+    edge = fields.grid.edge_distance(centres)
+    clearance = fields.clearance_at(centres)
+    uncapped = clearance < fields.clearance_m.max()
+    radius = _disc_radius(config.robot)
+    lower = np.minimum(edge, clearance - np.sqrt(2.0) * res).min(axis=0) - radius
+    upper = np.where(uncapped, np.maximum(np.minimum(edge, clearance + 0.5 * np.sqrt(2.0) * res), 0.0), np.inf).min(axis=0) - radius
+    below = upper < floor - 1e-9
+    unsure = ~below & (lower <= floor + 1e-9)
+    below[unsure] = footprint_gap(fields, xy[unsure], np.asarray(psi)[unsure], config) < floor[unsure]
+    return below
+
+
+def _disc_centres(xy, psi, config: Config) -> np.ndarray:
+    """(3, ..., 2) centres of the three discs covering the robot's rectangle at poses (xy, psi)."""
+    xy = np.asarray(xy, dtype=float)
+    heading = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+    third = config.robot.length_m / 3.0
+    return xy[None] + np.array([-1.0, 0.0, 1.0]).reshape((3,) + (1,) * max(xy.ndim, heading.ndim)) * third * heading[None]
 
 
 def _target_gap_m(fields: StaticFields, config: Config) -> float:

@@ -9,7 +9,7 @@ from scipy import ndimage
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from workbench.core.geometry import densify, segment_samples, wrap_angle
+from workbench.core.geometry import densify, ranks_in_groups, segment_samples, wrap_angle
 from workbench.core.trajectory import Trajectory
 from workbench.core.validity import validity_checker
 from workbench.errors import InputError
@@ -82,7 +82,7 @@ def _span_params(spline: BSpline, spacing_m: float, spans: np.ndarray | None = N
     length = np.hypot(*np.diff(quarters, axis=1).transpose(2, 0, 1)).sum(axis=1)
     n = np.ceil(length / spacing_m).astype(int) + 1
     owner = np.repeat(np.arange(len(spans)), n)
-    local = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    local = ranks_in_groups(n) / np.repeat(n, n)
     return lo[owner] + local * (hi - lo)[owner], spans[owner]
 
 

@@ -222,8 +222,8 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     if graphs is not None and key in graphs:
         return graphs[key]
     answer = _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs)
-    answer[0].setflags(write=False)  # shared by the plans that ask again
     if graphs is not None:
+        answer[0].setflags(write=False)  # shared by the plans that ask again
         graphs[key] = answer
     return answer
 
