@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
-from workbench.core.maps.grid import OccupancyGrid, merged_boxes
+from workbench.core.maps.grid import OccupancyGrid, dilate_square, merged_boxes
 from workbench.errors import InputError
 
 
@@ -52,3 +53,10 @@ def test_a_solid_rectangle_is_one_box():
     occ = np.zeros((20, 20), dtype=bool)
     occ[3:12, 5:9] = True
     assert merged_boxes(occ).tolist() == [[3, 12, 5, 9]]
+
+
+@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.3), st.integers(0, 12), st.integers(1, 40), st.integers(1, 40))
+@settings(max_examples=60, deadline=None)
+def test_square_dilation_is_the_maximum_filter_of_its_size(seed, density, radius, rows, cols):
+    mask = np.random.default_rng(seed).random((rows, cols)) < density
+    assert np.array_equal(dilate_square(mask, radius), ndimage.maximum_filter(mask, size=2 * radius + 1))

@@ -152,6 +152,35 @@ def disk(radius_cells: float) -> np.ndarray:
     return xx * xx + yy * yy <= radius_cells * radius_cells
 
 
+def dilate_square(mask: np.ndarray, radius_cells: int) -> np.ndarray:
+    """Boolean dilation by a (2r+1) x (2r+1) square of cells: ``ndimage.maximum_filter``
+    with that size, by shifted ORs that double the covered run (log2(2r+1) of them per
+    axis, each one pass over the bytes, about five times faster for a band of a few metres)."""
+    out = np.asarray(mask, dtype=bool)
+    for axis in (0, 1):
+        out = _dilate_runs(out, int(radius_cells), axis)
+    return out
+
+
+def _dilate_runs(mask: np.ndarray, r: int, axis: int) -> np.ndarray:
+    """``mask`` dilated by [-r, r] along ``axis``: padded by r cells of False on both sides,
+    then OR'ed forward over runs of 2r + 1 (a run of w, OR'ed with itself shifted by w,
+    covers 2w; the last shift tops it up to the length), which leaves cell i of the
+    padded array covering cells i - r .. i + r of ``mask``."""
+    if r <= 0:
+        return mask.copy()
+    pad = [(0, 0), (0, 0)]
+    pad[axis] = (r, r)
+    run = np.pad(mask, pad)
+    moved = np.moveaxis(run, axis, 0)  # a view: the shifts below write through to ``run``
+    length, covered = 2 * r + 1, 1
+    while covered < length:
+        step = min(covered, length - covered)
+        moved[:-step] |= moved[step:]
+        covered += step
+    return np.moveaxis(moved[: mask.shape[axis]], 0, axis)
+
+
 def inflate(occupied: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
     """Boolean dilation by a disk of ``radius_m`` (distance between cell centres)."""
     if radius_m <= 0:

@@ -63,10 +63,16 @@ def cell_graph(value: np.ndarray, cell_m: float, corner_cutting: bool = False) -
     if not corner_cutting:
         for k, (a, b) in _SIDES.items():
             has[:, k] &= has[:, a] & has[:, b]
-    v = value[rows, cols]
-    weight = 0.5 * (v[:, None] + v[np.where(has, nbr, 0)]) * cell_m * _STEP_LENGTH[None, :]
+    v = value[rows, cols].astype(np.float64, copy=False)
+    # nbr is -1 where there is no neighbour: v[-1] is read there, and masked out below.
+    weight = v[nbr]
+    np.add(v[:, None], weight, out=weight)
+    weight *= 0.5
+    weight *= cell_m
+    weight *= _STEP_LENGTH
     indptr = np.zeros(n + 1, dtype=np.int32)
-    np.cumsum(has.sum(axis=1), out=indptr[1:])
+    # A node's eight flags are eight bytes of 0 or 1: their bit count is its degree.
+    np.cumsum(np.bitwise_count(has.view(np.uint64)[:, 0]), out=indptr[1:])
     graph = csr_matrix((weight[has], nbr[has], indptr), shape=(n, n))
     node_of = ids.reshape(h + 2, stride)[1:-1, 1:-1]
     return CellGraph(graph, rows, cols, node_of)

@@ -22,22 +22,12 @@ import numpy as np
 
 from workbench.core.geometry import segment_samples
 from workbench.core.maps.fields import risk_field
+from workbench.core.maps.grid import dilate_square
 from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.raster import Raster
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _dilate8(mask: np.ndarray) -> np.ndarray:
-    """One-cell 8-connected dilation by shifted ORs (a few times faster than ndimage here)."""
-    rows = mask.copy()
-    rows[1:] |= mask[:-1]
-    rows[:-1] |= mask[1:]
-    out = rows.copy()
-    out[:, 1:] |= rows[:, :-1]
-    out[:, :-1] |= rows[:, 1:]
-    return out
 
 
 def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
@@ -56,7 +46,7 @@ def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     # The ring of cells touching the inflated obstacles costs extra: an edge sampled at
     # half a cell can clip a cell corner between two samples, and the cells it can clip
     # are exactly this ring, so paths through it are taken only when nothing else works.
-    ring = _dilate8(fields.inflated) & ~fields.inflated
+    ring = dilate_square(fields.inflated, 1) & ~fields.inflated
     density = density + np.where(ring, gp.ring_penalty, 0.0)
     return np.where(fields.inflated, np.inf, density)
 
