@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from workbench.core.maps.grid import OccupancyGrid, dilate_square, merged_boxes
+from workbench.core.maps.grid import OccupancyGrid, merged_boxes, square_maximum
 from workbench.errors import InputError
 
 
@@ -57,6 +57,10 @@ def test_a_solid_rectangle_is_one_box():
 
 @given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.3), st.integers(0, 12), st.integers(1, 40), st.integers(1, 40))
 @settings(max_examples=60, deadline=None)
-def test_square_dilation_is_the_maximum_filter_of_its_size(seed, density, radius, rows, cols):
-    mask = np.random.default_rng(seed).random((rows, cols)) < density
-    assert np.array_equal(dilate_square(mask, radius), ndimage.maximum_filter(mask, size=2 * radius + 1))
+def test_the_square_maximum_is_the_maximum_filter_of_its_size(seed, density, radius, rows, cols):
+    rng = np.random.default_rng(seed)
+    mask = rng.random((rows, cols)) < density
+    assert np.array_equal(square_maximum(mask, radius), ndimage.maximum_filter(mask, size=2 * radius + 1))
+    values = np.where(mask, np.inf, rng.random((rows, cols)))
+    assert np.array_equal(square_maximum(values, radius),
+                          ndimage.maximum_filter(values, size=2 * radius + 1, mode="nearest"))

@@ -23,7 +23,7 @@ import numpy as np
 from scipy import ndimage
 
 from workbench.config import Config, RiskConfig
-from workbench.core.maps.grid import OccupancyGrid
+from workbench.core.maps.grid import OccupancyGrid, square_maximum
 from workbench.core.maps.owned_cache import owned_cache
 
 
@@ -172,7 +172,7 @@ def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
     # Local passage width: on the medial ridge clearance is a local maximum and the
     # passage width is about twice it; spread that ridge value over the passage.
     window = max(int(round(r.narrow_passage_width_m / resolution_m)) | 1, 3)
-    ridge = ndimage.maximum_filter(clearance, size=window, mode="nearest")
+    ridge = square_maximum(clearance, window // 2)
     width_m = 2.0 * ridge
     if r.narrow_passage_width_m > 0:
         narrow = np.clip(1.0 - width_m / (r.narrow_passage_width_m + 2 * inflation), 0.0, 1.0)

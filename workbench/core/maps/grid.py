@@ -152,33 +152,36 @@ def disk(radius_cells: float) -> np.ndarray:
     return xx * xx + yy * yy <= radius_cells * radius_cells
 
 
-def dilate_square(mask: np.ndarray, radius_cells: int) -> np.ndarray:
-    """Boolean dilation by a (2r+1) x (2r+1) square of cells: ``ndimage.maximum_filter``
-    with that size, by shifted ORs that double the covered run (log2(2r+1) of them per
-    axis, each one pass over the bytes, about five times faster for a band of a few metres)."""
-    out = np.asarray(mask, dtype=bool)
+def square_maximum(values: np.ndarray, radius_cells: int) -> np.ndarray:
+    """The largest value of each cell's (2r+1) x (2r+1) square, cells past the edge never
+    winning: ``ndimage.maximum_filter(values, size=2r+1)`` (for a maximum, its default and
+    "nearest" edge modes only repeat values already in the square), a boolean mask's
+    square dilation. By shifted maxima that double the covered run, log2(2r+1) per axis,
+    each one pass over the array: five times faster for the 3 m band of a 600 x 600 map."""
+    out = np.asarray(values)
     for axis in (0, 1):
-        out = _dilate_runs(out, int(radius_cells), axis)
+        out = _run_maximum(out, int(radius_cells), axis)
     return out
 
 
-def _dilate_runs(mask: np.ndarray, r: int, axis: int) -> np.ndarray:
-    """``mask`` dilated by [-r, r] along ``axis``: padded by r cells of False on both sides,
-    then OR'ed forward over runs of 2r + 1 (a run of w, OR'ed with itself shifted by w,
-    covers 2w; the last shift tops it up to the length), which leaves cell i of the
-    padded array covering cells i - r .. i + r of ``mask``."""
+def _run_maximum(values: np.ndarray, r: int, axis: int) -> np.ndarray:
+    """``values`` maximized over [-r, r] along ``axis``: padded by r cells of the lowest
+    value on both sides, then maximized forward over runs of 2r + 1 (a run of w, maximized
+    with itself shifted by w, covers 2w; the last shift tops it up to the length), which
+    leaves cell i of the padded array covering cells i - r .. i + r of ``values``."""
     if r <= 0:
-        return mask.copy()
+        return values.copy()
+    lowest = False if values.dtype == bool else -np.inf
     pad = [(0, 0), (0, 0)]
     pad[axis] = (r, r)
-    run = np.pad(mask, pad)
+    run = np.pad(values, pad, constant_values=lowest)
     moved = np.moveaxis(run, axis, 0)  # a view: the shifts below write through to ``run``
     length, covered = 2 * r + 1, 1
     while covered < length:
         step = min(covered, length - covered)
-        moved[:-step] |= moved[step:]
+        np.maximum(moved[:-step], moved[step:], out=moved[:-step])
         covered += step
-    return np.moveaxis(moved[: mask.shape[axis]], 0, axis)
+    return np.moveaxis(moved[: values.shape[axis]], 0, axis)
 
 
 def inflate(occupied: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:

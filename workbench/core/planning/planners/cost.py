@@ -22,7 +22,7 @@ import numpy as np
 
 from workbench.core.geometry import segment_samples
 from workbench.core.maps.fields import risk_field
-from workbench.core.maps.grid import dilate_square
+from workbench.core.maps.grid import square_maximum
 from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.raster import Raster
@@ -46,7 +46,7 @@ def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
     # The ring of cells touching the inflated obstacles costs extra: an edge sampled at
     # half a cell can clip a cell corner between two samples, and the cells it can clip
     # are exactly this ring, so paths through it are taken only when nothing else works.
-    ring = dilate_square(fields.inflated, 1) & ~fields.inflated
+    ring = square_maximum(fields.inflated, 1) & ~fields.inflated
     density = density + np.where(ring, gp.ring_penalty, 0.0)
     return np.where(fields.inflated, np.inf, density)
 

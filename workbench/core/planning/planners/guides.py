@@ -24,7 +24,7 @@ from scipy import ndimage
 
 from workbench.core.footprint import spot_cells
 from workbench.core.geometry import densify, path_length_m
-from workbench.core.maps.grid import dilate_square
+from workbench.core.maps.grid import square_maximum
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.planners.cell_graph import cell_graph, reweighted, shortest_chain
@@ -159,7 +159,7 @@ def corridor_guide(fields, density: np.ndarray, start_xy, goal_xy, around_xy: np
     ix = np.clip(ij[:, 0], 0, grid.width - 1)
     iy = np.clip(ij[:, 1], 0, grid.height - 1)
     band[iy, ix] = True
-    band = dilate_square(band, int(np.ceil(half_width_m / res)))
+    band = square_maximum(band, int(np.ceil(half_width_m / res)))
     return fine_guide(fields, density, start_xy, goal_xy, band)
 
 
