@@ -146,14 +146,21 @@ def _walled_clearance(nearest: np.ndarray | None, shape: tuple[int, int], resolu
     nearest of the map-edge wall (a full ring of cells, so straight across, a whole
     number of cells) and the nearest occupied cell, each distance as the EDT computes it."""
     h, w = shape
-    rows, cols = np.arange(h), np.arange(w)
-    wall = np.minimum(np.minimum(rows + 1, h - rows)[:, None], np.minimum(cols + 1, w - cols)[None, :]).astype(float)
+    rows, cols = np.arange(h, dtype=np.int32), np.arange(w, dtype=np.int32)
+    wall = np.minimum(np.minimum(rows + 1, h - rows)[:, None], np.minimum(cols + 1, w - cols)[None, :])
     if nearest is None:
         return wall * resolution_m
-    # Squared distances in whole cells are exact integers, so their root is what the EDT gives.
+    # Squared distances in whole cells are exact integers (int32 holds them on any map
+    # that fits in memory), so their root is what the EDT gives.
     dr = nearest[0] - rows[:, None]
     dc = nearest[1] - cols[None, :]
-    return np.minimum(np.sqrt((dr * dr + dc * dc).astype(float)), wall) * resolution_m
+    dr *= dr
+    dc *= dc
+    dr += dc
+    out = np.sqrt(dr, dtype=np.float64)
+    np.minimum(out, wall, out=out)
+    out *= resolution_m
+    return out
 
 
 def _compute(occupied: np.ndarray, resolution_m: float, config: Config,

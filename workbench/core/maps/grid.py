@@ -157,31 +157,28 @@ def square_maximum(values: np.ndarray, radius_cells: int) -> np.ndarray:
     winning: ``ndimage.maximum_filter(values, size=2r+1)`` (for a maximum, its default and
     "nearest" edge modes only repeat values already in the square), a boolean mask's
     square dilation. By shifted maxima that double the covered run, log2(2r+1) per axis,
-    each one pass over the array: five times faster for the 3 m band of a 600 x 600 map."""
-    out = np.asarray(values)
-    for axis in (0, 1):
-        out = _run_maximum(out, int(radius_cells), axis)
-    return out
+    each one pass over contiguous rows (the columns' pass runs on the transpose): five
+    times faster for the 3 m band of a 600 x 600 map, twice for a float ridge."""
+    r = int(radius_cells)
+    down = _column_maximum(np.asarray(values), r)
+    return np.ascontiguousarray(_column_maximum(np.ascontiguousarray(down.T), r).T)
 
 
-def _run_maximum(values: np.ndarray, r: int, axis: int) -> np.ndarray:
-    """``values`` maximized over [-r, r] along ``axis``: padded by r cells of the lowest
-    value on both sides, then maximized forward over runs of 2r + 1 (a run of w, maximized
+def _column_maximum(values: np.ndarray, r: int) -> np.ndarray:
+    """``values`` maximized over rows i - r .. i + r: padded by r rows of the lowest value
+    on both sides, then maximized forward over runs of 2r + 1 rows (a run of w, maximized
     with itself shifted by w, covers 2w; the last shift tops it up to the length), which
-    leaves cell i of the padded array covering cells i - r .. i + r of ``values``."""
+    leaves padded row i covering rows i - r .. i + r of ``values``."""
     if r <= 0:
         return values.copy()
     lowest = False if values.dtype == bool else -np.inf
-    pad = [(0, 0), (0, 0)]
-    pad[axis] = (r, r)
-    run = np.pad(values, pad, constant_values=lowest)
-    moved = np.moveaxis(run, axis, 0)  # a view: the shifts below write through to ``run``
+    run = np.pad(values, [(r, r), (0, 0)], constant_values=lowest)
     length, covered = 2 * r + 1, 1
     while covered < length:
         step = min(covered, length - covered)
-        np.maximum(moved[:-step], moved[step:], out=moved[:-step])
+        np.maximum(run[:-step], run[step:], out=run[:-step])
         covered += step
-    return np.moveaxis(moved[: values.shape[axis]], 0, axis)
+    return run[: values.shape[0]]
 
 
 def inflate(occupied: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
