@@ -56,6 +56,32 @@ def test_node_cap_is_respected():
     assert result.stats["nodes"] <= 40
 
 
+def test_samples_take_the_goal_at_its_bias_and_follow_the_frontier_as_it_moves():
+    fields = static_fields(OccupancyGrid(np.zeros((150, 150), bool), 0.1), CFG)
+    gp = with_value(CFG, "global_planner.eta", 1.0).global_planner  # every other sample guided
+    sampler = G.GuidedSampler(fields, GOAL, gp, np.random.default_rng(0))
+    guide = np.array([[1.0, 7.5], [14.0, 7.5]])
+    sampler.set_guide(guide, follow=True)
+    dense = densify(guide, 0.5 * gp.guide_sigma_m)
+    w = sampler.window()
+
+    def draw(n):
+        points = np.array([sampler() for _ in range(n)])
+        at_goal = (points == GOAL).all(axis=1)
+        return at_goal.mean(), points[~at_goal]
+
+    goal_share, guided = draw(3000)
+    assert abs(goal_share - gp.goal_bias) < 0.02
+    assert abs(guided[:, 0].mean() - dense[: w + 1, 0].mean()) < 0.4
+    # The frontier moves on: the very next guided samples are about the new window (the
+    # batch keeps random numbers, not points about the old frontier).
+    sampler.reached(dense[2 * w - 2])
+    lo = sampler.frontier
+    assert lo >= 2 * w - 2
+    _, guided = draw(300)
+    assert abs(guided[:, 0].mean() - dense[lo : lo + w + 1, 0].mean()) < 0.4
+
+
 def test_cost_density_is_infinite_on_inflated_cells_and_the_map_edge():
     problem = _problem(4)
     d = _density(problem)

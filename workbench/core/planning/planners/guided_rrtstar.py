@@ -49,7 +49,12 @@ PROGRESS_PERIOD_S = 0.02  # between progress reports: a 30 Hz viewer finds a big
 
 
 class GuidedSampler:
-    """Batches of samples from eq. 9 plus goal bias, restricted to free space."""
+    """Samples from eq. 9 plus goal bias, restricted to free space.
+
+    The random numbers are drawn in batches, but a guided sample takes its guide point
+    only when it is used: the guide and the frontier change every few samples while the
+    tree follows the corridor, and a batch of finished points would be stale by then.
+    """
 
     def __init__(self, fields, goal_xy, gp, rng: np.random.Generator, batch: int = 128):
         self.grid = fields.grid
@@ -66,9 +71,7 @@ class GuidedSampler:
         self.batch = batch
         self.guide: np.ndarray | None = None
         self.frontier: int | None = None  # guide index reached so far (None: whole guide)
-        self._queue = np.zeros((0, 2))
-        self._goal = np.zeros(0, dtype=bool)
-        self._pos = 0
+        self._pos = batch  # the first call draws a batch
 
     def set_guide(self, path_xy: np.ndarray | None, follow: bool = False) -> None:
         """Sample around ``path_xy``; with ``follow``, only just ahead of the reached part.
@@ -79,7 +82,6 @@ class GuidedSampler:
         """
         self.guide = None if path_xy is None else densify(path_xy, 0.5 * self.gp.guide_sigma_m)
         self.frontier = 0 if (follow and self.guide is not None) else None
-        self._queue, self._pos = np.zeros((0, 2)), 0  # later samples follow the new guide
 
     def window(self) -> int:
         """Number of guide points ahead of the frontier that followed sampling draws from."""
@@ -94,44 +96,40 @@ class GuidedSampler:
         near = (np.einsum("ij,ij->i", ahead, ahead) <= self.gp.guide_sigma_m**2).nonzero()[0]
         if len(near) and lo + near[-1] > self.frontier:
             self.frontier = lo + int(near[-1])
-            self._queue, self._pos = self._queue[: self._pos], self._pos  # redraw around the new frontier
 
     def _refill(self) -> None:
+        """The random numbers of ``batch`` samples: which kind each is (goal, guided or
+        uniform, decided when it is used: a guide may come or go), a guide point's rank
+        in [0, 1) and its normal offset, and a uniform point of a free cell."""
         rng, gp, n = self.rng, self.gp, self.batch
-        u = rng.random(n)
-        goal = u < gp.goal_bias
-        guided = ~goal & (rng.random(n) < gp.eta) if self.guide is not None else np.zeros(n, dtype=bool)
-        uniform = ~goal & ~guided
-        out = np.empty((n, 2))
-        out[goal] = self.goal
-        k = int(guided.sum())
-        if k:
-            if self.frontier is None:
-                mu = self.guide[rng.integers(len(self.guide), size=k)]
-            else:
-                lo = self.frontier
-                hi = min(lo + self.window() + 1, len(self.guide))
-                mu = self.guide[rng.integers(lo, hi, size=k)]
-            out[guided] = mu + rng.normal(0.0, gp.guide_sigma_m, size=(k, 2))
-        k = int(uniform.sum())
-        if k:
-            cells = self.free_cells[rng.integers(len(self.free_cells), size=k)]
-            iy, ix = np.divmod(cells, self.grid.width)
-            jitter = rng.random((k, 2))
-            out[uniform] = np.asarray(self.grid.origin_xy) + (np.column_stack([ix, iy]) + jitter) * self.grid.resolution_m
-        # Most of a batch is dropped unseen when the frontier moves on, so the free-space
-        # test runs on the samples taken (``__call__``), not on the whole batch.
-        self._queue, self._goal, self._pos = out, goal, 0
+        self._kind = rng.random(n).tolist()
+        self._guided = rng.random(n).tolist()
+        self._rank = rng.random(n).tolist()
+        self._offset = rng.normal(0.0, gp.guide_sigma_m, size=(n, 2))
+        cells = self.free_cells[rng.integers(len(self.free_cells), size=n)]
+        iy, ix = np.divmod(cells, self.grid.width)
+        jitter = rng.random((n, 2))
+        self._uniform = np.asarray(self.grid.origin_xy) + (np.column_stack([ix, iy]) + jitter) * self.grid.resolution_m
+        self._pos = 0
 
     def __call__(self) -> np.ndarray:
         state_free = self.validity.state_free
+        gp = self.gp
         while True:
-            while self._pos >= len(self._queue):
+            if self._pos >= self.batch:
                 self._refill()
             i = self._pos
             self._pos += 1
-            x = self._queue[i]
-            if self._goal[i] or state_free(x[0], x[1]):
+            if self._kind[i] < gp.goal_bias:
+                return self.goal
+            guide = self.guide
+            if guide is not None and self._guided[i] < gp.eta:
+                lo, hi = (0, len(guide)) if self.frontier is None else (
+                    self.frontier, min(self.frontier + self.window() + 1, len(guide)))
+                x = guide[lo + int(self._rank[i] * (hi - lo))] + self._offset[i]
+            else:
+                x = self._uniform[i]
+            if state_free(x[0], x[1]):
                 return x
 
 
