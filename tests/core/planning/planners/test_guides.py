@@ -110,8 +110,8 @@ def test_the_length_bound_answers_a_second_plan_on_the_same_density_from_its_gra
     graphs: dict = {}
     first = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG, graphs)
     searches = []
-    real = guides._shortest_route_corridor
-    monkeypatch.setattr(guides, "_shortest_route_corridor", lambda *a: searches.append(1) or real(*a))
+    real = guides._shortest_route
+    monkeypatch.setattr(guides, "_shortest_route", lambda *a: searches.append(1) or real(*a))
     again = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG, graphs)
     assert searches == [] and again[1] == first[1]
     np.testing.assert_array_equal(again[0], first[0])

@@ -203,10 +203,12 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     than the margin can cost more than a long way round it, so the cheapest route may be
     a far longer homotopy class than needed. Two candidate routes are compared: the
     guide, and the cheapest route (full-resolution, eq. 10 density) within
-    ``corridor_half_width_m`` of the shortest free route (see ``_shortest_route_corridor``).
+    ``corridor_half_width_m`` of the shortest free route (see ``_shortest_route``).
     Both are pulled taut by the cost-keeping shortcut pass before their lengths are
-    compared. Inside the budget the cost decides as before, so risk and clearance still
-    choose among routes of similar length. With ``config``, the shorter route is taken
+    compared (first the shortest route itself, which is no longer than its corridor's
+    cheapest: a guide within the budget of it needs no corridor search). Inside the
+    budget the cost decides as before, so risk and clearance still choose among routes of
+    similar length. With ``config``, the shorter route is taken
     only if the robot's footprint can drive it, as a polyline turning in place at its
     corners or along the curve the smoothing stage makes of it; where it cannot, that
     spot is blocked and the next shortest route is tried, ``length_bound_routes`` routes at most;
@@ -251,16 +253,25 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
     shortest = None  # the first route found, the shortest
     kept = "cost"  # what keeping the guide means: SHORTER_UNDRIVABLE once the shortest is rejected
     for attempt in range(attempts):
-        alt = _shortest_route_corridor(fields, density, length_only, start, goal, gp,
-                                       length_graphs if attempt == 0 else None)
-        if alt is None:
+        route = _shortest_route(fields, length_only, start, goal, gp, length_graphs if attempt == 0 else None)
+        if route is None:
             # With the spots blocked no route is left: every route, the guide's too, passes
             # them, so they cannot be the reason to keep a longer one; the smoothing stage
             # meets them on either
             return (shortest, "length") if shortest is not None else (guide, kept)
+        cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
+        # The cheapest route of this route's corridor trades length for clearance inside
+        # it, so pulled taut it is no shorter than the route itself pulled taut (up to
+        # the greedy shortcut's slack): a guide within the budget of the route is kept
+        # without the corridor's search.
+        if length_cost <= gp.detour_budget * path_length_m(shortcut(route, cost_here, gp.gamma, gp.shortcut_window,
+                                                                       start_heading)):
+            return guide, kept
+        # density and the length-only density are passable on the same cells: the band
+        # around the route holds a route on density too
+        alt = corridor_guide(fields, density, start, goal, route, gp.corridor_half_width_m)
         if shortest is None:
             shortest = alt
-        cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
         taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
             return guide, kept
@@ -289,14 +300,14 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
     return guide, kept
 
 
-def _shortest_route_corridor(fields, density, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
-    """The cheapest route (on ``density``) in a band around the shortest free route, or None.
+def _shortest_route(fields, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
+    """The shortest free route at full resolution (on ``length_only``), or None.
 
-    The shortest route is found at full resolution near the shortest route of the pooled
-    coarse grid; that one is optimistic (a block is passable if any cell is), so the band
-    is widened once if it misses, and where no fine route runs near the pooled one at all
-    (it threads blocks no chain of fine cells joins, on dense maps) the whole grid is
-    searched. ``length_graphs`` keeps the pooled graph of an unchanged ``length_only``.
+    It is searched near the shortest route of the pooled coarse grid; that one is
+    optimistic (a block is passable if any cell is), so the band is widened once if it
+    misses, and where no fine route runs near the pooled one at all (it threads blocks no
+    chain of fine cells joins, on dense maps) the whole grid is searched.
+    ``length_graphs`` keeps the pooled graph of an unchanged ``length_only``.
     """
     shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True, graphs=length_graphs)
     if shortest is None:
@@ -307,6 +318,4 @@ def _shortest_route_corridor(fields, density, length_only, start, goal, gp, leng
         fine = corridor_guide(fields, length_only, start, goal, shortest, 3.0 * width)
     if fine is None:
         fine = fine_guide(fields, length_only, start, goal)
-    if fine is None:
-        return None
-    return corridor_guide(fields, density, start, goal, fine, width)
+    return fine
