@@ -57,9 +57,9 @@ def densify(path_xy, spacing_m: float) -> np.ndarray:
         return p.copy()
     seg = np.diff(p, axis=0)
     n = np.maximum(np.ceil(np.hypot(*seg.T) / spacing_m).astype(int), 1)
-    idx = np.repeat(np.arange(len(seg)), n)
     frac = ranks_in_groups(n) / np.repeat(n, n)
-    pts = p[idx] + frac[:, None] * seg[idx]
+    # np.repeat of whole rows, not a gather by owner index: several times faster for (N, 2)
+    pts = np.repeat(p[:-1], n, axis=0) + frac[:, None] * np.repeat(seg, n, axis=0)
     return np.vstack([pts, p[-1:]])
 
 
@@ -79,8 +79,8 @@ def segment_samples(a_xy, b_xy, spacing_m: float):
     n = np.maximum(n, 2)
     offsets = np.cumsum(n) - n
     idx = np.repeat(np.arange(len(a)), n)
-    frac = ranks_in_groups(n) / (n[idx] - 1)
-    pts = a[idx] + frac[:, None] * d[idx]
+    frac = ranks_in_groups(n) / np.repeat(n - 1, n)
+    pts = np.repeat(a, n, axis=0) + frac[:, None] * np.repeat(d, n, axis=0)  # rows repeated, as in densify
     return pts, idx, offsets, n
 
 
