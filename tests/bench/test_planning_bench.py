@@ -28,9 +28,11 @@ def test_one_map_writes_csv_table_and_plot(tmp_path, capsys):
     assert float(rows[1]["stage_time_planner_s"]) >= 0
     if ipc["success"] == "True":
         assert float(ipc["length_ratio"]) >= 0.999  # never shorter than the any-angle reference
+        assert float(ipc["min_clearance_m"]) <= float(ipc["widest_clearance_m"])  # no path beats the widest route
     assert (out / "planning_success.png").stat().st_size > 0
     assert (out / "planning_stages.png").stat().st_size > 0
-    assert "### density 15%" in (out / "planning_summary.md").read_text()
+    summary = (out / "planning_summary.md").read_text()
+    assert "### density 15%" in summary and "min clearance / widest, mean" in summary
     assert "| ipc |" in capsys.readouterr().out
 
 

@@ -66,6 +66,7 @@ def plan_trial(spec: dict) -> list[dict]:
     from workbench.config import config_from_dict
     from workbench.core.maps.fields import static_fields
     from workbench.core.maps.mapgen import random_density_map
+    from workbench.core.planning.metrics import widest_clearance_m
     from workbench.core.planning.pipeline import solve
     from workbench.core.planning.planners.base import PlanProblem
     from workbench.core.planning.reachability import reachable
@@ -86,6 +87,7 @@ def plan_trial(spec: dict) -> list[dict]:
     solvable = bool(reachable(fields, start, goal))
     problem = PlanProblem(fields=fields, start_xy=start, goal_xy=goal)
     ref_length = reference_length_m(problem, config) if solvable else float("nan")
+    widest = widest_clearance_m(fields, start, goal) if solvable else float("nan")
     rows = []
     for k, name in enumerate(spec["planners"]):
         rng = np.random.default_rng([spec["seed"], map_seed, k])
@@ -106,6 +108,7 @@ def plan_trial(spec: dict) -> list[dict]:
                 "reference_length_m": ref_length,
                 "length_ratio": length / ref_length if np.isfinite(ref_length) else float("nan"),
                 "min_clearance_m": result.stats.get("min_clearance_m", float("nan")) if result.success else float("nan"),
+                "widest_clearance_m": widest,
                 "curvature_change_rate": result.stats.get("curvature_change_rate", float("nan")) if result.success else float("nan"),
                 "smoothing": result.stats.get("smoothing", ""),
                 "reroutes": result.stats.get("reroutes", 0),
@@ -165,7 +168,8 @@ def failed_plan_rows(spec: dict, error: str) -> list[dict]:
 def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> str:
     """Markdown: one table per density, one line per planner (the paper's 4.1 metrics)."""
     headers = ["planner", "success % (all)", "success % (solvable)", "median time s", "mean time s",
-               "mean length m", "length / any-angle", "mean min clearance m", "mean curvature change rate"]
+               "mean length m", "length / any-angle", "mean min clearance m", "min clearance / widest, mean",
+               "mean curvature change rate"]
     out = []
     for d in densities:
         table = []
@@ -182,6 +186,7 @@ def summarize(rows: list[dict], planners: list[str], densities: list[float]) -> 
                 nanmean(r["path_length_m"] for r in ok),
                 nanmedian(r["length_ratio"] for r in ok),
                 nanmean(r["min_clearance_m"] for r in ok),
+                nanmean(r["min_clearance_m"] / r.get("widest_clearance_m", float("nan")) for r in ok),
                 nanmean(r["curvature_change_rate"] for r in ok),
             ])
         n_maps = len({r["map_seed"] for r in rows if r["density_pct"] == d})
