@@ -3,19 +3,22 @@ import math
 import numpy as np
 import pytest
 
-from workbench.core.planning.planners.cell_graph import cell_graph, distances, reweighted, shortest_chain
+from workbench.core.planning.planners.cell_graph import STEPS, cell_graph, distances, reweighted, shortest_chain
 
 
-def test_a_diagonal_needs_both_side_cells_unless_corners_may_be_cut():
+def test_a_diagonal_needs_both_side_cells_unless_the_open_steps_say_otherwise():
     value = np.ones((3, 3))
     value[0, 1] = value[1, 0] = np.inf  # cells (0, 0) and (1, 1) touch only at a corner
     strict = cell_graph(value, 0.1)
     a, b = strict.node_of[0, 0], strict.node_of[1, 1]
     assert strict.graph[a, b] == 0 and strict.graph[b, a] == 0
     assert shortest_chain(strict, (0, 0), (1, 1)) is None
-    cutting = cell_graph(value, 0.1, corner_cutting=True)
+    opened = np.ones((8, 3, 3), dtype=bool)
+    cutting = cell_graph(value, 0.1, opened)
     assert cutting.graph[a, b] == pytest.approx(0.1 * math.sqrt(2))
     assert shortest_chain(cutting, (0, 0), (1, 1)).shape == (0, 2)
+    opened[STEPS.index((1, 1)), 0, 0] = opened[STEPS.index((-1, -1)), 1, 1] = False
+    assert shortest_chain(cell_graph(value, 0.1, opened), (0, 0), (1, 1)) is None
 
 
 def test_nodes_are_the_finite_cells_in_row_major_order_and_the_csr_is_canonical():

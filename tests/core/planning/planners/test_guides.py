@@ -9,10 +9,12 @@ from scipy import ndimage
 from workbench.config import Config, with_value
 from workbench.core.geometry import path_length_m
 from workbench.core.maps.fields import risk_field, static_fields
+from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
 from workbench.core.planning.planners import cost, guides, refinement
 from workbench.core.planning.planners.base import PlanProblem
+from workbench.core.planning.planners.cell_graph import STEPS
 from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing_stage import smoothed
 from workbench.core.planning.stages import StageClock
@@ -81,7 +83,7 @@ def _gap_map():
     # footprint cannot turn in on the spot; the next shortest route is still far shorter
     # than the cheapest one.
     start, goal = (2.0, 2.0), (18.0, 18.0)
-    grid = random_density_map(0.25, 556, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
+    grid = random_density_map(0.25, 234, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
     fields = static_fields(grid, CFG)
     density, edge_cost, _ = cost.cost_of(PlanProblem(fields, start, goal), CFG)
     guide, _ = guides.first_guide(fields, density, start, goal, CFG.global_planner)
@@ -133,3 +135,47 @@ def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corne
     assert smoothed(taut, PlanProblem(fields, start, goal), CFG, StageClock())[1] == ""
     taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
+
+
+def _brute_crossings(passable, f):
+    """Block pairs joined by a step of the fine search, by looking at every fine step."""
+    h, w = passable.shape
+    ny, nx = -(-h // f), -(-w // f)
+    joined = set()
+    for r in range(h):
+        for c in range(w):
+            for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+                r2, c2 = r + dr, c + dc
+                if not (0 <= r2 < h and 0 <= c2 < w and passable[r, c] and passable[r2, c2]):
+                    continue
+                if dr and dc and not (passable[r, c2] and passable[r2, c]):
+                    continue  # the fine search's diagonal needs both side cells
+                a, b = (r // f, c // f), (r2 // f, c2 // f)
+                if a != b:
+                    joined |= {(a, b), (b, a)}
+    return ny, nx, joined
+
+
+@pytest.mark.parametrize(("seed", "f"), [(0, 3), (1, 2), (2, 4), (3, 1)])
+def test_blocks_are_joined_exactly_where_a_fine_step_crosses_between_them(seed, f):
+    rng = np.random.default_rng(seed)
+    passable = rng.random((13, 17)) < 0.6  # sides that are not whole blocks too
+    ny, nx, joined = _brute_crossings(passable, f)
+    steps = guides._block_crossings(passable, f, ny, nx)
+    found = {((i, j), (i + dy, j + dx)) for k, (dy, dx) in enumerate(STEPS)
+             for i, j in zip(*np.nonzero(steps[k]))}
+    assert found == joined
+
+
+def test_the_pooled_guide_does_not_pass_between_blocks_whose_cells_never_meet():
+    # Two free strips, one above the other, with a wall between them, inside the same
+    # blocks: each block has free cells, but no fine step crosses from the lower strip to
+    # the upper one there. The only way up is at the right end.
+    occ = np.zeros((30, 60), dtype=bool)
+    occ[14, :57] = True  # one cell thick: both strips share the blocks of rows 12-14
+    grid = OccupancyGrid(occ, 0.1)
+    passable = ~occ
+    value = np.where(passable, 1.0, np.inf)
+    fields = type("F", (), {"grid": grid})()
+    path = guides.coarse_guide(fields, value, (0.5, 0.5), (0.5, 2.5), 0.3, pooled=True)
+    assert path is not None and path[:, 0].max() > 5.5  # round the wall's end, not through it

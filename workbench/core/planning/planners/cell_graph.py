@@ -28,9 +28,9 @@ from scipy.sparse.csgraph import dijkstra
 
 # The eight (dy, dx) steps in increasing flat-offset order, and the index of each
 # diagonal's two orthogonal side steps.
-_STEPS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
-_SIDES = {k: (_STEPS.index((dy, 0)), _STEPS.index((0, dx))) for k, (dy, dx) in enumerate(_STEPS) if dy and dx}
-_STEP_LENGTH = np.array([math.hypot(dy, dx) for dy, dx in _STEPS])
+STEPS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
+_SIDES = {k: (STEPS.index((dy, 0)), STEPS.index((0, dx))) for k, (dy, dx) in enumerate(STEPS) if dy and dx}
+_STEP_LENGTH = np.array([math.hypot(dy, dx) for dy, dx in STEPS])
 
 
 class CellGraph(NamedTuple):
@@ -43,11 +43,13 @@ class CellGraph(NamedTuple):
     node_of: np.ndarray
 
 
-def cell_graph(value: np.ndarray, cell_m: float, corner_cutting: bool = False) -> CellGraph:
+def cell_graph(value: np.ndarray, cell_m: float, open_steps: np.ndarray | None = None) -> CellGraph:
     """The 8-connected graph of the finite cells of ``value`` (see the module notes).
 
-    A diagonal step needs both side cells passable unless ``corner_cutting`` (the pooled
-    coarse grid, whose blocks may connect diagonally through cells of their own).
+    A diagonal step needs both side cells passable, unless ``open_steps`` says which
+    steps exist: (8, H, W) flags, step k (in ``STEPS`` order) from each cell, which
+    replace the side-cell rule (the pooled coarse grid, whose blocks connect where their
+    fine cells do). Steps into cells that are not passable never exist.
     """
     h, w = value.shape
     rows, cols = np.divmod(np.flatnonzero(np.isfinite(value)), w)
@@ -58,11 +60,13 @@ def cell_graph(value: np.ndarray, cell_m: float, corner_cutting: bool = False) -
     ids[at] = np.arange(n, dtype=np.int32)
     # Node-major (n, 8) arrays: row k lists node k's neighbours in step order, the order
     # of its CSR row, so the masked arrays come out in CSR order without a transpose.
-    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in _STEPS])[None, :]]
+    nbr = ids[at[:, None] + np.array([dy * stride + dx for dy, dx in STEPS])[None, :]]
     has = nbr >= 0
-    if not corner_cutting:
+    if open_steps is None:
         for k, (a, b) in _SIDES.items():
             has[:, k] &= has[:, a] & has[:, b]
+    else:
+        has &= open_steps[:, rows, cols].T
     v = value[rows, cols].astype(np.float64, copy=False)
     # nbr is -1 where there is no neighbour: v[-1] is read there, and masked out below.
     weight = v[nbr]

@@ -27,7 +27,7 @@ from workbench.core.geometry import densify, path_length_m
 from workbench.core.maps.grid import square_maximum
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
 from workbench.core.planning.planners.base import PlanProblem
-from workbench.core.planning.planners.cell_graph import cell_graph, reweighted, shortest_chain
+from workbench.core.planning.planners.cell_graph import STEPS, cell_graph, reweighted, shortest_chain
 from workbench.core.planning.planners.cost import EdgeCost
 from workbench.core.planning.planners.refinement import shortcut
 from workbench.core.planning.smoothing_stage import smoothed
@@ -50,6 +50,28 @@ def _block_min(values: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
         for j in range(f):
             if i or j:
                 np.minimum(out, padded[i::f, j::f], out=out)
+    return out
+
+
+def _block_crossings(passable: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
+    """(8, ny, nx) flags: whether the fine grid crosses from each f x f block to its
+    neighbour in each step of ``STEPS``: an edge-neighbour where two passable fine cells
+    face each other across the shared side, a corner-neighbour where all four fine cells
+    around the shared corner are passable (the fine search's diagonal needs both side
+    cells). Every fine chain between blocks crosses this way, and a pair of blocks with
+    passable cells but no crossing is not joined through their common side."""
+    fine = np.zeros((ny * f, nx * f), dtype=bool)
+    fine[: passable.shape[0], : passable.shape[1]] = passable
+    last, first = slice(f - 1, -1, f), slice(f, None, f)  # each block's last and the next one's first row (column)
+    across = (fine[:, last] & fine[:, first]).reshape(ny, f, nx - 1).any(axis=1)  # (i, j) <-> (i, j + 1)
+    down = (fine[last, :] & fine[first, :]).reshape(ny - 1, nx, f).any(axis=2)  # (i, j) <-> (i + 1, j)
+    corner = fine[last, last] & fine[first, first] & fine[last, first] & fine[first, last]  # rows i, i+1 x cols j, j+1
+    out = np.zeros((len(STEPS), ny, nx), dtype=bool)
+    for k, (dy, dx) in enumerate(STEPS):
+        # The blocks this step leaves from: those with a neighbour in its direction.
+        rows = slice(None) if dy == 0 else slice(None, -1) if dy > 0 else slice(1, None)
+        cols = slice(None) if dx == 0 else slice(None, -1) if dx > 0 else slice(1, None)
+        out[k][rows, cols] = across if dy == 0 else down if dx == 0 else corner
     return out
 
 
@@ -88,10 +110,11 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
         centres = np.stack(np.meshgrid(cx, cy), axis=-1)  # (ny, nx, 2)
         if pooled:
             base = _block_min(density, f, ny, nx)
+            steps = _block_crossings(np.isfinite(density), f, ny, nx)
         else:
-            base = sample(centres)
+            base, steps = sample(centres), None
     else:
-        centres, base, base_graph = kept
+        centres, base, steps, base_graph = kept
 
     def cell_of(xy):
         ix = int(np.clip((xy[0] - ox) // cell_m, 0, nx - 1))
@@ -105,13 +128,13 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     if not (np.isfinite(value[s_cell]) and np.isfinite(value[g_cell])):
         return None
     if graphs is not None and kept is None:
-        base_graph = cell_graph(base, cell_m, corner_cutting=pooled)
-        graphs[(f, pooled)] = centres, base, base_graph
+        base_graph = cell_graph(base, cell_m, steps)
+        graphs[(f, pooled)] = centres, base, steps, base_graph
     same_passability = all(np.isfinite(value[c]) == np.isfinite(base[c]) for c in (s_cell, g_cell))
     if graphs is not None and same_passability:
         graph = reweighted(base_graph, value, (s_cell, g_cell), cell_m)
     else:
-        graph = cell_graph(value, cell_m, corner_cutting=pooled)
+        graph = cell_graph(value, cell_m, steps)
     between = shortest_chain(graph, s_cell, g_cell)
     if between is None:
         return None
