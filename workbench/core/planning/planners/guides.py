@@ -30,6 +30,7 @@ from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.planners.cell_graph import STEPS, cell_graph, reweighted, shortest_chain
 from workbench.core.planning.planners.cost import EdgeCost
 from workbench.core.planning.planners.refinement import shortcut
+from workbench.core.planning.smoothing import clean_polyline
 from workbench.core.planning.smoothing_stage import smoothed
 from workbench.core.planning.stages import StageClock
 from workbench.core.raster import Raster
@@ -255,7 +256,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
 
 def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs):
     """``length_bounded_guide`` computed afresh."""
-    taut_guide = shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window, start_heading)
+    taut_guide = _taut(guide, edge_cost, gp, start_heading)
     length_cost = path_length_m(taut_guide)
     # No route is shorter than the straight line: a guide within the budget of it is kept
     # whatever the candidate would be, so the candidate's searches are not run at all.
@@ -287,15 +288,14 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
         # it, so pulled taut it is no shorter than the route itself pulled taut (up to
         # the greedy shortcut's slack): a guide within the budget of the route is kept
         # without the corridor's search.
-        if length_cost <= gp.detour_budget * path_length_m(shortcut(route, cost_here, gp.gamma, gp.shortcut_window,
-                                                                       start_heading)):
+        if length_cost <= gp.detour_budget * path_length_m(_taut(route, cost_here, gp, start_heading)):
             return guide, kept
         # density and the length-only density are passable on the same cells: the band
         # around the route holds a route on density too
         alt = corridor_guide(fields, density, start, goal, route, gp.corridor_half_width_m)
         if shortest is None:
             shortest = alt
-        taut_alt = shortcut(alt, cost_here, gp.gamma, gp.shortcut_window, start_heading)
+        taut_alt = _taut(alt, cost_here, gp, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
             return guide, kept
         if config is None:
@@ -321,6 +321,13 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
         density[cells] = np.inf
         length_only[cells] = np.inf
     return guide, kept
+
+
+def _taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None) -> np.ndarray:
+    """A grid route pulled taut by the cost-keeping shortcut, over its corners: a chain of
+    cells has a vertex per cell, and its collinear ones carry no corner, only shorten how
+    far each shortcut step reaches within ``shortcut_window`` vertices."""
+    return shortcut(clean_polyline(route), edge_cost, gp.gamma, gp.shortcut_window, start_heading)
 
 
 def _shortest_route(fields, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
