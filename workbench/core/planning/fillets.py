@@ -1,7 +1,7 @@
 """The fallback curve that is valid by construction: the polyline with its corners rounded
 by circular arcs, each as large as the robot's footprint allows there.
 
-    curve = fillet_curve(path_xy, fields, config)     # None when the polyline itself is not drivable
+    curve = fillet_curve(path_xy, fields, config)     # None where no radii clear the footprint
     curve.s_m, curve.xy, curve.psi_rad, curve.radii_m
 
 Why it cannot fail where the polyline is drivable: an arc of radius R at a corner
@@ -9,8 +9,10 @@ replaces the corner by a turn that stays within R * (1/cos(theta/2) - 1) of it, 
 R -> 0 the arc's poses tend to the poses of turning in place at the corner. So if the
 robot can drive every segment heading along it and turn in place at every corner
 (:func:`drivable`), shrinking each colliding corner's radius ends with a free curve; a
-corner that still collides at R = 0 is a turn the polyline itself cannot make. The
-shrinking is counted (``SHRINK_ROUNDS``), never timed.
+corner that still collides at R = 0 is a turn the polyline itself cannot make. The one
+exception is sampling: a segment's pose between two checked ones may graze an obstacle,
+and where that spot is beyond any arc's reach the curve fails although `drivable` passed.
+The shrinking is counted (``SHRINK_ROUNDS``), never timed.
 
 The B-spline of :mod:`workbench.core.planning.smoothing` is smoother (its curvature is
 continuous) and comes first; this is what the pipeline uses when its repairs fail.

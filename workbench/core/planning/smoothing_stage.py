@@ -89,7 +89,11 @@ def filleted(path_xy, problem, config) -> tuple[Trajectory | None, str]:
     polyline = made_drivable(path_xy, fields, config)
     curve = fillet_curve(polyline, fields, config)
     if curve is None:
-        return None, f"no drivable polyline either: {drivable(polyline, fields, config.robot)}"
+        why = drivable(polyline, fields, config.robot)
+        # A drivable polyline can still graze between its checked poses where no corner's
+        # arc is allowed to reach.
+        return None, (f"no drivable polyline either: {why}" if why
+                      else "no arc-rounded curve of the drivable polyline clears the footprint")
     arcs = trajectory_along(curve.s_m, curve.xy, curve.psi_rad, heading_curvature(curve.s_m, curve.psi_rad), config)
     reason = validate(arcs, problem, config)
     return (None, f"its arc-rounded polyline is invalid too: {reason}") if reason else (arcs, "")
