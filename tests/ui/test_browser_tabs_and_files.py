@@ -114,6 +114,15 @@ def test_bad_config_uploads_show_one_line_and_change_nothing(app, page, tmp_path
     assert app.panels.upload_config.value.content == b""  # the server keeps no copy of the upload
 
 
+def _click_until(pg, pixel, pred, attempts=3, timeout=5.0) -> bool:
+    """Click ``pixel`` of ``pg`` until ``pred()`` holds, ``attempts`` clicks at most."""
+    for _ in range(attempts):
+        pg.mouse.click(*pixel)
+        if _wait(pred, timeout):
+            return True
+    return False
+
+
 def test_two_tabs_each_have_their_own_click_mode_and_share_one_map(app, browser, page):
     other = open_workbench(browser, app.url)
     try:
@@ -144,10 +153,12 @@ def test_two_tabs_each_have_their_own_click_mode_and_share_one_map(app, browser,
         depth = ndimage.distance_transform_edt(np.pad(before, 1))[1:-1, 1:-1]
         wy, wx = np.unravel_index(np.argmax(depth), grid.shape)
         wall = grid.cell_to_world((wx, wy))
-        page.mouse.click(*world_to_pixel(app, floor))
-        other.mouse.click(*world_to_pixel(app, wall))
-        assert _wait(lambda: (app.current_grid().occupied & ~before).any()
-                     and (before & ~app.current_grid().occupied).any())
+        # Entering paint or erase registers the tab's rect-select listener, which the
+        # browser switches on after the server's mode has changed; under load a click in
+        # between can be lost (seen once in a full CI run), so each tab clicks again, as a
+        # user would, until its own edit lands.
+        assert _click_until(page, world_to_pixel(app, floor), lambda: (app.current_grid().occupied & ~before).any())
+        assert _click_until(other, world_to_pixel(app, wall), lambda: (before & ~app.current_grid().occupied).any())
         after = app.current_grid().occupied
         assert after[iy, ix] and not after[wy, wx]
 
