@@ -12,7 +12,7 @@ from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.grid import OccupancyGrid
 from workbench.core.maps.mapgen import random_density_map
 from workbench.core.planning.fillets import made_drivable, undrivable_poses
-from workbench.core.planning.planners import cost, guides, refinement
+from workbench.core.planning.planners import cost, guides
 from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.planning.planners.cell_graph import STEPS
 from workbench.core.planning.reachability import reachable
@@ -78,15 +78,12 @@ def test_the_band_search_finds_nothing_when_the_band_misses_start_goal_or_every_
     assert guides.fine_guide(fields, density, START, GOAL, ends_only) is None
 
 
-# On these maps the shortest route threads a gap the robot's centre fits through but its
-# footprint cannot turn in on the spot, and the next shortest route is still far shorter than
-# the cheapest one. On the second map the smoothing stage's curve passes the gap.
-UNDRIVABLE_GAP_SEED, CURVED_GAP_SEED = 523, 234
-
-
-def _gap_map(seed: int = UNDRIVABLE_GAP_SEED):
+def _gap_map():
+    # On this map the shortest route threads a gap the robot's centre fits through but its
+    # footprint cannot turn in on the spot; the smoothing stage's curve passes it, and the
+    # next shortest route is still far shorter than the cheapest one.
     start, goal = (2.0, 2.0), (18.0, 18.0)
-    grid = random_density_map(0.25, seed, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
+    grid = random_density_map(0.25, 523, size_m=(20.0, 20.0), start_xy=start, goal_xy=goal)
     fields = static_fields(grid, CFG)
     density, edge_cost, _ = cost.cost_of(PlanProblem(fields, start, goal), CFG)
     guide, _ = guides.first_guide(fields, density, start, goal, CFG.global_planner)
@@ -103,9 +100,9 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     assert once[1] == guides.SHORTER_UNDRIVABLE
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
     assert which == "length"
-    taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)
+    taut = guides._taut(route, edge_cost, gp, None)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) == 0
-    taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
+    taut_guide = guides._taut(guide, edge_cost, gp, None)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
 
 
@@ -128,15 +125,15 @@ def test_the_length_bound_answers_a_second_plan_on_the_same_density_from_its_gra
 
 
 def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corners_cannot_be_turned_in_place():
-    fields, density, edge_cost, guide, start, goal = _gap_map(CURVED_GAP_SEED)
+    fields, density, edge_cost, guide, start, goal = _gap_map()
     no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     gp = no_retry.global_planner
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
     assert which == "length"
-    taut = refinement.shortcut(route, edge_cost, gp.gamma, gp.shortcut_window)
+    taut = guides._taut(route, edge_cost, gp, None)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) > 0
     assert smoothed(taut, PlanProblem(fields, start, goal), CFG, StageClock())[1] == ""
-    taut_guide = refinement.shortcut(guide, edge_cost, gp.gamma, gp.shortcut_window)
+    taut_guide = guides._taut(guide, edge_cost, gp, None)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
 
 
