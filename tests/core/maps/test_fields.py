@@ -1,4 +1,5 @@
 import numpy as np
+from scipy import ndimage
 
 from workbench.config import Config
 from workbench.core.maps.fields import Mover, dynamic_risk, risk_field, static_fields
@@ -38,6 +39,24 @@ def test_narrow_passage_costs_more_than_open_space():
     f = static_fields(OccupancyGrid(occ, 0.1), Config())
     assert f.passage_risk[50, 50] > 0.1
     assert f.passage_risk[22, 50] == 0.0
+
+
+def test_each_field_is_its_formula_of_the_clearance():
+    # The fields are read from per-value tables; here each one is worked out on the map.
+    grid, cfg = random_grid(3), Config()
+    f = static_fields(grid, cfg)
+    r, inflation = cfg.risk, cfg.map.inflation_radius_m
+    free = np.maximum(f.clearance_m - inflation, 0.0)
+    assert np.array_equal(f.inflated, f.clearance_m <= inflation + 1e-9)
+    assert np.array_equal(f.occupancy_risk, np.where(f.inflated, 1.0, np.exp(-free / r.occupancy_decay_m)))
+    band = np.clip(1.0 - free / r.boundary_band_m, 0.0, 1.0)
+    window = int(round(r.narrow_passage_width_m / grid.resolution_m)) | 1
+    ridge = ndimage.maximum_filter(f.clearance_m, size=window, mode="nearest")
+    narrow = np.clip(1.0 - 2.0 * ridge / (r.narrow_passage_width_m + 2 * inflation), 0.0, 1.0)
+    assert np.array_equal(f.passage_risk, np.where(f.inflated, 1.0, np.maximum(band, narrow)))
+    walled = np.pad(grid.occupied, 1, constant_values=True)
+    edt = ndimage.distance_transform_edt(~walled)[1:-1, 1:-1] * grid.resolution_m
+    assert np.array_equal(f.clearance_m, np.minimum(edt, f.clearance_m.max()))
 
 
 def test_local_update_equals_full_recompute():

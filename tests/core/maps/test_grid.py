@@ -64,3 +64,5 @@ def test_the_square_maximum_is_the_maximum_filter_of_its_size(seed, density, rad
     values = np.where(mask, np.inf, rng.random((rows, cols)))
     assert np.array_equal(square_maximum(values, radius),
                           ndimage.maximum_filter(values, size=2 * radius + 1, mode="nearest"))
+    whole = rng.integers(-5, 5, size=(rows, cols), dtype=np.int32)  # the fields' squared distances are int32
+    assert np.array_equal(square_maximum(whole, radius), ndimage.maximum_filter(whole, size=2 * radius + 1))

@@ -80,7 +80,7 @@ class StaticFields:
         R0, R1 = max(r0 - ctx, 0), min(r1 + ctx, grid.height)
         C0, C1 = max(c0 - ctx, 0), min(c1 + ctx, grid.width)
         at_border = (R0 == 0, grid.height == R1, C0 == 0, grid.width == C1)
-        sub = _compute(grid.occupied[R0:R1, C0:C1], grid.resolution_m, config, at_border)
+        sub = _compute(_squared_cells(grid.occupied[R0:R1, C0:C1], at_border), grid.resolution_m, config)
         win = (slice(r0 - R0, r1 - R0), slice(c0 - C0, c1 - C0))
         arrays = {}
         for name, value in sub.items():
@@ -105,8 +105,9 @@ def _clearance_cap_m(config: Config) -> float:
     return config.map.inflation_radius_m + max(r.narrow_passage_width_m, r.boundary_band_m, 5 * r.occupancy_decay_m)
 
 
-def _clearance(occupied: np.ndarray, resolution_m: float, at_border: tuple[bool, bool, bool, bool]) -> np.ndarray:
-    """EDT to the nearest occupied cell, the map's edge counting as a wall.
+def _squared_cells(occupied: np.ndarray, at_border: tuple[bool, bool, bool, bool]) -> np.ndarray:
+    """Squared distance in cells from each cell to the nearest occupied cell, the map's
+    edge counting as a wall (the largest int32 where neither is in the array).
 
     ``at_border`` says which sides (bottom row, top row, left col, right col) of this
     array are the map's edge; the others border more map (a window of a local update).
@@ -118,8 +119,8 @@ def _clearance(occupied: np.ndarray, resolution_m: float, at_border: tuple[bool,
     walled[:, 0] |= left
     walled[:, -1] |= right
     if not walled.any():
-        return np.full(occupied.shape, np.inf)
-    return ndimage.distance_transform_edt(~walled)[1:-1, 1:-1] * resolution_m
+        return np.full(occupied.shape, np.iinfo(np.int32).max, dtype=np.int32)
+    return _squared_to_nearest(nearest_cells(walled), walled.shape)[1:-1, 1:-1]
 
 
 def nearest_cells(occupied: np.ndarray) -> np.ndarray | None:
@@ -141,56 +142,66 @@ def grid_nearest_cells(grid: OccupancyGrid) -> np.ndarray | None:
     return cache["nearest_occupied_cell"]
 
 
-def _walled_clearance(nearest: np.ndarray | None, shape: tuple[int, int], resolution_m: float) -> np.ndarray:
-    """What ``_clearance`` gives for a whole map, from the nearest occupied cells: the
-    nearest of the map-edge wall (a full ring of cells, so straight across, a whole
-    number of cells) and the nearest occupied cell, each distance as the EDT computes it."""
-    h, w = shape
-    rows, cols = np.arange(h, dtype=np.int32), np.arange(w, dtype=np.int32)
-    wall = np.minimum(np.minimum(rows + 1, h - rows)[:, None], np.minimum(cols + 1, w - cols)[None, :])
-    if nearest is None:
-        return wall * resolution_m
-    # Squared distances in whole cells are exact integers (int32 holds them on any map
-    # that fits in memory), so their root is what the EDT gives.
+def _squared_to_nearest(nearest: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """int32 squared distance in cells from each cell to its ``nearest`` cell: exact
+    integers (int32 holds them on any map that fits in memory), whose root is what the
+    EDT gives."""
+    rows, cols = np.arange(shape[0], dtype=np.int32), np.arange(shape[1], dtype=np.int32)
     dr = nearest[0] - rows[:, None]
     dc = nearest[1] - cols[None, :]
     dr *= dr
     dc *= dc
     dr += dc
-    out = np.sqrt(dr, dtype=np.float64)
-    np.minimum(out, wall, out=out)
-    out *= resolution_m
-    return out
+    return dr
 
 
-def _compute(occupied: np.ndarray, resolution_m: float, config: Config,
-             at_border: tuple[bool, bool, bool, bool] = (True, True, True, True),
-             clearance: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def _walled_squared_cells(nearest: np.ndarray | None, shape: tuple[int, int]) -> np.ndarray:
+    """What ``_squared_cells`` gives for a whole map, from the nearest occupied cells:
+    the nearest of the map-edge wall (a full ring of cells, so straight across, a whole
+    number of cells) and the nearest occupied cell."""
+    h, w = shape
+    rows, cols = np.arange(h, dtype=np.int32), np.arange(w, dtype=np.int32)
+    wall = np.minimum(np.minimum(rows + 1, h - rows)[:, None], np.minimum(cols + 1, w - cols)[None, :])
+    wall *= wall
+    if nearest is None:
+        return wall
+    return np.minimum(_squared_to_nearest(nearest, shape), wall, out=wall)
+
+
+def _compute(squared_cells: np.ndarray, resolution_m: float, config: Config) -> dict[str, np.ndarray]:
+    """The fields from each cell's squared distance in cells to the nearest obstacle.
+
+    Every field is a function of the clearance, capped where they all saturate, and a
+    capped clearance takes only the few values sqrt(n) * res for whole n up to the cap's:
+    so each field is worked out once per value, in a table, and the map reads its
+    tables (one lookup a field instead of a chain of whole-map float operations)."""
     r = config.risk
     inflation = config.map.inflation_radius_m
-    if clearance is None:
-        clearance = _clearance(occupied, resolution_m, at_border)
-    # Cap so that local updates are exact (fields saturate beyond the cap anyway).
-    clearance = np.minimum(clearance, _clearance_cap_m(config))
+    cap = _clearance_cap_m(config)
+    top = int(np.ceil((cap / resolution_m) ** 2))  # the first squared distance at the cap
+    n = np.minimum(squared_cells, top)
+    # Tables over n = 0 .. top, each the formula of the field on that clearance.
+    clearance = np.minimum(np.sqrt(np.arange(top + 1, dtype=np.float64)) * resolution_m, cap)
     inflated = clearance <= inflation + 1e-9
     free_c = np.maximum(clearance - inflation, 0.0)
     occupancy = np.where(inflated, 1.0, np.exp(-free_c / r.occupancy_decay_m))
-    boundary = np.clip(1.0 - free_c / r.boundary_band_m, 0.0, 1.0)
-    # Local passage width: on the medial ridge clearance is a local maximum and the
-    # passage width is about twice it; spread that ridge value over the passage.
-    window = max(int(round(r.narrow_passage_width_m / resolution_m)) | 1, 3)
-    ridge = square_maximum(clearance, window // 2)
-    width_m = 2.0 * ridge
+    # Inflated cells are 1 whatever the passage is: the band's table says so, and the
+    # passage is the larger of band and narrowness.
+    boundary = np.where(inflated, 1.0, np.clip(1.0 - free_c / r.boundary_band_m, 0.0, 1.0))
     if r.narrow_passage_width_m > 0:
-        narrow = np.clip(1.0 - width_m / (r.narrow_passage_width_m + 2 * inflation), 0.0, 1.0)
+        narrow = np.clip(1.0 - 2.0 * clearance / (r.narrow_passage_width_m + 2 * inflation), 0.0, 1.0)
     else:
-        narrow = np.zeros_like(width_m)
-    passage = np.where(inflated, 1.0, np.maximum(boundary, narrow))
+        narrow = np.zeros_like(clearance)
+    # Local passage width: on the medial ridge clearance is a local maximum and the
+    # passage width is about twice it; spread that ridge value over the passage (the
+    # clearance rises with n, so the ridge's n gives the ridge's clearance).
+    window = max(int(round(r.narrow_passage_width_m / resolution_m)) | 1, 3)
+    ridge = square_maximum(n, window // 2)
     return {
-        "inflated": inflated,
-        "clearance_m": clearance,
-        "occupancy_risk": occupancy,
-        "passage_risk": passage,
+        "inflated": inflated[n],
+        "clearance_m": clearance[n],
+        "occupancy_risk": occupancy[n],
+        "passage_risk": np.maximum(boundary[n], narrow[ridge]),
     }
 
 
@@ -215,8 +226,7 @@ def static_fields(grid: OccupancyGrid, config: Config) -> StaticFields:
     fields = per_grid.get(key)
     if fields is None:
         nearest = grid_nearest_cells(grid)
-        clearance = _walled_clearance(nearest, grid.shape, grid.resolution_m)
-        arrays = _compute(grid.occupied, grid.resolution_m, config, clearance=clearance)
+        arrays = _compute(_walled_squared_cells(nearest, grid.shape), grid.resolution_m, config)
         for value in arrays.values():
             value.setflags(write=False)
         fields = per_grid[key] = StaticFields(grid=grid, inflation_radius_m=config.map.inflation_radius_m,

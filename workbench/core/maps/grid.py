@@ -171,7 +171,7 @@ def _column_maximum(values: np.ndarray, r: int) -> np.ndarray:
     leaves padded row i covering rows i - r .. i + r of ``values``."""
     if r <= 0:
         return values.copy()
-    lowest = False if values.dtype == bool else -np.inf
+    lowest = False if values.dtype == bool else np.iinfo(values.dtype).min if values.dtype.kind in "iu" else -np.inf
     run = np.pad(values, [(r, r), (0, 0)], constant_values=lowest)
     length, covered = 2 * r + 1, 1
     while covered < length:
