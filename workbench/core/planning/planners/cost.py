@@ -28,6 +28,9 @@ from workbench.core.planning.planners.base import PlanProblem
 from workbench.core.raster import Raster
 
 _TWO_PI = 2.0 * math.pi
+# Sample fractions along an edge per sample count: shared by every map, whose tree
+# searches ask for the same few dozen counts.
+_FRACTIONS: dict[int, np.ndarray] = {}
 
 
 def cost_density(fields, phi: np.ndarray, gp) -> np.ndarray:
@@ -60,7 +63,6 @@ class EdgeCost:
     def __init__(self, grid, density: np.ndarray):
         self.density = Raster(grid, density, outside=np.inf)
         self.spacing_m = 0.5 * grid.resolution_m
-        self._fractions: dict[int, np.ndarray] = {}  # sample fractions per sample count
 
     def short(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The same for a batch of short edges inside the map, all with one sample count
@@ -75,9 +77,10 @@ class EdgeCost:
         d = b - a
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
         n = max(math.ceil(float(length.max()) / self.spacing_m) + 1, 2)
-        t = self._fractions.get(n)
+        t = _FRACTIONS.get(n)
         if t is None:
-            t = self._fractions[n] = np.linspace(0.0, 1.0, n)[None, :]
+            t = _FRACTIONS[n] = np.linspace(0.0, 1.0, n)[None, :]
+            t.setflags(write=False)
         # In cell units straight away; on-map points are non-negative there, so the
         # integer cast is the floor. x and y apart: contiguous (k, n) arrays throughout.
         a_cells = (a - density.origin) * density.inv_res
@@ -130,7 +133,7 @@ def turn_cost(gamma: float, heading_in, heading_out, length_m):
     """gamma*|kappa| with kappa = turn angle / edge length; no cost where heading_in is NaN."""
     # wrap_angle's arithmetic, inline: the tree search calls this twice per iteration.
     turn = np.abs((np.subtract(heading_out, heading_in) + math.pi) % _TWO_PI - math.pi)
-    turn = np.where(np.isnan(turn), 0.0, turn)
+    turn = np.fmax(turn, 0.0)  # NaN -> 0; every other turn is already >= 0
     return gamma * turn / np.maximum(length_m, 1e-3)
 
 
