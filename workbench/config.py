@@ -92,7 +92,7 @@ class GlobalPlannerConfig:
     preferred_clearance_m: float = bounded(0.55, 0.0, 10.0, "clearance below which the margin penalty applies (Table 3 safety distance plus rounding)")
     margin_penalty: float = bounded(8.0, 0.0, 1e4, "extra cost per metre driven closer than preferred_clearance_m (a trade of path length against clearance)")
     ring_penalty: float = bounded(200.0, 0.0, 1e6, "extra cost per metre on the cells touching inflated obstacles")
-    converge_iterations: int = bounded(60, 1, 1_000_000, "stop after this many iterations without improving the best cost")
+    converge_iterations: int = bounded(30, 1, 1_000_000, "stop after this many iterations without improving the best cost (the refinement pulls the path taut after the search, so a tree's late sub-percent gains rarely survive it)")
     converge_tolerance: float = bounded(0.005, 0.0, 1.0, "relative improvement of the best cost that counts as progress")
     shortcut_window: int = bounded(16, 2, 10_000, "waypoints ahead tried by each shortcut step of the final pass")
     length_bound_routes: int = bounded(6, 1, 50, "routes the length bound tries at most: the shortest free route, then, each time the footprint cannot drive the last one, the next shortest with that spot blocked (counts, not time: each try is one corridor search)")

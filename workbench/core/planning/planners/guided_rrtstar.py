@@ -320,7 +320,7 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         # Rewire: the same segments reversed (cost and freeness are symmetric).
         back = ang + np.pi
         through = via[k] + integ + turn_cost(gamma, ang[k], back, length)
-        better = free & (through < tree.cost[nbrs] - _TINY)
+        better = through < tree.cost[nbrs] - _TINY  # False where blocked: through is inf or NaN there
         better[k] = False
         for j in better.nonzero()[0]:
             tree.reparent(int(nbrs[j]), new, float(through[j]), float(back[j]))
