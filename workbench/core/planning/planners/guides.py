@@ -33,7 +33,6 @@ from workbench.core.planning.planners.refinement import shortcut
 from workbench.core.planning.smoothing import clean_polyline
 from workbench.core.planning.smoothing_stage import smoothed
 from workbench.core.planning.stages import StageClock
-from workbench.core.raster import Raster
 
 # ``length_bounded_guide``'s answer when it keeps the cost's guide although a route shorter
 # by more than the detour budget exists, because the footprint tests rejected that one.
@@ -102,7 +101,10 @@ def coarse_guide(fields, density: np.ndarray, start_xy, goal_xy, cell_m: float, 
     cell_m = f * res
     h, w = grid.shape
     ny, nx = -(-h // f), -(-w // f)
-    sample = Raster(grid, density, outside=np.inf)
+
+    def sample(xy):  # a few points: read in place, not through a padded copy of the map
+        return grid.lookup(density, xy, outside=np.inf)
+
     ox, oy = grid.origin_xy
     kept = None if graphs is None else graphs.get((f, pooled))
     if kept is None:
