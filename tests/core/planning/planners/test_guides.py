@@ -100,9 +100,9 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     assert once[1] == guides.SHORTER_UNDRIVABLE
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
     assert which == "length"
-    taut = guides._taut(route, edge_cost, gp, None)
+    taut = guides.taut(route, edge_cost, gp, None)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) == 0
-    taut_guide = guides._taut(guide, edge_cost, gp, None)
+    taut_guide = guides.taut(guide, edge_cost, gp, None)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
 
 
@@ -130,10 +130,10 @@ def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corne
     gp = no_retry.global_planner
     route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
     assert which == "length"
-    taut = guides._taut(route, edge_cost, gp, None)
+    taut = guides.taut(route, edge_cost, gp, None)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) > 0
     assert smoothed(taut, PlanProblem(fields, start, goal), CFG, StageClock())[1] == ""
-    taut_guide = guides._taut(guide, edge_cost, gp, None)
+    taut_guide = guides.taut(guide, edge_cost, gp, None)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
 
 

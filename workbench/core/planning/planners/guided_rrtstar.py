@@ -17,7 +17,8 @@ search stops at ``max_nodes``, after ``max_iterations`` samples, or when the bes
 not improved by ``converge_tolerance`` for ``converge_iterations`` iterations: counts, so
 the same seed gives the same plan on an idle or a busy machine (the wall-clock
 ``safety_time_limit_s`` is only a net far above them). The path is then pulled taut
-without raising its cost (:mod:`refinement`).
+without raising its cost (:mod:`refinement`); where the length bound chose the guide's
+route, a path longer than ``detour_budget`` times that route is replaced by the route.
 
 ``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
 tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
@@ -31,11 +32,11 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from workbench.core.geometry import densify
+from workbench.core.geometry import densify, path_length_m
 from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.planners.cost import cost_of, path_cost, turn_cost
-from workbench.core.planning.planners.guides import first_guide, length_bounded_guide
+from workbench.core.planning.planners.guides import first_guide, length_bounded_guide, taut
 from workbench.core.planning.planners.refinement import refine_path
 from workbench.core.planning.stages import StageClock
 from workbench.core.validity import validity_checker
@@ -359,6 +360,15 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     raw = np.vstack([tree.path_to(best_node), goal])
     stats["tree_cost"] = path_cost(raw, edge_cost, gamma, sh)
     path = refine_path(raw, edge_cost, gamma, gp.shortcut_window, sh)
+    if stats["guide_route"] == "length":
+        # The length bound took this route because the cheapest one is a detour, and the
+        # tree, searching the same eq. 10 cost, may find that detour again (a passage
+        # barely wider than the robot costs more than a long way round, and the tree's
+        # 1.5 m steps rarely thread it). The bound holds for the plan too: a plan longer
+        # than the budget times the route is replaced by the route itself, refined.
+        route = taut(guide, edge_cost, gp, sh)  # as the bound measured it
+        if path_length_m(path) > gp.detour_budget * path_length_m(route):
+            path, stats["raw"] = refine_path(route, edge_cost, gamma, gp.shortcut_window, sh), "length-bound route"
     clock.lap("refinement")
     stats["best_cost"] = path_cost(path, edge_cost, gamma, sh)
     stats["raw_waypoints"] = len(raw)

@@ -258,7 +258,7 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
 
 def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs):
     """``length_bounded_guide`` computed afresh."""
-    taut_guide = _taut(guide, edge_cost, gp, start_heading)
+    taut_guide = taut(guide, edge_cost, gp, start_heading)
     length_cost = path_length_m(taut_guide)
     # No route is shorter than the straight line: a guide within the budget of it is kept
     # whatever the candidate would be, so the candidate's searches are not run at all.
@@ -290,14 +290,14 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
         # it, so pulled taut it is no shorter than the route itself pulled taut (up to
         # the greedy shortcut's slack): a guide within the budget of the route is kept
         # without the corridor's search.
-        if length_cost <= gp.detour_budget * path_length_m(_taut(route, cost_here, gp, start_heading)):
+        if length_cost <= gp.detour_budget * path_length_m(taut(route, cost_here, gp, start_heading)):
             return guide, kept
         # density and the length-only density are passable on the same cells: the band
         # around the route holds a route on density too
         alt = corridor_guide(fields, density, start, goal, route, gp.corridor_half_width_m)
         if shortest is None:
             shortest = alt
-        taut_alt = _taut(alt, cost_here, gp, start_heading)
+        taut_alt = taut(alt, cost_here, gp, start_heading)
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
             return guide, kept
         if config is None:
@@ -325,7 +325,7 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
     return guide, kept
 
 
-def _taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None) -> np.ndarray:
+def taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None) -> np.ndarray:
     """A grid route pulled taut by the cost-keeping shortcut, over its corners: a chain of
     cells has a vertex per cell, and its collinear ones carry no corner, only shorten how
     far each shortcut step reaches within ``shortcut_window`` vertices."""
