@@ -209,6 +209,26 @@ def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers()
     assert validity_checker(problem.fields).polyline_free(result.path_xy)
 
 
+def test_the_plan_keeps_to_the_length_bound_where_the_tree_settles_on_the_detour():
+    # A small map (0.05 m cells, a 0.51 x 0.43 m robot) where the length bound takes the
+    # route through a passage one or two cells wide for the centre, which the tree's
+    # 1.5 m steps do not thread: its search settles on the way round, 1.24x the route.
+    from workbench.core.geometry import path_length_m
+
+    small = CFG
+    for key, value in (("robot.length_m", 0.51), ("robot.width_m", 0.43), ("map.inflation_radius_m", 0.28),
+                       ("global_planner.preferred_clearance_m", 0.48)):
+        small = with_value(small, key, value)
+    start, goal = (1.0, 1.0), (6.5, 15.0)
+    grid = random_density_map(0.2, seed=8320283, size_m=(7.5, 16.0), resolution_m=0.05, start_xy=start, goal_xy=goal)
+    problem = PlanProblem(static_fields(grid, small), start, goal)
+    result = G.plan_guided_rrtstar(problem, small, np.random.default_rng([83, 8320283, 0]))
+    assert result.success and result.stats["guide_route"] == "length"
+    assert result.stats["raw"] == "length-bound route"
+    assert path_length_m(result.path_xy) < 1.08 * 16.6  # the route pulled taut is 16.6 m
+    assert validity_checker(problem.fields).polyline_free(result.path_xy)
+
+
 def test_within_the_budget_the_cost_still_chooses_the_route():
     problem = _wall_with_gap(0.9)
     cfg = with_value(CFG, "global_planner.detour_budget", 2.0)  # the way round is 1.5x: within this budget
