@@ -366,7 +366,9 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
         # barely wider than the robot costs more than a long way round, and the tree's
         # 1.5 m steps rarely thread it). The bound holds for the plan too: a plan longer
         # than the budget times the route is replaced by the route itself, refined.
-        route = taut(guide, edge_cost, gp, sh)  # as the bound measured it
+        # Pulled taut as the bound pulls routes, on the plan's own cost: a spot the bound
+        # blocked while trying later routes is open here, as it is to the tree.
+        route = taut(guide, edge_cost, gp, sh)
         if path_length_m(path) > gp.detour_budget * path_length_m(route):
             path, stats["raw"] = refine_path(route, edge_cost, gamma, gp.shortcut_window, sh), "length-bound route"
     clock.lap("refinement")
