@@ -18,7 +18,8 @@ from workbench.config import Config
 from workbench.errors import InputError
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SWEEP = ["bench", "planning", "--densities", "25", "--trials", "5", "--planners", "ipc"]
+# Enough trials that the interrupt, sent once two are saved, lands before the sweep ends on a busy machine.
+SWEEP = ["bench", "planning", "--densities", "25", "--trials", "8", "--planners", "ipc"]
 
 
 def read_rows(path):
@@ -43,7 +44,7 @@ def test_an_interrupted_sweep_resumes_to_the_rows_of_an_uninterrupted_one(tmp_pa
     assert run.returncode == 130 and "--resume" in err
     assert not (out / "planning_trials.csv").exists()  # nothing half-written
     kept = read_partial(partial)
-    assert 2 <= len(kept) < 5
+    assert 2 <= len(kept) < 8
 
     assert main([*SWEEP, "--out", str(out), "--resume"]) == 0
     resumed = read_rows(out / "planning_trials.csv")

@@ -199,7 +199,7 @@ def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers()
     gp = CFG.global_planner
     density, edge_cost, guide = _first_guide(problem)
     assert path_length_m(guide) > 1.3 * 16.0  # the eq. 10 cost alone goes round the wall
-    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, gp)
+    bounded, which, _ = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, gp)
     assert which == "length"
     assert path_length_m(bounded) < 1.1 * 16.0
     assert validity_checker(problem.fields).polyline_free(bounded)
@@ -215,10 +215,7 @@ def test_the_plan_keeps_to_the_length_bound_where_the_tree_settles_on_the_detour
     # 1.5 m steps do not thread: its search settles on the way round, 1.24x the route.
     from workbench.core.geometry import path_length_m
 
-    small = CFG
-    for key, value in (("robot.length_m", 0.51), ("robot.width_m", 0.43), ("map.inflation_radius_m", 0.28),
-                       ("global_planner.preferred_clearance_m", 0.48)):
-        small = with_value(small, key, value)
+    small = _small_robot_config()
     start, goal = (1.0, 1.0), (6.5, 15.0)
     grid = random_density_map(0.2, seed=8320283, size_m=(7.5, 16.0), resolution_m=0.05, start_xy=start, goal_xy=goal)
     problem = PlanProblem(static_fields(grid, small), start, goal)
@@ -229,11 +226,42 @@ def test_the_plan_keeps_to_the_length_bound_where_the_tree_settles_on_the_detour
     assert validity_checker(problem.fields).polyline_free(result.path_xy)
 
 
+def _small_robot_config():
+    small = CFG
+    for key, value in (("robot.length_m", 0.51), ("robot.width_m", 0.43), ("map.inflation_radius_m", 0.28),
+                       ("global_planner.preferred_clearance_m", 0.48)):
+        small = with_value(small, key, value)
+    return small
+
+
+def test_the_plan_is_never_costlier_than_its_guides_route():
+    # A small map where the tree, searching around the cost's guide, settles on paths up
+    # to six times the guide's cost: the guide's route, refined, is the plan then.
+    small = _small_robot_config()
+    start, goal = (1.0, 1.0), (6.5, 15.0)
+    grid = random_density_map(0.15, seed=7315223, size_m=(7.5, 16.0), resolution_m=0.05, start_xy=start, goal_xy=goal)
+    problem = PlanProblem(static_fields(grid, small), start, goal)
+    gp = small.global_planner
+    density, edge_cost, graphs = cost.cost_of(problem, small)
+    guide, _ = guides.first_guide(problem.fields, density, start, goal, gp)
+    route = guides.length_bounded_guide(problem.fields, density, start, goal, guide, edge_cost, gp, None, small).taut
+    route_cost = cost.path_cost(route, edge_cost, gp.gamma)
+    raws = set()
+    for k in range(3):
+        result = G.plan_guided_rrtstar(problem, small, np.random.default_rng([73, k]))
+        assert result.success and result.stats["guide_route"] == "cost"
+        assert result.stats["best_cost"] <= route_cost + 1e-9
+        assert result.stats["best_cost"] == pytest.approx(cost.path_cost(result.path_xy, edge_cost, gp.gamma))
+        assert validity_checker(problem.fields).polyline_free(result.path_xy)
+        raws.add(result.stats.get("raw"))
+    assert "guide route" in raws
+
+
 def test_within_the_budget_the_cost_still_chooses_the_route():
     problem = _wall_with_gap(0.9)
     cfg = with_value(CFG, "global_planner.detour_budget", 2.0)  # the way round is 1.5x: within this budget
     density, edge_cost, guide = _first_guide(problem, cfg)
-    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+    bounded, which, _ = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
                                             cfg.global_planner)
     assert which == "cost" and bounded is guide
     result = G.plan_guided_rrtstar(problem, cfg, np.random.default_rng(0))
@@ -244,7 +272,7 @@ def test_within_the_budget_the_cost_still_chooses_the_route():
 def test_a_wide_gap_is_taken_by_the_cost_itself():
     problem = _wall_with_gap(2.0)
     density, edge_cost, guide = _first_guide(problem)
-    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
+    bounded, which, _ = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost,
                                             CFG.global_planner)
     assert which == "cost" and bounded is guide
 
@@ -255,7 +283,7 @@ def test_a_gap_the_footprint_cannot_drive_does_not_replace_the_cheapest_route():
     density, edge_cost, guide = _first_guide(problem, wide_robot)
     args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, wide_robot.global_planner)
     assert guides.length_bounded_guide(*args)[1] == "length"  # without the footprint: the gap
-    bounded, which = guides.length_bounded_guide(*args, None, wide_robot)
+    bounded, which, _ = guides.length_bounded_guide(*args, None, wide_robot)
     assert which == guides.SHORTER_UNDRIVABLE and bounded is guide
 
 
@@ -277,7 +305,7 @@ def test_a_spot_on_every_route_is_no_reason_to_keep_the_far_longer_one(monkeypat
     monkeypatch.setattr(guides, "smoothed", lambda path, prob, cfg, clock: (None, "no curve passes the door", "none", door))
     args = (problem.fields, density, problem.start_xy, problem.goal_xy, guide, edge_cost, CFG.global_planner)
     assert path_length_m(guide) > 1.3 * 16.3  # the cost alone goes round the wall
-    bounded, which = guides.length_bounded_guide(*args, None, CFG)
+    bounded, which, _ = guides.length_bounded_guide(*args, None, CFG)
     assert which == "length" and path_length_m(bounded) < 1.15 * 16.3
 
 
@@ -305,7 +333,7 @@ def test_the_length_bound_tries_as_many_routes_as_it_is_given(monkeypatch):
     one = with_value(CFG, "global_planner.length_bound_routes", 1)
     assert guides.length_bounded_guide(*args, one.global_planner, None, one)[1] == guides.SHORTER_UNDRIVABLE
     two = with_value(CFG, "global_planner.length_bound_routes", 2)
-    bounded, which = guides.length_bounded_guide(*args, two.global_planner, None, two)
+    bounded, which, _ = guides.length_bounded_guide(*args, two.global_planner, None, two)
     assert which == "length" and len(fails_in_the_gap(bounded)) == 0
     assert path_length_m(bounded) < 1.2 * 16.3
 
@@ -333,7 +361,7 @@ def test_a_later_route_whose_corners_cannot_be_turned_in_place_is_taken_where_it
     monkeypatch.setattr(guides, "smoothed", lambda path, prob, cfg, clock: (
         (None, "no curve passes the gap", "none", near_gap) if through(path, near_gap) else (None, "", "b-spline", None)))
     two = with_value(CFG, "global_planner.length_bound_routes", 2)
-    bounded, which = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide,
+    bounded, which, _ = guides.length_bounded_guide(problem.fields, density, problem.start_xy, problem.goal_xy, guide,
                                                  edge_cost, two.global_planner, None, two)
     assert which == "length" and through(bounded, far_gap) and not through(bounded, near_gap)
     assert path_length_m(bounded) < 1.2 * 16.3

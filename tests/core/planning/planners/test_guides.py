@@ -18,6 +18,7 @@ from workbench.core.planning.planners.cell_graph import STEPS
 from workbench.core.planning.reachability import reachable
 from workbench.core.planning.smoothing_stage import smoothed
 from workbench.core.planning.stages import StageClock
+from workbench.core.validity import validity_checker
 
 CFG = Config()
 START, GOAL = (1.5, 1.5), (18.5, 13.5)
@@ -98,9 +99,9 @@ def test_a_shorter_route_the_footprint_cannot_drive_is_blocked_there_and_the_nex
     no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     once = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, no_retry.global_planner, None, no_retry)
     assert once[1] == guides.SHORTER_UNDRIVABLE
-    route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
+    route, which, taut = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG)
     assert which == "length"
-    taut = guides.taut(route, edge_cost, gp, None)
+    assert validity_checker(fields).polyline_free(route) and validity_checker(fields).polyline_free(taut)
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) == 0
     taut_guide = guides.taut(guide, edge_cost, gp, None)
     assert gp.detour_budget * path_length_m(taut) < path_length_m(taut_guide)
@@ -116,7 +117,8 @@ def test_the_length_bound_answers_a_second_plan_on_the_same_density_from_its_gra
     monkeypatch.setattr(guides, "_shortest_route", lambda *a: searches.append(1) or real(*a))
     again = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, CFG, graphs)
     assert searches == [] and again[1] == first[1]
-    np.testing.assert_array_equal(again[0], first[0])
+    np.testing.assert_array_equal(again.path, first.path)
+    np.testing.assert_array_equal(again.taut, first.taut)
     # another config (a slider moved) or another start is a new question
     wider = with_value(CFG, "global_planner.detour_budget", 1.5)
     guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, wider.global_planner, None, wider, graphs)
@@ -128,9 +130,9 @@ def test_a_shorter_route_with_a_valid_smoothed_curve_is_taken_although_its_corne
     fields, density, edge_cost, guide, start, goal = _gap_map()
     no_retry = with_value(CFG, "global_planner.length_bound_routes", 1)
     gp = no_retry.global_planner
-    route, which = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
+    route, which, taut = guides.length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, None, no_retry)
     assert which == "length"
-    taut = guides.taut(route, edge_cost, gp, None)
+    np.testing.assert_array_equal(taut, guides.taut(route, edge_cost, gp, None))  # the first route: on the map's own cost
     assert len(undrivable_poses(made_drivable(taut, fields, CFG), fields, CFG.robot)) > 0
     assert smoothed(taut, PlanProblem(fields, start, goal), CFG, StageClock())[1] == ""
     taut_guide = guides.taut(guide, edge_cost, gp, None)

@@ -17,8 +17,9 @@ search stops at ``max_nodes``, after ``max_iterations`` samples, or when the bes
 not improved by ``converge_tolerance`` for ``converge_iterations`` iterations: counts, so
 the same seed gives the same plan on an idle or a busy machine (the wall-clock
 ``safety_time_limit_s`` is only a net far above them). The path is then pulled taut
-without raising its cost (:mod:`refinement`); where the length bound chose the guide's
-route, a path longer than ``detour_budget`` times that route is replaced by the route.
+without raising its cost (:mod:`refinement`), and held to the guide's route pulled taut:
+a path costlier than that route is replaced by it, and where the length bound chose the
+route, so is a path longer than ``detour_budget`` times it.
 
 ``progress``, if given, is called about every ``PROGRESS_PERIOD_S`` of search with the
 tree so far as a new (E, 2, 2) array of parent -> child edges (a viewer draws the tree
@@ -36,7 +37,7 @@ from workbench.core.geometry import densify, path_length_m
 from workbench.core.maps.owned_cache import owned_cache
 from workbench.core.planning.planners.base import PlanProblem, PlanResult, SafetyNet
 from workbench.core.planning.planners.cost import cost_of, path_cost, turn_cost
-from workbench.core.planning.planners.guides import first_guide, length_bounded_guide, taut
+from workbench.core.planning.planners.guides import first_guide, length_bounded_guide
 from workbench.core.planning.planners.refinement import refine_path
 from workbench.core.planning.stages import StageClock
 from workbench.core.validity import validity_checker
@@ -258,8 +259,8 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     clock.lap("guide")
     if guide is None:
         return _fail("goal is not reachable from start: no free corridor connects them", t0, stats)
-    guide, stats["guide_route"] = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh, config,
-                                                       graphs)
+    bounded = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, sh, config, graphs)
+    guide, stats["guide_route"] = bounded.path, bounded.route
     clock.lap("guide")
     sampler = GuidedSampler(fields, goal, gp, rng)
     sampler.set_guide(guide, follow=True)
@@ -360,18 +361,20 @@ def plan_guided_rrtstar(problem: PlanProblem, config, rng: np.random.Generator, 
     raw = np.vstack([tree.path_to(best_node), goal])
     stats["tree_cost"] = path_cost(raw, edge_cost, gamma, sh)
     path = refine_path(raw, edge_cost, gamma, gp.shortcut_window, sh)
-    if stats["guide_route"] == "length":
-        # The length bound took this route because the cheapest one is a detour, and the
-        # tree, searching the same eq. 10 cost, may find that detour again (a passage
-        # barely wider than the robot costs more than a long way round, and the tree's
-        # 1.5 m steps rarely thread it). The bound holds for the plan too: a plan longer
-        # than the budget times the route is replaced by the route itself, refined.
-        # Pulled taut as the bound pulls routes, on the plan's own cost: a spot the bound
-        # blocked while trying later routes is open here, as it is to the tree.
-        route = taut(guide, edge_cost, gp, sh)
-        if path_length_m(path) > gp.detour_budget * path_length_m(route):
-            path, stats["raw"] = refine_path(route, edge_cost, gamma, gp.shortcut_window, sh), "length-bound route"
+    path_cost_now = path_cost(path, edge_cost, gamma, sh)
+    # The plan is held to its guide's route, pulled taut. The tree searches the same eq. 10
+    # cost around the guide and may still settle on a costlier path (its 1.5 m steps
+    # rarely thread a passage one or two cells wide for the centre, and it stops at
+    # counts): then the route, refined, is the plan. Where the length bound took the route
+    # because the cheapest one is a detour, the tree may find that detour again, so a plan
+    # longer than the budget times the route is replaced too.
+    route = bounded.taut
+    longer = stats["guide_route"] == "length" and path_length_m(path) > gp.detour_budget * path_length_m(route)
+    if longer or path_cost_now > path_cost(route, edge_cost, gamma, sh) + _TINY:
+        path = refine_path(route, edge_cost, gamma, gp.shortcut_window, sh)
+        path_cost_now = path_cost(path, edge_cost, gamma, sh)
+        stats["raw"] = "length-bound route" if longer else "guide route"
     clock.lap("refinement")
-    stats["best_cost"] = path_cost(path, edge_cost, gamma, sh)
+    stats["best_cost"] = path_cost_now
     stats["raw_waypoints"] = len(raw)
     return PlanResult(True, path, time.perf_counter() - t0, tree_edges=tree.edges(), stats=stats)

@@ -1,7 +1,7 @@
 """The guides of the IPC planner: shortest paths on grids weighted by the eq. 10 cost density.
 
     guide, which = first_guide(fields, density, start, goal, gp, graphs)   # None: unreachable
-    guide, route = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
+    guide, route, taut_route = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
 
 The first guide is a *coarse guide*: a shortest path on a coarse 8-connected grid
 (``guide_cell_m`` cells) whose edge weights are the cost density, so the first corridor
@@ -18,6 +18,7 @@ the cost from buying a far longer route than needed (``length_bounded_guide``).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -37,6 +38,16 @@ from workbench.core.planning.stages import StageClock
 # ``length_bounded_guide``'s answer when it keeps the cost's guide although a route shorter
 # by more than the detour budget exists, because the footprint tests rejected that one.
 SHORTER_UNDRIVABLE = "cost, shorter undrivable"
+
+
+class BoundedGuide(NamedTuple):
+    """``length_bounded_guide``'s answer: the guide to sample around, which route it is
+    ("cost", "length" or ``SHORTER_UNDRIVABLE``), and that route pulled taut (the
+    polyline whose length the bound compared: the plan is held to it)."""
+
+    path: np.ndarray
+    route: str
+    taut: np.ndarray
 
 
 def _block_min(values: np.ndarray, f: int, ny: int, nx: int) -> np.ndarray:
@@ -219,11 +230,12 @@ def first_guide(fields, density, start, goal, gp, graphs: dict | None = None) ->
 
 def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_cost: EdgeCost, gp,
                          start_heading: float | None = None, config=None,
-                         graphs: dict | None = None) -> tuple[np.ndarray, str]:
+                         graphs: dict | None = None) -> BoundedGuide:
     """The first guide, or the cheapest route of the shortest route's corridor when the
-    guide is more than ``gp.detour_budget`` times longer; and which one ("cost" or "length",
+    guide is more than ``gp.detour_budget`` times longer; which one ("cost" or "length",
     or ``SHORTER_UNDRIVABLE`` where the guide is kept because the shortest route failed the
-    footprint tests: the pipeline then asks the robot's own pose lattice for a shorter one).
+    footprint tests: the pipeline then asks the robot's own pose lattice for a shorter one);
+    and the chosen route pulled taut.
 
     The eq. 10 cost trades length for clearance without a bound: a passage barely wider
     than the margin can cost more than a long way round it, so the cheapest route may be
@@ -244,14 +256,15 @@ def length_bounded_guide(fields, density, start, goal, guide: np.ndarray, edge_c
     and the answer itself: it depends on nothing else than the arguments, and a replan on
     the same map (the pipeline's search again after a failed curve) asks the same::
 
-        guide, which = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
+        guide, which, taut_route = length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp)
     """
     key = ("length bound", tuple(map(float, start)), tuple(map(float, goal)), start_heading, guide.tobytes(), gp, config)
     if graphs is not None and key in graphs:
         return graphs[key]
     answer = _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, start_heading, config, graphs)
     if graphs is not None:
-        answer[0].setflags(write=False)  # shared by the plans that ask again
+        for polyline in (answer.path, answer.taut):
+            polyline.setflags(write=False)  # shared by the plans that ask again
         graphs[key] = answer
     return answer
 
@@ -263,7 +276,7 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
     # No route is shorter than the straight line: a guide within the budget of it is kept
     # whatever the candidate would be, so the candidate's searches are not run at all.
     if length_cost <= gp.detour_budget * math.dist(start, goal):
-        return guide, "cost"
+        return BoundedGuide(guide, "cost", taut_guide)
     # The length-only density depends on the density's free cells alone: kept with its graphs.
     length_graphs = None if graphs is None else graphs.setdefault("length_only", {})
     length_only = None if length_graphs is None else length_graphs.get("density")
@@ -276,7 +289,7 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
     # robot cannot turn in) is blocked at the spot where it cannot, for this search only,
     # and the next shortest route is tried: ``length_bound_routes`` routes at most.
     attempts = gp.length_bound_routes if config is not None else 1
-    shortest = None  # the first route found, the shortest
+    shortest = None  # the first route found, the shortest, as a BoundedGuide
     kept = "cost"  # what keeping the guide means: SHORTER_UNDRIVABLE once the shortest is rejected
     for attempt in range(attempts):
         route = _shortest_route(fields, length_only, start, goal, gp, length_graphs if attempt == 0 else None)
@@ -284,34 +297,35 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
             # With the spots blocked no route is left: every route, the guide's too, passes
             # them, so they cannot be the reason to keep a longer one; the smoothing stage
             # meets them on either
-            return (shortest, "length") if shortest is not None else (guide, kept)
+            return shortest if shortest is not None else BoundedGuide(guide, kept, taut_guide)
         cost_here = edge_cost if attempt == 0 else EdgeCost(fields.grid, density)
         # The cheapest route of this route's corridor trades length for clearance inside
         # it, so pulled taut it is no shorter than the route itself pulled taut (up to
         # the greedy shortcut's slack): a guide within the budget of the route is kept
         # without the corridor's search.
         if length_cost <= gp.detour_budget * path_length_m(taut(route, cost_here, gp, start_heading)):
-            return guide, kept
+            return BoundedGuide(guide, kept, taut_guide)
         # density and the length-only density are passable on the same cells: the band
         # around the route holds a route on density too
         alt = corridor_guide(fields, density, start, goal, route, gp.corridor_half_width_m)
-        if shortest is None:
-            shortest = alt
         taut_alt = taut(alt, cost_here, gp, start_heading)
+        bounded = BoundedGuide(alt, "length", taut_alt)
+        if shortest is None:
+            shortest = bounded
         if length_cost <= gp.detour_budget * path_length_m(taut_alt):
-            return guide, kept
+            return BoundedGuide(guide, kept, taut_guide)
         if config is None:
-            return alt, "length"
+            return bounded
         bad = undrivable_poses(made_drivable(taut_alt, fields, config), fields, config.robot)
         if len(bad) == 0:
-            return alt, "length"
+            return bounded
         # Turning in place at every corner is stricter than the smoothing stage: a curve
         # through the corners may clear where the footprint turning on the spot does not,
         # so a route the polyline test rejects is put through the stage itself (about
         # what a plan costs, paid only on maps whose shorter routes fail the first test).
         _, why, _, where = smoothed(taut_alt, PlanProblem(fields, start, goal), config, StageClock())
         if not why:
-            return alt, "length"
+            return bounded
         # The shortest route is blocked where its curve fails, the next ones where their
         # polylines do: blocking both spots cut drivable routes off on development maps.
         spot = where if where is not None and attempt == 0 else bad[0]
@@ -322,7 +336,7 @@ def _length_bounded_guide(fields, density, start, goal, guide, edge_cost, gp, st
         density, length_only = density.copy(), length_only.copy()
         density[cells] = np.inf
         length_only[cells] = np.inf
-    return guide, kept
+    return BoundedGuide(guide, kept, taut_guide)
 
 
 def taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None) -> np.ndarray:
