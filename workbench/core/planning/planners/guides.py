@@ -349,13 +349,14 @@ def taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None
 def _shortest_route(fields, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
     """The shortest free route at full resolution (on ``length_only``), or None.
 
-    It is searched near the shortest route of the pooled coarse grid; that one is
+    It is searched near the shortest route of the pooled coarse grid (blocks of
+    ``length_bound_cell_m``, coarser than the guide's: it only places the corridor); that one is
     optimistic (a block is passable if any cell is), so the band is widened once if it
     misses, and where no fine route runs near the pooled one at all (it threads blocks no
     chain of fine cells joins, on dense maps) the whole grid is searched.
     ``length_graphs`` keeps the pooled graph of an unchanged ``length_only``.
     """
-    shortest = coarse_guide(fields, length_only, start, goal, gp.guide_cell_m, pooled=True, graphs=length_graphs)
+    shortest = coarse_guide(fields, length_only, start, goal, gp.length_bound_cell_m, pooled=True, graphs=length_graphs)
     if shortest is None:
         return None
     width = gp.corridor_half_width_m
