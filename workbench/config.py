@@ -85,7 +85,7 @@ class GlobalPlannerConfig:
     zeta: float = bounded(0.05, 0.0, 100.0, "eq. 10 clearance weight")
     epsilon_m: float = bounded(0.05, 1e-6, 10.0, "eq. 10 denominator guard")
     guide_cell_m: float = bounded(0.3, 0.05, 10.0, "cell size of the coarse grid search used as first guide")
-    length_bound_cell_m: float = bounded(0.6, 0.05, 10.0, "block size of the pooled coarse grid on which the length bound finds the shortest free route roughly (a full-resolution search in the corridor around it finds it exactly): blocks twice the guide's cells cost a quarter of its search and led to the same plans on development maps")
+    length_bound_cell_m: float = bounded(0.6, 0.05, 10.0, "block size of the pooled coarse grid on which the length bound first places the shortest free route (a full-resolution search in the band around it finds it exactly; where that band misses, the guide's blocks place it): blocks twice the guide's cost a quarter of its search")
     corridor_half_width_m: float = bounded(1.5, 0.1, 100.0, "when the coarse guide finds no passage, the full-resolution guide is searched this far around the pooled coarse path (a band costs a fraction of a whole-map search)")
     max_iterations: int = bounded(30_000, 1, 10_000_000, "sampling iterations of one tree search at most (with max_nodes and converge_iterations, counts bound the work, so a seed gives the same plan on any machine)")
     reroute_attempts: int = bounded(2, 0, 20, "plans again, this many times at most, around the spot where no smoothed curve of the last plan's path was valid (blocked for planning only), or through it again where it is the only way on; a randomized planner also searches the same map once more before the first block (0: no second plan at all)")

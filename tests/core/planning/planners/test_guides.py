@@ -181,3 +181,36 @@ def test_the_pooled_guide_does_not_pass_between_blocks_whose_cells_never_meet():
     fields = type("F", (), {"grid": grid})()
     path = guides.coarse_guide(fields, value, (0.5, 0.5), (0.5, 2.5), 0.3, pooled=True)
     assert path is not None and path[:, 0].max() > 5.5  # round the wall's end, not through it
+
+
+def test_where_the_coarse_pooled_routes_band_misses_the_guides_finer_blocks_place_it(monkeypatch):
+    # On the shipped random-25 map the pooled route on 0.6 m blocks threads blocks that no
+    # chain of fine cells joins, so its band holds no route; the pooled route on the
+    # guide's 0.3 m blocks places the band instead, before any wider band or whole-grid search.
+    from pathlib import Path
+
+    import workbench
+    from workbench.core.maps.mapio import load_map
+
+    grid = load_map(Path(workbench.__file__).resolve().parent.parent / "maps" / "random-25.yaml")
+    fields = static_fields(grid, CFG)
+    length_only = np.where(fields.inflated, np.inf, 1.0)
+    start, goal = (2.0, 2.0), (55.0, 54.0)
+    gp = CFG.global_planner
+    bands, whole = [], []
+    real_corridor, real_fine = guides.corridor_guide, guides.fine_guide
+    monkeypatch.setattr(guides, "corridor_guide", lambda *a: bands.append((a[4].copy(), a[5])) or real_corridor(*a))
+
+    def fine(*args):
+        if len(args) == 4:  # no band: the whole grid
+            whole.append(1)
+        return real_fine(*args)
+
+    monkeypatch.setattr(guides, "fine_guide", fine)
+    route = guides._shortest_route(fields, length_only, start, goal, gp, {})
+    assert route is not None and whole == []
+    assert [width for _, width in bands] == [gp.corridor_half_width_m] * 2
+    assert len(bands[0][0]) != len(bands[1][0])  # two pooled routes, on two block sizes
+    finer = guides._shortest_route(fields, length_only, start, goal, with_value(CFG, "global_planner.length_bound_cell_m",
+                                                                                gp.guide_cell_m).global_planner, {})
+    np.testing.assert_array_equal(route, finer)

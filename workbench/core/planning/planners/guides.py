@@ -349,20 +349,24 @@ def taut(route: np.ndarray, edge_cost: EdgeCost, gp, start_heading: float | None
 def _shortest_route(fields, length_only, start, goal, gp, length_graphs) -> np.ndarray | None:
     """The shortest free route at full resolution (on ``length_only``), or None.
 
-    It is searched near the shortest route of the pooled coarse grid (blocks of
-    ``length_bound_cell_m``, coarser than the guide's: it only places the corridor); that one is
-    optimistic (a block is passable if any cell is), so the band is widened once if it
-    misses, and where no fine route runs near the pooled one at all (it threads blocks no
-    chain of fine cells joins, on dense maps) the whole grid is searched.
-    ``length_graphs`` keeps the pooled graph of an unchanged ``length_only``.
+    It is searched in a band around the shortest route of a pooled coarse grid, which
+    only places the band: first on blocks of ``length_bound_cell_m``, a quarter of the
+    guide's search. A pooled route is optimistic (a block is passable if any cell is),
+    and on larger blocks it more often threads blocks no chain of fine cells joins, so
+    where its band misses, the pooled route on the guide's finer blocks is tried; then
+    that band is widened once, and where no fine route runs near it at all (dense maps)
+    the whole grid is searched. ``length_graphs`` keeps the pooled graphs of an
+    unchanged ``length_only``.
     """
-    shortest = coarse_guide(fields, length_only, start, goal, gp.length_bound_cell_m, pooled=True, graphs=length_graphs)
-    if shortest is None:
-        return None
     width = gp.corridor_half_width_m
-    fine = corridor_guide(fields, length_only, start, goal, shortest, width)
-    if fine is None:
-        fine = corridor_guide(fields, length_only, start, goal, shortest, 3.0 * width)
+    for cell_m in dict.fromkeys((gp.length_bound_cell_m, gp.guide_cell_m)):
+        pooled = coarse_guide(fields, length_only, start, goal, cell_m, pooled=True, graphs=length_graphs)
+        if pooled is None:
+            return None  # the pooled grid joins every pair of blocks the fine grid does
+        fine = corridor_guide(fields, length_only, start, goal, pooled, width)
+        if fine is not None:
+            return fine
+    fine = corridor_guide(fields, length_only, start, goal, pooled, 3.0 * width)
     if fine is None:
         fine = fine_guide(fields, length_only, start, goal)
     return fine
