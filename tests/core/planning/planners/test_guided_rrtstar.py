@@ -242,7 +242,7 @@ def test_the_plan_is_never_costlier_than_its_guides_route():
     grid = random_density_map(0.15, seed=7315223, size_m=(7.5, 16.0), resolution_m=0.05, start_xy=start, goal_xy=goal)
     problem = PlanProblem(static_fields(grid, small), start, goal)
     gp = small.global_planner
-    density, edge_cost, graphs = cost.cost_of(problem, small)
+    density, edge_cost, _ = cost.cost_of(problem, small)
     guide, _ = guides.first_guide(problem.fields, density, start, goal, gp)
     route = guides.length_bounded_guide(problem.fields, density, start, goal, guide, edge_cost, gp, None, small).taut
     route_cost = cost.path_cost(route, edge_cost, gp.gamma)
