@@ -1,11 +1,13 @@
 """The IPC planner: guided-sampling RRT* with the eq. 10 cost."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from workbench.config import Config, with_value
+from workbench.config import Config, load_config, with_value
 from workbench.core.geometry import densify
 from workbench.core.maps.fields import risk_field, static_fields
 from workbench.core.maps.grid import OccupancyGrid
@@ -17,6 +19,7 @@ from workbench.core.planning.reachability import reachable
 from workbench.core.validity import validity_checker
 
 CFG = Config()
+REPO_ROOT = Path(__file__).resolve().parents[4]
 START, GOAL = (1.5, 1.5), (13.5, 13.5)
 
 
@@ -209,6 +212,11 @@ def test_a_narrow_gap_beats_a_far_longer_way_round_that_the_cost_alone_prefers()
     assert validity_checker(problem.fields).polyline_free(result.path_xy)
 
 
+def _small_robot_config():
+    """The 0.51 x 0.43 m platform the small-map benchmarks plan for."""
+    return load_config(REPO_ROOT / "results" / "planning-small-and-halls" / "small-robot.toml")
+
+
 def test_the_plan_keeps_to_the_length_bound_where_the_tree_settles_on_the_detour():
     # A small map (0.05 m cells, a 0.51 x 0.43 m robot) where the length bound takes the
     # route through a passage one or two cells wide for the centre, which the tree's
@@ -224,14 +232,6 @@ def test_the_plan_keeps_to_the_length_bound_where_the_tree_settles_on_the_detour
     assert result.stats["raw"] == "length-bound route"
     assert path_length_m(result.path_xy) < 1.08 * 16.6  # the route pulled taut is 16.6 m
     assert validity_checker(problem.fields).polyline_free(result.path_xy)
-
-
-def _small_robot_config():
-    small = CFG
-    for key, value in (("robot.length_m", 0.51), ("robot.width_m", 0.43), ("map.inflation_radius_m", 0.28),
-                       ("global_planner.preferred_clearance_m", 0.48)):
-        small = with_value(small, key, value)
-    return small
 
 
 def test_the_plan_is_never_costlier_than_its_guides_route():
